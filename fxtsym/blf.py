@@ -1,0 +1,381 @@
+"""Symbolic core of the (time-varying) integral barrier Lyapunov function.
+
+Given an integrand ``f(delta; x_r, k_c)`` of an integral BLF (the paper's
+(s3_2) by default)
+
+    V(z1, x_r, k_c) = int_0^{z1} f(delta; x_r, k_c) d delta ,
+
+this module *derives* (SymPy, never hand-typed)
+
+* ``V`` in closed form and ``dV/dz1``, ``dV/dx_r``, ``dV/dk_c`` with
+  ``z1, x_r, k_c`` independent and ``eta1 = z1 + x_r``;
+* ``rho`` and ``omega`` defined by the paper's decompositions (s3_4) and
+  (s3_6), generalised to any integrand ``f = delta * g``::
+
+      dV/dx_r = z1 * (g(z1) - rho)              (s3_4)
+      dV/dk_c = z1 * (-z1 * g(z1) / k_c + omega)  (s3_6)
+
+  (for the paper's integrand ``g(z1) = k_c^2/(k_c^2 - eta1^2)``);
+* their limits as ``z1 -> 0`` (Remark 1, (s3_111));
+
+and builds CasADi SX expressions of all of them that are finite, smooth and
+accurate for every ``z1`` in the domain, including ``z1 = 0`` exactly: near
+``z1 = 0`` a Taylor polynomial derived from the integrand's series replaces the
+closed form (whose logarithms cancel catastrophically there); the closed form
+is evaluated at a *safe* argument in that region so that neither branch of the
+``if_else`` ever produces NaN/inf, which would poison CasADi's derivatives.
+"""
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Callable, Mapping, Sequence
+
+import casadi as ca
+import sympy as sp
+from sympy.codegen.cfunctions import log1p
+
+__all__ = [
+    "DELTA", "Z1", "X_R", "K_C", "ETA1",
+    "BLFDerivation", "BLFIntegrationError", "BLFDomainError",
+    "paper_integrand", "iblf_integrand", "derive", "derive_paper",
+    "sympy_to_casadi", "tviblf_sx", "tviblf_function", "check_domain",
+]
+
+#: integration variable delta of (s3_2)
+DELTA = sp.Symbol("delta", real=True)
+#: tracking error z1 = eta1 - x_r (s3_1)
+Z1 = sp.Symbol("z1", real=True)
+#: reference trajectory x_r (eq10)
+X_R = sp.Symbol("x_r", real=True)
+#: constraint bound k_c(t) > 0
+K_C = sp.Symbol("k_c", positive=True)
+#: eta1 = z1 + x_r as an expression (not an independent symbol)
+ETA1 = Z1 + X_R
+
+
+class BLFIntegrationError(ValueError):
+    """SymPy could not close the integral of the supplied integrand."""
+
+
+class BLFDomainError(ValueError):
+    """A point outside the BLF's domain (k_c <= 0 or |x_r| >= k_c)."""
+
+
+def paper_integrand() -> sp.Expr:
+    """Integrand of the TVIBLF (s3_2): ``delta k_c^2 / (k_c^2 - (delta + x_r)^2)``."""
+    return DELTA * K_C**2 / (K_C**2 - (DELTA + X_R) ** 2)
+
+
+def iblf_integrand() -> sp.Expr:
+    """Integrand of the IBLF of Lemma 2, (eq8_2): same form, ``x_d`` in place of ``x_r``.
+
+    With a constant bound the IBLF is the TVIBLF with ``dk_c/dt = 0``; the
+    integrand is identical (the symbol ``x_r`` stands for ``x_d``).
+    """
+    return paper_integrand()
+
+
+def check_domain(x_r: float, k_c: float, z1: float | None = None, *, name: str = "") -> None:
+    """Raise :class:`BLFDomainError` unless ``k_c > 0``, ``|x_r| < k_c`` (and ``|z1 + x_r| < k_c``)."""
+    where = f" ({name})" if name else ""
+    if not k_c > 0:
+        raise BLFDomainError(f"k_c{where} must be > 0, got k_c={k_c!r}")
+    if not abs(x_r) < k_c:
+        raise BLFDomainError(f"x_r{where} must satisfy |x_r| < k_c, got x_r={x_r!r}, k_c={k_c!r}")
+    if z1 is not None and not abs(z1 + x_r) < k_c:
+        raise BLFDomainError(
+            f"eta1 = z1 + x_r{where} must satisfy |eta1| < k_c, got eta1={z1 + x_r!r}, k_c={k_c!r}")
+
+
+def _domain_points(n: int, seed: int = 7) -> list[dict]:
+    rng = random.Random(seed)
+    pts = []
+    for _ in range(n):
+        k = rng.uniform(0.2, 3.0)
+        xr = rng.uniform(-0.95, 0.95) * k
+        eta = rng.uniform(-0.95, 0.95) * k
+        pts.append({K_C: k, X_R: xr, Z1: eta - xr})
+    return pts
+
+
+def _real_logs(expr: sp.Expr, delta: sp.Symbol) -> sp.Expr:
+    """Rewrite ``log(a)`` from a rational antiderivative as ``log(s*a)`` with ``s*a > 0`` on the domain.
+
+    ``int da/(a) = log|a|``; the sign of each argument is constant on the
+    domain (no pole is crossed when ``|eta1| < k_c``), so it is read at domain
+    points and checked to be constant.
+    """
+    pts = _domain_points(24)
+
+    def fix(arg):
+        arg = sp.factor(sp.cancel(arg))
+        signs = set()
+        for p in pts:
+            val = complex(arg.subs({delta: p[Z1]}).subs(p).evalf())
+            if abs(val.imag) > 1e-12 * max(1.0, abs(val)):
+                raise BLFIntegrationError(f"log argument {arg} is complex on the domain")
+            signs.add(val.real > 0)
+        if len(signs) != 1:
+            raise BLFIntegrationError(
+                f"log argument {arg} changes sign on the domain |eta1| < k_c (a pole inside the domain?)")
+        return sp.log(arg if signs.pop() else -arg)
+
+    return expr.replace(sp.log, fix)
+
+
+def _definite(anti: sp.Expr) -> sp.Expr:
+    """``F(z1) - F(0)`` with each ``c log(a(delta))`` written ``c log1p((a(z1) - a(0))/a(0))``.
+
+    The logs of ``F(z1) - F(0)`` cancel for small ``z1``; in log1p form the
+    absolute rounding error drops from ``eps k_c^2`` to ``eps k_c |z1|``.
+    Falls back to the plain difference where a log's coefficient depends on delta.
+    """
+    plain = anti.subs(DELTA, Z1) - anti.subs(DELTA, 0)
+    out = sp.Integer(0)
+    for term in sp.Add.make_args(sp.expand(anti)):
+        logs = [a for a in term.atoms(sp.log) if a.has(DELTA)]
+        if not logs:
+            out += term.subs(DELTA, Z1) - term.subs(DELTA, 0)
+            continue
+        if len(logs) != 1:
+            return plain
+        coeff = sp.cancel(term / logs[0])
+        if coeff.has(DELTA) or coeff.has(sp.log):
+            return plain
+        a = logs[0].args[0]
+        ratio = sp.factor(sp.cancel((a.subs(DELTA, Z1) - a.subs(DELTA, 0)) / a.subs(DELTA, 0)))
+        out += coeff * log1p(ratio)
+    return out
+
+
+@dataclass(frozen=True)
+class BLFDerivation:
+    """Everything derived from one BLF integrand.
+
+    Attributes
+    ----------
+    integrand : sympy.Expr
+        ``f(delta; x_r, k_c)`` in the symbols :data:`DELTA`, :data:`X_R`, :data:`K_C`.
+    V : sympy.Expr
+        Closed-form ``V(z1, x_r, k_c)`` of (s3_2).
+    dV_dz1, dV_dxr, dV_dkc : sympy.Expr
+        Partial derivatives with ``z1, x_r, k_c`` independent.
+    gain : sympy.Expr
+        ``g(z1) = f(z1)/z1`` (``k_c^2/(k_c^2 - eta1^2)`` for the paper).
+    rho, omega : sympy.Expr
+        Closed forms of (s3_4)/(s3_6)'s rho and omega.
+    rho_limit, omega_limit : sympy.Expr
+        ``lim_{z1 -> 0}`` of rho and omega (Remark 1, (s3_111)), by ``sympy.limit``.
+    taylor_gain : tuple of sympy.Expr
+        Coefficients ``g_j(x_r, k_c)`` of ``g(delta) = sum_j g_j delta^j``.
+    taylor_dxr, taylor_dkc : tuple of sympy.Expr
+        Their partial derivatives in ``x_r`` and ``k_c``, factored.
+    """
+
+    integrand: sp.Expr
+    V: sp.Expr
+    dV_dz1: sp.Expr
+    dV_dxr: sp.Expr
+    dV_dkc: sp.Expr
+    gain: sp.Expr
+    rho: sp.Expr
+    omega: sp.Expr
+    rho_limit: sp.Expr
+    omega_limit: sp.Expr
+    taylor_gain: tuple = field(repr=False)
+    taylor_dxr: tuple = field(repr=False)
+    taylor_dkc: tuple = field(repr=False)
+
+    @property
+    def order(self) -> int:
+        """Number of Taylor terms of the gain used near ``z1 = 0``."""
+        return len(self.taylor_gain)
+
+
+def derive(integrand: sp.Expr, *, order: int = 16, limits: bool = True) -> BLFDerivation:
+    """Derive V, its partials, rho, omega and their z1 -> 0 limits from an integrand.
+
+    Parameters
+    ----------
+    integrand : sympy.Expr
+        ``f(delta; x_r, k_c)``, must vanish like ``delta`` at ``delta = 0`` (an
+        IBLF integrand ``delta * g``), in the symbols :data:`DELTA`,
+        :data:`X_R`, :data:`K_C`.
+    order : int
+        Taylor terms of ``g`` kept for the near-zero branch.
+    limits : bool
+        Compute ``rho_limit``/``omega_limit`` with ``sympy.limit`` (slow: a few s).
+
+    Raises
+    ------
+    BLFIntegrationError
+        If SymPy cannot close the integral, or the integrand is not of the form
+        ``delta * g`` with ``g`` finite at ``delta = 0``; the message names the integrand.
+    """
+    integrand = sp.sympify(integrand)
+    extra = integrand.free_symbols - {DELTA, X_R, K_C}
+    if extra:
+        raise BLFIntegrationError(
+            f"integrand {integrand} has symbols {sorted(map(str, extra))} besides delta, x_r, k_c")
+    if not order >= 2:
+        raise ValueError(f"order must be >= 2, got {order}")
+    g = sp.cancel(integrand / DELTA)
+    g0 = sp.simplify(g.subs(DELTA, 0))
+    if g0.has(sp.zoo, sp.oo, sp.nan) or g0 == 0 and sp.simplify(g) == 0:
+        raise BLFIntegrationError(f"integrand {integrand} is not delta * g(delta) with g finite at 0")
+    anti = sp.integrate(integrand, DELTA)
+    if anti.has(sp.Integral):
+        raise BLFIntegrationError(f"SymPy could not integrate the BLF integrand {integrand} in delta")
+    anti = _real_logs(anti, DELTA)
+    V = _definite(anti)
+    dV_dz1 = integrand.subs(DELTA, Z1)
+    dV_dxr = sp.diff(V, X_R)
+    dV_dkc = sp.diff(V, K_C)
+    gain = g.subs(DELTA, Z1)
+    rho = gain - dV_dxr / Z1
+    omega = dV_dkc / Z1 + Z1 * gain / K_C
+    ser = sp.series(g, DELTA, 0, order).removeO()
+    taylor = tuple(sp.factor(ser.coeff(DELTA, j)) for j in range(order))
+    if limits:
+        rho_lim = sp.simplify(sp.limit(rho, Z1, 0))
+        omega_lim = sp.simplify(sp.limit(omega, Z1, 0))
+    else:
+        rho_lim = taylor[0]  # rho -> g_0 (derivation in tviblf_sx)
+        omega_lim = sp.Integer(0) * taylor[0]
+    # factored so that e.g. d g_0/d k_c = -2 k_c x_r^2/(k_c^2-x_r^2)^2 keeps relative accuracy as x_r -> 0
+    t_xr = tuple(sp.factor(sp.diff(c, X_R)) for c in taylor)
+    t_kc = tuple(sp.factor(sp.diff(c, K_C)) for c in taylor)
+    return BLFDerivation(integrand, V, dV_dz1, dV_dxr, dV_dkc, gain, rho, omega, rho_lim, omega_lim,
+                         taylor, t_xr, t_kc)
+
+
+@lru_cache(maxsize=4)
+def derive_paper(order: int = 16, limits: bool = True) -> BLFDerivation:
+    """:func:`derive` for the paper's integrand (s3_2), cached."""
+    return derive(paper_integrand(), order=order, limits=limits)
+
+
+_CASADI_FUNCS: Mapping[str, Callable] = {
+    "log": ca.log, "exp": ca.exp, "sqrt": ca.sqrt, "atanh": ca.atanh, "atan": ca.atan,
+    "tanh": ca.tanh, "sin": ca.sin, "cos": ca.cos, "tan": ca.tan, "Abs": ca.fabs,
+    "sign": ca.sign, "log1p": ca.log1p, "asinh": ca.asinh, "sinh": ca.sinh, "cosh": ca.cosh,
+}
+
+
+def sympy_to_casadi(expr: sp.Expr, subs: Mapping[sp.Symbol, object]):
+    """Translate a SymPy expression into CasADi (SX/MX/DM) by structural recursion.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+    subs : mapping
+        SymPy symbol -> CasADi expression; every free symbol must be given.
+    """
+    cache: dict = {}
+
+    def rec(e):
+        if e in cache:
+            return cache[e]
+        if e.is_Symbol:
+            if e not in subs:
+                raise KeyError(f"no CasADi value for symbol {e}")
+            out = subs[e]
+        elif e.is_Integer or e.is_Rational or e.is_Float:
+            out = float(e)
+        elif e is sp.pi:
+            out = float(sp.pi)
+        elif e.is_Add:
+            out = 0
+            for a in e.args:
+                out = out + rec(a)
+        elif e.is_Mul:
+            out = 1
+            for a in e.args:
+                out = out * rec(a)
+        elif e.is_Pow:
+            b, x = e.args
+            if x.is_Integer:
+                out = ca.constpow(rec(b), int(x)) if int(x) >= 0 else 1 / ca.constpow(rec(b), -int(x))
+            else:
+                out = ca.power(rec(b), rec(x))
+        elif e.func.__name__ in _CASADI_FUNCS:
+            out = _CASADI_FUNCS[e.func.__name__](*[rec(a) for a in e.args])
+        else:
+            raise NotImplementedError(f"cannot translate {e.func.__name__} ({e}) to CasADi")
+        cache[e] = out
+        return out
+
+    return rec(sp.sympify(expr))
+
+
+def _horner(coeffs: Sequence, x):
+    out = 0
+    for c in reversed(coeffs):
+        out = out * x + c
+    return out
+
+
+def tviblf_sx(z1, x_r, k_c, deriv: BLFDerivation | None = None, *, tau: float = 0.05) -> dict:
+    """CasADi expressions of V, dV/dz1, dV/dx_r, dV/dk_c, rho, omega (elementwise).
+
+    Works on scalars or column vectors (each element an axis ``i``) of SX/MX.
+
+    Near ``z1 = 0`` (``|z1| < tau * (k_c - |x_r|)``, i.e. inside the Taylor
+    series' disc of convergence, whose radius is the distance to the
+    barrier's pole at ``eta1 = +-k_c``) the Taylor branch
+
+        V     = sum_j g_j z1^(j+2)/(j+2)
+        rho   = g(z1) - sum_j (d g_j/d x_r) z1^(j+1)/(j+2)
+        omega = sum_j (d g_j/d k_c) z1^(j+1)/(j+2) + z1 g(z1)/k_c
+
+    is used; elsewhere the closed form, evaluated at ``z1`` replaced by a safe
+    value inside the near region so that it never returns NaN there.
+
+    Parameters
+    ----------
+    tau : float
+        Switch radius as a fraction of ``k_c - |x_r|``; 0.05 balances the
+        Taylor truncation ``tau^order`` against the closed form's cancellation
+        ``eps / tau^2`` (both ~1e-13 relative, measured in tests).
+    """
+    d = deriv if deriv is not None else derive_paper()
+    radius = tau * (k_c - ca.fabs(x_r))
+    near = ca.fabs(z1) < radius
+    z_far = ca.if_else(near, radius, z1)
+    far_subs = {Z1: z_far, X_R: x_r, K_C: k_c}
+    cl = {name: sympy_to_casadi(getattr(d, name), far_subs) for name in ("V", "dV_dxr", "dV_dkc", "rho", "omega")}
+    sub = {X_R: x_r, K_C: k_c}
+    gj = [sympy_to_casadi(c, sub) for c in d.taylor_gain]
+    gxr = [sympy_to_casadi(c, sub) for c in d.taylor_dxr]
+    gkc = [sympy_to_casadi(c, sub) for c in d.taylor_dkc]
+    w = [1.0 / (j + 2) for j in range(d.order)]
+    gain = sympy_to_casadi(d.gain, {Z1: z1, X_R: x_r, K_C: k_c})
+    V_n = z1 * z1 * _horner([c * wj for c, wj in zip(gj, w)], z1)
+    sxr = z1 * _horner([c * wj for c, wj in zip(gxr, w)], z1)
+    skc = z1 * _horner([c * wj for c, wj in zip(gkc, w)], z1)
+    rho_n = gain - sxr
+    omega_n = skc + z1 * gain / k_c
+    rho = ca.if_else(near, rho_n, cl["rho"])
+    omega = ca.if_else(near, omega_n, cl["omega"])
+    return {
+        "V": ca.if_else(near, V_n, cl["V"]),
+        "dV_dz1": sympy_to_casadi(d.dV_dz1, {Z1: z1, X_R: x_r, K_C: k_c}),
+        "dV_dxr": ca.if_else(near, z1 * sxr, cl["dV_dxr"]),
+        "dV_dkc": ca.if_else(near, z1 * skc, cl["dV_dkc"]),
+        "gain": gain,
+        "rho": rho,
+        "omega": omega,
+    }
+
+
+def tviblf_function(deriv: BLFDerivation | None = None, *, tau: float = 0.05, name: str = "tviblf") -> ca.Function:
+    """Scalar ``casadi.Function`` ``(z1, x_r, k_c) -> (V, dV_dz1, dV_dxr, dV_dkc, gain, rho, omega)``.
+
+    Vectorise with ``.map(N)``.
+    """
+    z1, xr, kc = ca.SX.sym("z1"), ca.SX.sym("x_r"), ca.SX.sym("k_c")
+    out = tviblf_sx(z1, xr, kc, deriv, tau=tau)
+    names = ["V", "dV_dz1", "dV_dxr", "dV_dkc", "gain", "rho", "omega"]
+    return ca.Function(name, [z1, xr, kc], [out[n] for n in names], ["z1", "x_r", "k_c"], names)

@@ -1,0 +1,418 @@
+"""The claims verifier: every formula of the paper checked against an independent computation.
+
+A :class:`Claim` holds a formula *as printed* (its LaTeX, verbatim, and a SymPy
+transcription, not corrected) and a check that compares it with an
+independent computation. Checks take the printed object as an argument, so a
+test can hand in a mutated formula and watch the claim turn to ``fail``.
+
+The claims themselves live in the top-level ``derivations`` package
+(one module per section); this module provides the machinery: statuses,
+results, seeded samplers of the paper's domains, the comparison helpers and
+the Markdown/JSON report.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+import sympy as sp
+
+__all__ = [
+    "STATUSES", "Claim", "Result", "Context", "UnknownClaimError", "CheckError",
+    "lambdify", "sample_blf", "compare", "inequality", "symbolic_zero", "result_from_compare",
+    "run", "write_markdown", "write_json", "mutations",
+]
+
+STATUSES = ("pass", "fail", "conditional", "unchecked")
+
+
+class UnknownClaimError(KeyError):
+    """An id passed to ``--only`` names no claim."""
+
+    def __str__(self):
+        return self.args[0]
+
+
+class CheckError(RuntimeError):
+    """A check itself could not run (as opposed to a claim that fails)."""
+
+
+@dataclass
+class Result:
+    """Outcome of one claim's check (one row of ``reports/derivations.md``).
+
+    Attributes
+    ----------
+    status : str
+        One of :data:`STATUSES`.
+    method : str
+        How it was checked (``symbolic``, ``sampled N``, ``quadrature``, ...).
+    max_abs_error, max_rel_error : float or None
+        Worst mismatch between printed and independent computation.
+    counterexample : dict or None
+        The sample point of the worst mismatch / violation.
+    condition : str or None
+        For ``conditional``: the extra condition under which it holds (itself checked).
+    corrected : str or None
+        For ``fail``: the corrected formula where derived.
+    note : str
+        Anything else worth knowing.
+    """
+
+    status: str
+    method: str
+    max_abs_error: float | None = None
+    max_rel_error: float | None = None
+    counterexample: dict | None = None
+    condition: str | None = None
+    corrected: str | None = None
+    note: str = ""
+
+    def __post_init__(self):
+        if self.status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+
+
+@dataclass
+class Context:
+    """What a check may use: sample count and a seeded generator."""
+
+    samples: int = 100_000
+    seed: int = 0
+    rng: np.random.Generator = field(init=False)
+
+    def __post_init__(self):
+        if not (isinstance(self.samples, int) and self.samples >= 10):
+            raise ValueError(f"samples must be an integer >= 10, got {self.samples!r}")
+        self.rng = np.random.default_rng(self.seed)
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One checkable formula of the paper.
+
+    Attributes
+    ----------
+    id : str
+        The paper's ``\\label`` (``s3_7``), ``label.part`` for one of several
+        formulas under a label (``s3_111.rho``), or a documented id (``sec4.M``).
+    section : str
+        Where it is printed (``II-A``, ``III``, ``IV``, ``Table I``).
+    latex : str
+        The formula as printed, copied from the LaTeX source.
+    printed : object
+        Its transcription (SymPy expression, matrix, tuple, number), uncorrected.
+    check : callable
+        ``check(printed, ctx) -> Result``.
+    summary : str
+        One line saying what is claimed.
+    """
+
+    id: str
+    section: str
+    latex: str
+    printed: Any
+    check: Callable[[Any, Context], Result]
+    summary: str = ""
+
+    def run(self, ctx: Context, printed: Any = None) -> Result:
+        """Run the check on the printed formula, or on ``printed`` (e.g. a mutation)."""
+        return self.check(self.printed if printed is None else printed, ctx)
+
+
+# --------------------------------------------------------------------------- numerics
+
+def lambdify(args: Sequence[sp.Symbol], expr) -> Callable:
+    """Vectorised NumPy function of a SymPy expression (broadcasts constants)."""
+    f = sp.lambdify(list(args), expr, modules=[{"log1p": np.log1p}, "numpy"])
+
+    def wrapped(*vals):
+        out = f(*vals)
+        return np.broadcast_to(np.asarray(out, dtype=float), np.broadcast(*vals).shape) if vals else out
+
+    return wrapped
+
+
+def sample_blf(ctx: Context, n: int | None = None, *, k_range=(0.05, 2.0)) -> dict:
+    """Seeded samples of the TVIBLF domain ``k_c > 0, |x_r| < k_c, |eta1| < k_c``.
+
+    ``min(n/4, 1500)`` points are pushed towards the boundary (``|eta1| -> k_c``
+    geometrically, down to ``1e-9 k_c`` away) and as many towards ``z1 = 0``
+    (``|z1|`` log-uniform in ``[1e-10, 1e-2] k_c``); the rest is uniform.
+
+    Returns
+    -------
+    dict
+        Arrays ``z1, x_r, k_c, eta1`` and the rates ``dx_r, dk_c`` (uniform in ``[-1, 1]``).
+    """
+    n = ctx.samples if n is None else n
+    rng = ctx.rng
+    k = rng.uniform(*k_range, n)
+    xr = rng.uniform(-0.98, 0.98, n) * k
+    eta = rng.uniform(-1, 1, n) * k
+    q = min(n // 4, 1500)
+    gap = 10.0 ** rng.uniform(-9, -1, q)
+    eta[:q] = np.sign(rng.uniform(-1, 1, q)) * k[:q] * (1 - gap)
+    z = eta - xr
+    zz = 10.0 ** rng.uniform(-10, -2, q) * np.sign(rng.uniform(-1, 1, q)) * k[q:2 * q]
+    z[q:2 * q] = zz
+    eta = z + xr
+    ok = np.abs(eta) < k
+    z, xr, k, eta = z[ok], xr[ok], k[ok], eta[ok]
+    return {"z1": z, "x_r": xr, "k_c": k, "eta1": eta,
+            "dx_r": rng.uniform(-1, 1, z.size), "dk_c": rng.uniform(-1, 1, z.size)}
+
+
+def _point(samples: Mapping[str, np.ndarray], i: int) -> dict:
+    return {k: float(np.asarray(v).reshape(-1)[i]) if np.asarray(v).size > 1 else float(np.asarray(v))
+            for k, v in samples.items()}
+
+
+@dataclass
+class Comparison:
+    """Worst mismatch of ``a`` against reference ``b`` over samples."""
+
+    max_abs: float
+    max_rel: float
+    worst: dict
+    finite: bool
+
+
+def compare(a: np.ndarray, b: np.ndarray, samples: Mapping[str, np.ndarray], *, scale=None) -> Comparison:
+    """Elementwise mismatch; relative error is ``|a - b| / max(|b|, scale)``.
+
+    Non-finite values of ``a`` where ``b`` is finite count as infinite error.
+    """
+    a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
+    err = np.abs(a - b)
+    err = np.where(np.isfinite(b) & ~np.isfinite(a), np.inf, err)
+    err = np.where(~np.isfinite(b), 0.0, err)
+    denom = np.abs(b) if scale is None else np.maximum(np.abs(b), np.abs(scale))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(err == 0, 0.0, err / np.where(denom > 0, denom, np.inf))
+    rel = np.where(np.isnan(rel), np.inf, rel)
+    i = int(np.argmax(rel)) if rel.size else 0
+    worst = _point(samples, i) if rel.size else {}
+    if rel.size:
+        worst.update({"printed": float(a.reshape(-1)[i]), "reference": float(b.reshape(-1)[i])})
+    return Comparison(float(err.max()) if err.size else 0.0, float(rel.max()) if rel.size else 0.0,
+                      worst, bool(np.all(np.isfinite(a[np.isfinite(b)]))))
+
+
+def result_from_compare(c: Comparison, method: str, *, rtol: float = 1e-8, corrected: str | None = None,
+                        note: str = "", fail_note: str = "") -> Result:
+    """``pass`` if ``c.max_rel <= rtol``, else ``fail`` with the worst point as counterexample."""
+    ok = c.max_rel <= rtol and c.finite
+    return Result("pass" if ok else "fail", method, c.max_abs, c.max_rel,
+                  None if ok else c.worst, None, None if ok else corrected,
+                  note if ok else (fail_note or note))
+
+
+def inequality(lhs: np.ndarray, rhs: np.ndarray, samples: Mapping[str, np.ndarray], *,
+               rtol: float = 1e-9, atol: float = 1e-12) -> Comparison:
+    """Check ``lhs <= rhs`` (up to rounding); ``max_abs`` is the worst violation ``lhs - rhs``.
+
+    ``max_rel`` is the worst violation relative to ``|lhs| + |rhs|``; it is
+    ``<= rtol`` when the inequality holds up to rounding.
+    """
+    lhs, rhs = np.broadcast_arrays(np.asarray(lhs, float), np.asarray(rhs, float))
+    viol = lhs - rhs
+    scale = np.abs(lhs) + np.abs(rhs) + atol
+    rel = np.where(np.isfinite(viol), viol / scale, np.inf)
+    i = int(np.argmax(rel)) if rel.size else 0
+    worst = _point(samples, i) if rel.size else {}
+    if rel.size:
+        worst.update({"lhs": float(lhs.reshape(-1)[i]), "rhs": float(rhs.reshape(-1)[i])})
+    return Comparison(float(max(viol.max(), 0.0)) if viol.size else 0.0,
+                      float(max(rel.max(), 0.0)) if rel.size else 0.0, worst, bool(np.all(np.isfinite(viol))))
+
+
+def symbolic_zero(expr, *, simplify: bool = True) -> bool | None:
+    """``True`` if ``expr`` simplifies to 0 (``False`` if it simplifies to a non-zero number, else ``None``)."""
+    e = sp.expand(sp.sympify(expr))
+    if e == 0:
+        return True
+    if simplify:
+        e = sp.simplify(e)
+        if e == 0:
+            return True
+    if isinstance(e, sp.MatrixBase):
+        return True if all(x == 0 for x in e) else None
+    return False if e.is_number and e != 0 else None
+
+
+# --------------------------------------------------------------------------- mutations
+
+def mutations(expr: sp.Expr) -> dict:
+    """Planted errors of a transcribed formula: a flipped sign, a changed exponent, a factor of 2.
+
+    Returns a dict ``name -> mutated expression`` (only mutations that change ``expr``).
+    """
+    expr = sp.sympify(expr)
+    out = {}
+    terms = sp.Add.make_args(expr)
+    if len(terms) > 1:
+        out["sign"] = expr - 2 * terms[-1]
+    else:
+        out["sign"] = -expr
+    pows = sorted((p for p in expr.atoms(sp.Pow) if p.exp.is_number), key=sp.default_sort_key)
+    if pows:
+        p = pows[-1]
+        out["exponent"] = expr.xreplace({p: sp.Pow(p.base, p.exp + 1)})
+    out["factor2"] = 2 * expr
+    return {k: v for k, v in out.items() if sp.simplify(v - expr) != 0}
+
+
+# --------------------------------------------------------------------------- run + report
+
+def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
+        only: Sequence[str] | None = None, progress: Callable | None = None) -> list:
+    """Run claims; returns ``[(claim, result, seconds)]``.
+
+    Raises
+    ------
+    UnknownClaimError
+        If ``only`` names an id (or prefix) that matches no claim -- before running anything.
+    CheckError
+        Never raised for a failing claim; a check that raises is reported with
+        status ``unchecked`` and the exception text in the note, and counted
+        by :func:`count_errors`.
+    """
+    claims = list(claims)
+    ctx0 = Context(samples, seed)  # validates arguments before any work
+    del ctx0
+    if only:
+        ids = [c.id for c in claims]
+        unknown = [o for o in only if not any(i == o or i.startswith(o + ".") for i in ids)]
+        if unknown:
+            raise UnknownClaimError(f"unknown claim id(s): {', '.join(unknown)}; known ids: {', '.join(ids)}")
+        claims = [c for c in claims if any(c.id == o or c.id.startswith(o + ".") for o in only)]
+    out = []
+    for c in claims:
+        ctx = Context(samples, seed)
+        t0 = time.perf_counter()
+        try:
+            res = c.run(ctx)
+        except Exception as exc:  # a check that cannot run is reported, not hidden
+            res = Result("unchecked", "error", note=f"check raised {type(exc).__name__}: {exc}")
+            res.error = True  # type: ignore[attr-defined]
+        out.append((c, res, time.perf_counter() - t0))
+        if progress:
+            progress(c, res)
+    return out
+
+
+def count_errors(results) -> int:
+    """Number of checks that raised instead of completing."""
+    return sum(1 for _, r, _ in results if getattr(r, "error", False))
+
+
+def _fmt(x) -> str:
+    if x is None:
+        return ""
+    if isinstance(x, float):
+        if math.isinf(x):
+            return "inf"
+        return f"{x:.3g}"
+    if isinstance(x, dict):
+        return ", ".join(f"{k}={_fmt(v)}" for k, v in x.items())
+    return str(x)
+
+
+def _cell(s: str) -> str:
+    return str(s).replace("|", "\\|").replace("\n", " ")
+
+
+def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float) -> None:
+    """Write ``reports/derivations.md``: one row per claim."""
+    counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in STATUSES}
+    lines = [
+        "# Claims of the paper, checked",
+        "",
+        "Generated by `fxtsym verify "
+        f"--samples {samples} --seed {seed}`; do not edit by hand.",
+        "",
+        f"{len(results)} claims: " + ", ".join(f"{counts[s]} {s}" for s in STATUSES)
+        + f". Wall time {wall:.1f} s.",
+        "",
+        "Statuses: **pass** — agrees with an independent computation; **fail** — disagrees "
+        "(worst counterexample and mismatch shown, corrected form where derived); **conditional** — "
+        "holds only under the stated, checked, condition; **unchecked** — with the reason.",
+        "",
+        "| id | section | printed | status | method | max abs err | max rel err | counterexample | "
+        "condition / corrected | note |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c, r, _ in results:
+        cond = r.condition or ""
+        if r.corrected:
+            cond = (cond + "; " if cond else "") + "corrected: " + r.corrected
+        lines.append("| " + " | ".join(_cell(x) for x in (
+            f"`{c.id}`", c.section, f"`{' '.join(c.latex.split())}`", f"**{r.status}**", r.method,
+            _fmt(r.max_abs_error), _fmt(r.max_rel_error), _fmt(r.counterexample), cond, r.note)) + " |")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _jsonable(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    return x
+
+
+def write_json(results, path: Path) -> None:
+    """Write ``{"claims": [{"id", "status", "method", "max_abs_error", ...}]}``."""
+    rows = []
+    for c, r, dt in results:
+        d = {k: v for k, v in asdict(r).items()}
+        rows.append(_jsonable({"id": c.id, **d, "seconds": round(dt, 4)}))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"claims": rows}, indent=2) + "\n")
+
+
+def evaluate(expr, args: Sequence[sp.Symbol], samples: Mapping[str, np.ndarray], *,
+             precise=None, dps: int = 40) -> np.ndarray:
+    """Evaluate a SymPy expression on samples: NumPy in float64, and with mpmath at
+    ``dps`` digits on the points where ``precise`` (a boolean mask) is true --
+    the ill-conditioned ones (near ``z1 = 0`` or the boundary), where a
+    removable singularity or a cancelling logarithm would make float64 the
+    error source instead of the formula.
+
+    ``args`` are symbols whose names are keys of ``samples``.
+    """
+    import mpmath
+
+    vals = [np.asarray(samples[str(a)], float) for a in args]
+    with np.errstate(all="ignore"):
+        out = np.array(lambdify(args, expr)(*vals), dtype=float, copy=True)
+    if precise is not None and np.any(precise):
+        f = sp.lambdify(list(args), expr, modules=[{"log1p": mpmath.log1p}, "mpmath"])
+        idx = np.flatnonzero(np.broadcast_to(precise, out.shape))
+        with mpmath.workdps(dps):
+            for i in idx:
+                try:
+                    out.flat[i] = float(f(*[mpmath.mpf(float(v.flat[i] if v.size > 1 else v.reshape(-1)[0])) for v in vals]))
+                except (ZeroDivisionError, ValueError):
+                    out.flat[i] = np.nan
+    return out
+
+
+def ill_conditioned(samples: Mapping[str, np.ndarray], *, z_rel: float = 1e-3, gap_rel: float = 1e-4,
+                    limit: int = 8000) -> np.ndarray:
+    """Mask of TVIBLF samples near ``z1 = 0`` or the boundary (at most ``limit`` points; the rest is excluded by the caller)."""
+    z, k, eta = samples["z1"], samples["k_c"], samples["eta1"]
+    m = (np.abs(z) < z_rel * k) | (k - np.abs(eta) < gap_rel * k)
+    idx = np.flatnonzero(m)
+    if idx.size > limit:
+        m = np.zeros_like(m)
+        m[idx[:limit]] = True
+    return m
