@@ -150,6 +150,61 @@ def _definite(anti: sp.Expr) -> sp.Expr:
     return out
 
 
+def _taylor(g: sp.Expr, order: int):
+    """Taylor coefficients ``g_j`` of ``g(delta)`` at 0 and their ``x_r``, ``k_c`` partials.
+
+    For rational ``g = P/Q`` (every polynomial barrier) by the recurrence
+    ``Q_0 c_j = P_j - sum_i Q_i c_{j-i}`` on expanded polynomial numerators
+    ``c_j = N_j / Q_0^(j+1)`` -- exact cancellation (e.g. ``d g_0/d k_c = -2 k_c x_r^2/(k_c^2-x_r^2)^2``
+    keeps relative accuracy as ``x_r -> 0``) at a fraction of ``sympy.series``' cost;
+    ``Q_0`` is kept factored for accuracy near ``|x_r| -> k_c``. Other ``g`` fall back to ``sympy.series``.
+    """
+    g = sp.cancel(g)
+    if g.is_rational_function(DELTA):
+        P, Q = sp.fraction(g)
+        Pc = sp.Poly(P, DELTA).all_coeffs()[::-1]
+        Qc = sp.Poly(Q, DELTA).all_coeffs()[::-1]
+        pc = lambda i: Pc[i] if i < len(Pc) else 0  # noqa: E731
+        qc = lambda i: Qc[i] if i < len(Qc) else 0  # noqa: E731
+        Q0 = sp.expand(Qc[0])
+        Q0f = sp.factor(Q0)
+        N = []
+        for j in range(order):
+            acc = pc(j) * Q0**j - sum(qc(i) * N[j - i] * Q0 ** (i - 1) for i in range(1, j + 1))
+            N.append(sp.expand(acc))
+        coeff = tuple(N[j] / Q0f ** (j + 1) for j in range(order))
+
+        def dcoeff(sym):
+            return tuple(sp.expand(sp.diff(N[j], sym) * Q0 - (j + 1) * N[j] * sp.diff(Q0, sym)) / Q0f ** (j + 2)
+                         for j in range(order))
+
+        return coeff, dcoeff(X_R), dcoeff(K_C)
+    ser = sp.series(g, DELTA, 0, order).removeO()
+    coeff = tuple(sp.factor(ser.coeff(DELTA, j)) for j in range(order))
+    return (coeff, tuple(sp.factor(sp.diff(c, X_R)) for c in coeff),
+            tuple(sp.factor(sp.diff(c, K_C)) for c in coeff))
+
+
+def _tidy(expr: sp.Expr) -> sp.Expr:
+    """Cancel the rational part of ``expr`` exactly and collect each logarithm's coefficient.
+
+    E.g. rho = g - (1/z1) dV/dx_r: ``g`` cancels symbolically against the rational part of
+    ``dV/dx_r``, which would otherwise cancel numerically near the boundary (both ~ 1/(k_c - |eta1|)).
+    """
+    logs: dict = {}
+    rest = []
+    for t in sp.Add.make_args(sp.expand(expr)):
+        atoms = [a for a in t.atoms(sp.log, log1p)]
+        if len(atoms) == 1:
+            logs.setdefault(atoms[0], []).append(t / atoms[0])
+        else:
+            rest.append(t)
+    out = sp.factor(sp.cancel(sp.Add(*rest)))
+    for a, cs in logs.items():
+        out += sp.factor(sp.cancel(sp.Add(*cs))) * a
+    return out
+
+
 @dataclass(frozen=True)
 class BLFDerivation:
     """Everything derived from one BLF integrand.
@@ -167,7 +222,7 @@ class BLFDerivation:
     rho, omega : sympy.Expr
         Closed forms of (s3_4)/(s3_6)'s rho and omega.
     rho_limit, omega_limit : sympy.Expr
-        ``lim_{z1 -> 0}`` of rho and omega (Remark 1, (s3_111)), by ``sympy.limit``.
+        ``lim_{z1 -> 0}`` of rho and omega (Remark 1, (s3_111)).
     taylor_gain : tuple of sympy.Expr
         Coefficients ``g_j(x_r, k_c)`` of ``g(delta) = sum_j g_j delta^j``.
     taylor_dxr, taylor_dkc : tuple of sympy.Expr
@@ -205,8 +260,10 @@ def derive(integrand: sp.Expr, *, order: int = 16, limits: bool = True) -> BLFDe
         :data:`X_R`, :data:`K_C`.
     order : int
         Taylor terms of ``g`` kept for the near-zero branch.
-    limits : bool
-        Compute ``rho_limit``/``omega_limit`` with ``sympy.limit`` (slow: a few s).
+    limits : bool or "sympy"
+        ``True``: ``rho_limit``/``omega_limit`` by L'Hopital on the closed forms (Remark 1's
+        method); ``"sympy"``: by ``sympy.limit`` (slow, may not terminate for some integrands);
+        ``False``: from the Taylor coefficients (``g_0`` and 0, by construction).
 
     Raises
     ------
@@ -231,22 +288,22 @@ def derive(integrand: sp.Expr, *, order: int = 16, limits: bool = True) -> BLFDe
     anti = _real_logs(anti, DELTA)
     V = _definite(anti)
     dV_dz1 = integrand.subs(DELTA, Z1)
-    dV_dxr = sp.diff(V, X_R)
-    dV_dkc = sp.diff(V, K_C)
+    dV_dxr = _tidy(sp.diff(V, X_R))
+    dV_dkc = _tidy(sp.diff(V, K_C))
     gain = g.subs(DELTA, Z1)
-    rho = gain - dV_dxr / Z1
-    omega = dV_dkc / Z1 + Z1 * gain / K_C
-    ser = sp.series(g, DELTA, 0, order).removeO()
-    taylor = tuple(sp.factor(ser.coeff(DELTA, j)) for j in range(order))
-    if limits:
+    rho = _tidy(gain - dV_dxr / Z1)
+    omega = _tidy(dV_dkc / Z1 + Z1 * gain / K_C)
+    taylor, t_xr, t_kc = _taylor(g, order)
+    taylor_g0 = taylor[0]
+    if limits == "sympy":
         rho_lim = sp.simplify(sp.limit(rho, Z1, 0))
         omega_lim = sp.simplify(sp.limit(omega, Z1, 0))
+    elif limits:
+        # L'Hopital (Remark 1's method) on the derived closed forms: dV/dx_r and dV/dk_c vanish at z1 = 0
+        rho_lim = sp.simplify(gain.subs(Z1, 0) - sp.diff(dV_dxr, Z1).subs(Z1, 0))
+        omega_lim = sp.simplify(sp.diff(dV_dkc, Z1).subs(Z1, 0))
     else:
-        rho_lim = taylor[0]  # rho -> g_0 (derivation in tviblf_sx)
-        omega_lim = sp.Integer(0) * taylor[0]
-    # factored so that e.g. d g_0/d k_c = -2 k_c x_r^2/(k_c^2-x_r^2)^2 keeps relative accuracy as x_r -> 0
-    t_xr = tuple(sp.factor(sp.diff(c, X_R)) for c in taylor)
-    t_kc = tuple(sp.factor(sp.diff(c, K_C)) for c in taylor)
+        rho_lim, omega_lim = taylor_g0, sp.Integer(0)
     return BLFDerivation(integrand, V, dV_dz1, dV_dxr, dV_dkc, gain, rho, omega, rho_lim, omega_lim,
                          taylor, t_xr, t_kc)
 
