@@ -86,9 +86,13 @@ class Gains:
     def __post_init__(self):
         for f in ("theta1", "theta2", "kappa1"):
             object.__setattr__(self, f, _vec(getattr(self, f)))
+        offdiag = []
         for f in ("k1", "k2", "k3"):
-            object.__setattr__(self, f, _diag(getattr(self, f)))
-        problems = self.problems()
+            a = np.asarray(getattr(self, f), dtype=float)
+            if a.ndim == 2 and (a.shape[0] != a.shape[1] or np.any(a != np.diag(np.diag(a)))):
+                offdiag.append(f"{f} must be a diagonal matrix (the laws act per axis), got {a.tolist()}")
+            object.__setattr__(self, f, _diag(a))
+        problems = offdiag + self.problems()
         if problems:
             raise ConfigError(problems)
 

@@ -57,3 +57,9 @@ def test_constraints_as_printed():
     k2 = c.offset[1] + c.amp[1] * math.cos(c.freq[1] * t + c.phase[1])
     assert k1 == pytest.approx(0.48 + 0.1 * math.cos(0.2 * t - math.pi / 3))
     assert k2 == pytest.approx(-0.48 + 0.1 * math.sin(0.2 * t))
+
+
+def test_non_diagonal_gain_matrix_is_refused():
+    with pytest.raises(config.ConfigError, match="k2 must be a diagonal matrix"):
+        config.Gains(k2=[[100.0, 5.0], [5.0, 2000.0]])
+    assert config.Gains(k2=[[100.0, 0.0], [0.0, 2000.0]]).k2 == (100.0, 2000.0)
