@@ -265,7 +265,22 @@ def mutations(expr: sp.Expr) -> dict:
         p = pows[-1]
         out["exponent"] = expr.xreplace({p: sp.Pow(p.base, p.exp + 1)})
     out["factor2"] = 2 * expr
-    return {k: v for k, v in out.items() if sp.simplify(v - expr) != 0}
+    return {k: v for k, v in out.items() if _differs(v, expr)}
+
+
+def _differs(a, b, tries: int = 8) -> bool:
+    """Cheap test that ``a != b`` as functions: evaluate at random points (``simplify`` takes seconds)."""
+    syms = sorted((a - b).free_symbols, key=str)
+    rng = np.random.default_rng(1234)
+    for _ in range(tries):
+        vals = {s: sp.Float(rng.uniform(0.1, 0.9)) for s in syms}
+        try:
+            d = complex(sp.N((a - b).subs(vals), 30))
+        except (TypeError, ValueError, ZeroDivisionError):
+            continue
+        if np.isfinite(d) and abs(d) > 1e-20:
+            return True
+    return sp.simplify(a - b) != 0
 
 
 # --------------------------------------------------------------------------- run + report
@@ -288,10 +303,13 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
     del ctx0
     if only:
         ids = [c.id for c in claims]
-        unknown = [o for o in only if not any(i == o or i.startswith(o + ".") for i in ids)]
+        def match(i, o):  # an id, a label's parts (s3_111 -> s3_111.rho) or a prefix (s3 -> s3_5)
+            return i == o or i.startswith(o + ".") or i.startswith(o + "_")
+
+        unknown = [o for o in only if not any(match(i, o) for i in ids)]
         if unknown:
             raise UnknownClaimError(f"unknown claim id(s): {', '.join(unknown)}; known ids: {', '.join(ids)}")
-        claims = [c for c in claims if any(c.id == o or c.id.startswith(o + ".") for o in only)]
+        claims = [c for c in claims if any(match(c.id, o) for o in only)]
     out = []
     for c in claims:
         ctx = Context(samples, seed)
@@ -400,8 +418,10 @@ def evaluate(expr, args: Sequence[sp.Symbol], samples: Mapping[str, np.ndarray],
         with mpmath.workdps(dps):
             for i in idx:
                 try:
-                    out.flat[i] = float(f(*[mpmath.mpf(float(v.flat[i] if v.size > 1 else v.reshape(-1)[0])) for v in vals]))
-                except (ZeroDivisionError, ValueError):
+                    y = f(*[mpmath.mpf(float(v.flat[i] if v.size > 1 else v.reshape(-1)[0])) for v in vals])
+                    # a complex value (log of a negative number in a planted error) is not a real result
+                    out.flat[i] = float(y) if not isinstance(y, mpmath.mpc) or y.imag == 0 else np.nan
+                except (ZeroDivisionError, ValueError, TypeError):
                     out.flat[i] = np.nan
     return out
 

@@ -111,3 +111,23 @@ def test_cli_bad_input_exits_2_with_message(argv, msg, capsys, tmp_path):
 def test_console_script_entry_point_runs():
     out = subprocess.run([sys.executable, "-m", "fxtsym.cli", "verify", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "--samples" in out.stdout
+
+
+def test_only_accepts_label_prefixes():
+    ids = [c.id for c, _, _ in verify.run(all_claims()[:0], samples=100)]
+    assert ids == []
+    claims = [verify.Claim(i, "III", i, None, lambda p, c: verify.Result("pass", "x"))
+              for i in ("s3_1", "s3_11", "s3_111.rho", "eq4.Mx")]
+    got = [c.id for c, _, _ in verify.run(claims, samples=100, only=["s3_111"])]
+    assert got == ["s3_111.rho"]
+    got = [c.id for c, _, _ in verify.run(claims, samples=100, only=["s3"])]
+    assert got == ["s3_1", "s3_11", "s3_111.rho"]
+    got = [c.id for c, _, _ in verify.run(claims, samples=100, only=["s3_1"])]
+    assert got == ["s3_1"]
+
+
+def test_evaluate_complex_mpmath_value_is_nan_not_an_exception():
+    x = sp.Symbol("z1")
+    s = {"z1": np.array([-2.0, 2.0])}
+    out = verify.evaluate(sp.log(x), [x], s, precise=np.array([True, True]))
+    assert np.isnan(out[0]) and out[1] == pytest.approx(np.log(2.0))
