@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ConfigError", "Gains", "Admittance", "NNConfig", "Constraints", "Trajectory", "Readings",
+__all__ = ["ConfigError", "READINGS", "Gains", "Admittance", "NNConfig", "Constraints", "Trajectory", "Readings",
            "SimSettings", "Scenario", "paper_scenario", "load", "odd_ratio"]
 
 
@@ -222,6 +222,17 @@ class Trajectory:
         object.__setattr__(self, "center", _vec(self.center))
 
 
+#: allowed values of each :class:`Readings` field (first = default)
+READINGS = {
+    "kc_sign": ("abs", "literal"),
+    "theta": ("pairs_per_axis", "per_axis"),
+    "alpha_exponent": ("consistent", "printed"),
+    "omega": ("derived", "printed"),
+    "x0": ("origin_at_q0", "from_q0", "printed"),
+    "model_based_known": ("all_but_F", "all"),
+}
+
+
 @dataclass(frozen=True)
 class Readings:
     """Named readings of what the paper leaves ambiguous or infeasible as printed."""
@@ -240,12 +251,22 @@ class Readings:
     exponent for which substituting (s3_9) into (s3_8) gives (s3_10)."""
     omega: str = "derived"
     """``"derived"``: omega from the symbolic core (what (s3_6) requires); ``"printed"``: (s3_7) as printed."""
-    x0: str = "from_q0"
-    """Initial task-space position: ``"from_q0"`` = forward kinematics of Table I's q(0) = [0, 0.3];
-    Table I's printed x(0) = [0, 0] is inconsistent with q(0) (and is a singular configuration)."""
+    x0: str = "origin_at_q0"
+    """Where the task-space origin is. ``"origin_at_q0"`` (default): x is measured from fk(q(0)), so
+    Table I's q(0) AND its x(0) = [0, 0] both hold -- the only reading consistent with both printed
+    values, and the one under which the fixed-time laws run at 1 kHz; ``"from_q0"``: origin at the
+    base, x(0) = fk(q(0)) = [0, 0.3] (then z1(0) = [-0.18, 0.3], u(0) ~ 3e6 N and FxT diverges
+    under 1 kHz ZOH); ``"printed"``: x(0) = [0, 0] with the origin at the base, which contradicts q(0)
+    and is the singular configuration q2 = pi (refused)."""
     model_based_known: str = "all_but_F"
     """What the model-based law (s3_14) knows: ``"all_but_F"`` (M, C, G known; F unknown, as Section IV-A
     says) or ``"all"`` (F known too)."""
+
+    def __post_init__(self):
+        bad = [f"readings.{k} must be one of {list(v)}, got {getattr(self, k)!r}"
+               for k, v in READINGS.items() if getattr(self, k) not in v]
+        if bad:
+            raise ConfigError(bad)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,87 @@
+"""RBF network of (RBFNN1)/(RBFNN2) and the adaptive laws (s3_22) / sigma-modification.
+
+Layout: one network per task axis ``i`` (s3_21) with ``l`` Gaussian nodes;
+all axes share the input ``Z = [q, dq, alpha, dalpha]`` (4 n entries,
+Section IV) and the same hidden layer ``S(Z)`` (Table I gives one centre set
+``C`` and one width ``B``). The weights are stored as one vector ``W`` of
+``n l`` entries, row-major: axis ``i``'s ``l`` weights are contiguous
+(``W[i*l:(i+1)*l] = W_i``), so ``W_hat^T S`` of (s3_20) is
+``[W_1^T S, ..., W_n^T S]``.
+
+Fractional powers are the signed powers of Remark 3,
+``sig(z)^r = sign(z) |z|^r`` (:func:`signed_power`), with an optional
+regularisation for ``r < 1`` whose derivative is singular at 0.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import casadi as ca
+
+__all__ = ["signed_power", "rbf_features", "nn_output", "adaptive_law", "LAWS"]
+
+#: adaptive laws: "fixed_time" = (s3_22) with Remark 3; "sigma" = traditional S z2 - k4 W ([RN103])
+LAWS = ("fixed_time", "sigma")
+
+
+def signed_power(z, r: float, eps: float = 0.0):
+    """``sig(z)^r = sign(z)|z|^r`` elementwise (Remark 3; the odd-ratio powers of (s3_9), (s3_14), (s3_22)).
+
+    For an odd integer ``r`` this is ``z^r`` (a polynomial). For ``r < 1`` and
+    ``eps > 0`` the regularised ``z (z^2 + eps^2)^((r - 1)/2)`` is returned:
+    smooth, odd, equal to ``sig(z)^r (1 + eps^2/z^2)^((r-1)/2)`` (relative
+    change ``<= |r - 1|/2 * eps^2/z^2``) and with finite slope
+    ``eps^(r-1)`` at 0 instead of the ``|z|^(r-1) -> inf`` of the exact power.
+    ``eps = 0`` is the unregularised law (its derivative is NaN at exactly ``z = 0``).
+
+    Parameters
+    ----------
+    z : casadi.SX or casadi.MX
+    r : float
+        Exponent > 0.
+    eps : float
+        Regularisation length (same unit as ``z``); used only when ``r < 1``.
+    """
+    if not r > 0:
+        raise ValueError(f"signed_power exponent r must be > 0, got {r}")
+    fr = Fraction(r).limit_denominator(1000)
+    if fr.denominator == 1 and abs(float(fr) - r) < 1e-14 and fr.numerator % 2 == 1:
+        return ca.constpow(z, int(fr.numerator))
+    if r < 1 and eps > 0:
+        return z * ca.power(z * z + eps * eps, (r - 1) / 2)
+    return ca.sign(z) * ca.power(ca.fabs(z), r)
+
+
+def rbf_features(Z, centers, width: float):
+    """Hidden layer ``S(Z)`` of (RBFNN1): ``S_j = exp(-|Z - c_j 1|^2 / B^2)``, ``j = 1..l``.
+
+    Node ``j``'s centre is ``c_j`` in every input component (Table I's ``C``
+    lists one scalar per node).
+    """
+    B2 = float(width) ** 2
+    return ca.vertcat(*[ca.exp(-ca.sumsqr(Z - float(c)) / B2) for c in centers])
+
+
+def nn_output(W, S, n: int):
+    """``W_hat^T S`` of (s3_20): ``[W_i^T S]_i`` for row-major ``W`` (``n l``) and shared ``S`` (``l``)."""
+    l = S.shape[0]
+    return ca.vertcat(*[ca.dot(W[i * l:(i + 1) * l], S) for i in range(n)])
+
+
+def adaptive_law(W, S, z2, *, law: str, k4: float, k5: float, p_c: float, q_c: float, eps: float = 0.0):
+    """Weight rate ``dW_hat`` for every axis.
+
+    ``law="fixed_time"``: (s3_22) with Remark 3,
+    ``dW_i = S z2_i - k4 sig(W_i)^(2p_c-1) - k5 sig(W_i)^(2q_c-1)``;
+    ``law="sigma"``: the traditional law (sigma-modification, [RN103]) ``dW_i = S z2_i - k4 W_i``.
+    ``eps`` regularises the ``2 q_c - 1 < 1`` power (see :func:`signed_power`).
+    """
+    if law not in LAWS:
+        raise ValueError(f"NN law must be one of {LAWS}, got {law!r}")
+    n = z2.shape[0]
+    if W.shape[0] != n * S.shape[0]:
+        raise ValueError(f"W has {W.shape[0]} entries, expected n*l = {n}*{S.shape[0]}")
+    drive = ca.vertcat(*[S * z2[i] for i in range(n)])
+    if law == "sigma":
+        return drive - k4 * W
+    return drive - k4 * signed_power(W, 2 * p_c - 1) - k5 * signed_power(W, 2 * q_c - 1, eps)

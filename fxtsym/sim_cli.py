@@ -1,0 +1,109 @@
+"""``fxtsym simulate``: run one controller on a scenario and write the trajectory and a summary.
+
+Writes ``OUT/<controller>.npz``, ``OUT/<controller>.csv`` (one row per sample)
+and ``OUT/<controller>.json``::
+
+    {"controller", "rmse": [per axis], "rmse_error": "task-space ... x - x_r ...",
+     "rmse_after": {"t0", "values"}, "min_margin", "left_constraints", "max_abs_u",
+     "settling_time", "wall_s", ...}
+
+Bad input (unknown controller, invalid config, initial state outside the
+constraint set, ...) is refused before the run (exit 2). A run that produces
+NaN/inf writes the partial trajectory and a summary with ``"error"``, ``"t_error"``
+and exits 1.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["register_cli"]
+
+
+def _cmd_simulate(args) -> int:
+    from fxtsym import config
+    from fxtsym.controllers import ControllerOptions
+    from fxtsym.sim import SimulationError, simulate, three_link_options, three_link_scenario
+
+    if args.arm == "three-link":
+        if args.config:
+            raise ValueError("--arm three-link uses the built-in 3-link scenario; drop --config")
+        scenario, base_opts = three_link_scenario(), three_link_options()
+    else:
+        scenario, base_opts = config.load(args.config), ControllerOptions()
+    kw = {}
+    if args.eps is not None:
+        kw["eps"] = args.eps
+    if args.reg_scope is not None:
+        kw["reg_scope"] = args.reg_scope
+    from dataclasses import replace
+
+    options = replace(base_opts, **kw)
+    dt = None if args.rate is None else 1.0 / args.rate
+    if args.rate is not None and not args.rate > 0:
+        raise ValueError(f"--rate must be > 0 Hz, got {args.rate}")
+    out = Path(args.out)
+    stem = args.controller if args.arm == "paper" else f"{args.controller}-{args.arm}"
+    if args.backend == "c" and args.allow_infeasible:
+        raise ValueError("--backend c: the generated C refuses an empty constraint set (status E_BOUND); "
+                         "drop --allow-infeasible")
+    try:
+        if args.backend == "c":
+            from fxtsym.codegen import simulate_c
+
+            res = simulate_c(scenario, args.controller, integrator=args.integrator, control=args.control,
+                             options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub)
+        else:
+            res = simulate(scenario, args.controller, integrator=args.integrator, control=args.control,
+                           options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub,
+                           compile=not args.no_compile and "auto", allow_infeasible=args.allow_infeasible)
+        summary, code = res.summary(t0=args.rmse_t0, settle_tol=args.settle_tol), 0
+    except SimulationError as exc:
+        res = exc.partial
+        summary = res.summary(t0=args.rmse_t0, settle_tol=args.settle_tol) if res is not None and len(res) > 1 \
+            else {"controller": args.controller}
+        summary.update(error=str(exc), t_error=exc.t, left_constraints_t=exc.left_at)
+        code = 1
+    out.mkdir(parents=True, exist_ok=True)
+    if res is not None and len(res) > 0:
+        res.save_npz(out / f"{stem}.npz")
+        res.save_csv(out / f"{stem}.csv")
+    (out / f"{stem}.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    rm = ", ".join(f"{v:.3g}" for v in summary.get("rmse", []))
+    msg = (f"{args.controller}: rmse [{rm}] m, min margin {summary.get('min_margin', float('nan')):.3g} m, "
+           f"max|u| {summary.get('max_abs_u', float('nan')):.3g} N, wall {summary.get('wall_s', 0):.3f} s -> {out}")
+    print(msg)
+    if summary.get("left_constraints"):
+        print(f"fxtsym: FINDING: left the constraint set at t = {summary['left_constraints_t']} s", file=sys.stderr)
+    if code:
+        print(f"fxtsym: simulation stopped: {summary['error']}", file=sys.stderr)
+    return code
+
+
+def register_cli(subparsers) -> None:
+    """Add ``simulate`` to the ``fxtsym`` command line."""
+    from fxtsym.controllers import CONTROLLERS
+    from fxtsym.sim import CONTROL_MODES, INTEGRATORS
+
+    p = subparsers.add_parser("simulate", help="closed-loop simulation of one controller (NPZ + CSV + JSON)")
+    p.add_argument("--controller", required=True, choices=CONTROLLERS)
+    p.add_argument("--config", metavar="FILE", help="scenario TOML (default: Section IV / Table I)")
+    p.add_argument("--out", metavar="DIR", default="reports/simulate", help="output directory")
+    p.add_argument("--integrator", choices=INTEGRATORS, default="rk")
+    p.add_argument("--backend", choices=("casadi", "c"), default="casadi",
+                   help="controller as the symbolic casadi.Function, or as its generated C (fxtsym export-c) "
+                        "loaded with casadi.external")
+    p.add_argument("--control", choices=CONTROL_MODES, default="zoh")
+    p.add_argument("--t-final", type=float, default=None, help="duration [s] (default: config, 60)")
+    p.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: config, 1000)")
+    p.add_argument("--n-sub", type=int, default=None, help="RK4 steps per sample (default 1 zoh, 4 continuous)")
+    p.add_argument("--eps", type=float, default=None, help="regularisation of sig(z)^(2q-1) (default 1e-4; 0 = off)")
+    p.add_argument("--reg-scope", choices=("alpha", "all"), default=None)
+    p.add_argument("--arm", choices=("paper", "three-link"), default="paper")
+    p.add_argument("--rmse-t0", type=float, default=10.0, help="start of rmse_after [s]")
+    p.add_argument("--settle-tol", type=float, default=5e-3, help="settling tolerance on max|x - x_r| [m]")
+    p.add_argument("--allow-infeasible", action="store_true",
+                   help="run even if a bound is <= 0 (readings.kc_sign = 'literal')")
+    p.add_argument("--no-compile", action="store_true", help="do not code-generate/compile the loop")
+    p.set_defaults(func=_cmd_simulate)
