@@ -1,0 +1,625 @@
+"""Generated C of the six controllers (``fxtsym export-c``) against the in-memory CasADi Functions.
+
+The C is compiled once per session (module fixture) with gcc and the strict
+flags; every test needing a compiler skips with a clear message without one.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import ctypes
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from fxtsym import codegen, config, controllers
+
+NAMES = controllers.CONTROLLERS
+STATUS = codegen.STATUS
+DP = ctypes.POINTER(ctypes.c_double)
+
+
+def _have_cc() -> bool:
+    try:
+        codegen.find_compiler()
+    except codegen.CompilerNotFoundError:
+        return False
+    return True
+
+
+needs_cc = pytest.mark.skipif(not _have_cc(), reason="no C compiler found (cc/gcc/clang, $CC): C tests skipped")
+
+
+class CLib:
+    """ctypes view of one exported wrapper (``<prefix>_init/_step/_update``)."""
+
+    def __init__(self, path: Path, code: codegen.ControllerCode):
+        self.code = code
+        self.lib = ctypes.CDLL(str(path))
+        p = code.prefix
+        self.nw_alloc = max(1, code.n_W)
+        self._step = getattr(self.lib, p + "_step")
+        self._step.argtypes = [ctypes.c_double, DP, DP, DP, DP, DP]
+        self._step.restype = ctypes.c_int
+        self._update = getattr(self.lib, p + "_update")
+        self._update.argtypes = [ctypes.c_double, DP, DP, DP, DP]
+        self._update.restype = ctypes.c_int
+        self._both = getattr(self.lib, p + "_step_update")
+        self._both.argtypes = [ctypes.c_double, DP, DP, DP, DP, DP]
+        self._both.restype = ctypes.c_int
+        self._init = getattr(self.lib, p + "_init")
+        self._init.argtypes = [ctypes.c_double, DP]
+        self._init.restype = ctypes.c_int
+
+    def state(self, xa, W) -> np.ndarray:
+        s = np.zeros(self.code.n_xa + self.nw_alloc)
+        s[:self.code.n_xa] = xa
+        s[self.code.n_xa:self.code.n_xa + self.code.n_W] = W
+        return s
+
+    @staticmethod
+    def _p(a):
+        return None if a is None else a.ctypes.data_as(DP)
+
+    def step(self, t, q, dq, fe, xa, W, *, null=None):
+        args = {"q": np.ascontiguousarray(q, float), "dq": np.ascontiguousarray(dq, float),
+                "fe": np.ascontiguousarray(fe, float), "s": self.state(xa, W)}
+        tau = np.full(self.code.n, 7.0)
+        if null:
+            args[null] = None
+        st = self._step(t, *(self._p(args[k]) for k in ("q", "dq", "fe", "s")), self._p(tau))
+        return st, tau
+
+    def step_update(self, t, q, dq, fe, xa, W):
+        s = self.state(xa, W)
+        tau = np.full(self.code.n, 7.0)
+        st = self._both(t, *(self._p(np.ascontiguousarray(v, float)) for v in (q, dq, fe)), self._p(s), self._p(tau))
+        return st, tau, s[:self.code.n_xa].copy(), s[self.code.n_xa:self.code.n_xa + self.code.n_W].copy()
+
+    def update(self, t, q, dq, fe, xa, W):
+        s = self.state(xa, W)
+        st = self._update(t, *(self._p(np.ascontiguousarray(v, float)) for v in (q, dq, fe)), self._p(s))
+        return st, s[:self.code.n_xa].copy(), s[self.code.n_xa:self.code.n_xa + self.code.n_W].copy()
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """All six controllers exported (with the benchmark files) and compiled to shared libraries."""
+    if not _have_cc():
+        pytest.skip("no C compiler found (cc/gcc/clang, $CC): C tests skipped")
+    root = tmp_path_factory.mktemp("cexport")
+    sc = config.paper_scenario()
+    res = {nm: codegen.export_c(nm, sc, root / nm, bench=True) for nm in NAMES}
+
+    def comp(nm):
+        return nm, codegen.compile_shared(res[nm].out_dir, res[nm].prefix)
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as ex:
+        libs = dict(ex.map(comp, NAMES))
+    return {nm: (res[nm], libs[nm]) for nm in NAMES}
+
+
+def valid_states(code: codegen.ControllerCode, N: int, seed: int, margin: float = 0.97) -> dict:
+    """``N`` random states strictly inside the safe set: ``|x_i|, |x_r_i| < margin k_c_i(t)``, ``sin q2 != 0``."""
+    rng = np.random.default_rng(seed)
+    M = 4 * N
+    t = rng.uniform(0, 60, M)
+    q = np.vstack([rng.uniform(-np.pi, np.pi, M), rng.choice([-1, 1], M) * rng.uniform(0.15, np.pi - 0.15, M)])
+    zeros = lambda k: np.zeros((k, M))  # noqa: E731
+    out = code.tau.map(M)(t[None, :], q, zeros(code.n), zeros(code.n), zeros(code.n_xa), zeros(code.n_W))
+    x, kc = np.asarray(out[1]), np.asarray(out[3])
+    ok = np.all(np.abs(x) < margin * kc, axis=0)
+    idx = np.flatnonzero(ok)[:N]
+    assert idx.size == N, "sampler found too few valid states"
+    t, q, kc = t[idx], q[:, idx], kc[:, idx]
+    xr = rng.uniform(-margin, margin, (code.n, N)) * kc
+    xa = np.vstack([xr, rng.normal(0, 0.2, (code.n, N))])
+    return {"t": t[None, :], "q": q, "dq": rng.normal(0, 0.5, (code.n, N)), "fe": rng.normal(0, 2, (code.n, N)),
+            "xa": xa, "W": rng.normal(0, 0.5, (code.n_W, N))}
+
+
+def special_states(code: codegen.ControllerCode) -> dict:
+    """z1 = 0 exactly, z2 ~ 0 (dq = J^-1 alpha), W = 0, and x approaching the bound (1 - 10^-k) k_c."""
+    f = code.step
+    cols = []
+    base_t, base_q = 7.3, np.array([0.9, 2.2])
+    x = np.asarray(f(t=base_t, q=base_q, dq=np.zeros(code.n), fe=np.zeros(code.n), xa=np.zeros(code.n_xa),
+                     W=np.zeros(code.n_W))["x"]).ravel()
+    for dxr in (0.0, 0.05):
+        xa = np.concatenate([x, [dxr, -dxr]])  # x_r = x exactly: z1 = 0
+        o = f(t=base_t, q=base_q, dq=np.zeros(code.n), fe=np.zeros(code.n), xa=xa, W=np.zeros(code.n_W))
+        assert np.all(np.asarray(o["z1"]) == 0.0)
+        J = np.asarray(code.kinematics(base_q)[1])
+        dq_z2 = np.linalg.solve(J, np.asarray(o["alpha"]).ravel())  # z2 = J dq - alpha ~ 0
+        for dq in (np.zeros(code.n), dq_z2):
+            cols.append((base_t, base_q, dq, np.zeros(code.n), xa, np.zeros(code.n_W)))
+    # approaching the bound on axis 2 (x2 -> k_c2) with x_r at the origin
+    kc = np.asarray(f(t=base_t, q=base_q, dq=np.zeros(code.n), fe=np.zeros(code.n), xa=np.zeros(code.n_xa),
+                      W=np.zeros(code.n_W))["k_c"]).ravel()
+    for k in range(2, 9):
+        target = np.array([0.02, (1 - 10.0 ** -k) * kc[1]])
+        q = np.array([1.2, 1.0])
+        for _ in range(60):
+            xq, J = (np.asarray(v) for v in code.kinematics(q))
+            q = q + np.linalg.solve(J, target - xq.ravel())
+        cols.append((base_t, q, np.array([0.1, -0.2]), np.array([0.5, -1.0]),
+                     np.array([0.0, 0.0, 0.01, 0.0]), np.full(code.n_W, 0.1)))
+    names = ("t", "q", "dq", "fe", "xa", "W")
+    return {nm: np.column_stack([np.atleast_1d(np.asarray(c[i], float)) for c in cols]) for i, nm in enumerate(names)}
+
+
+def max_rel(a, b) -> float:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.size == 0:
+        return 0.0
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), np.finfo(float).tiny)))
+
+
+# ----------------------------------------------------------------------------- export, compile, hygiene
+
+def test_export_c_writes_planned_files_and_is_deterministic(tmp_path):
+    """Same input -> same bytes; exactly the planned files; the header documents every argument."""
+    sc = config.paper_scenario()
+    a = codegen.export_c("iblf-nn", sc, tmp_path / "a")
+    b = codegen.export_c("iblf-nn", sc, tmp_path / "b")
+    names = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert names == codegen.planned_files("iblf-nn")
+    for nm in names:
+        assert (tmp_path / "a" / nm).read_bytes() == (tmp_path / "b" / nm).read_bytes(), nm
+    header = (tmp_path / "a" / f"{a.prefix}.h").read_text()
+    for arg in list(a.code.step.name_in()) + list(a.code.step.name_out()):
+        assert f" {arg} " in header, f"{arg} undocumented"
+    assert "E_OUTSIDE" in header and "tau = 0" in header and "expm(A DT)" in header
+    # a different scenario gives different code (the gains are constants in the C)
+    sc2 = config.from_dict({"gains": {"k1": [6, 22]}})
+    c = codegen.export_c("iblf-nn", sc2, tmp_path / "c")
+    gen = f"{a.prefix}_casadi.c"
+    assert (tmp_path / "c" / gen).read_bytes() != (tmp_path / "a" / gen).read_bytes()
+    assert b.manifest["files"] == a.manifest["files"]
+
+
+@pytest.mark.slow
+def test_export_c_deterministic_across_processes_and_hash_seeds(tmp_path):
+    """Regenerating in fresh interpreters with different PYTHONHASHSEED gives identical bytes."""
+    outs = []
+    for seed in ("0", "4242"):
+        out = tmp_path / f"s{seed}"
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        subprocess.run([sys.executable, "-m", "fxtsym.cli", "export-c", "--controller", "fxt-nn", "--out", str(out)],
+                       check=True, env=env, capture_output=True, timeout=300)
+        outs.append(out)
+    for p in outs[0].iterdir():
+        assert p.read_bytes() == (outs[1] / p.name).read_bytes(), p.name
+
+
+@needs_cc
+def test_generated_c_compiles_with_strict_gcc_flags(built, tmp_path):
+    """Wrapper, main.c and harnesses build with -std=c99 -Wall -Wextra -Werror -pedantic; the CasADi file
+    additionally needs only -Wno-unused-parameter (checked: no other warning without it)."""
+    res, lib = built["fxt-nn"]
+    assert lib.is_file()
+    d = res.out_dir
+    codegen.compile_objects(d, ["main.c", "bench_step.c", "bench_scenario.c", f"{res.prefix}_plant_casadi.c"],
+                            pic=False)
+    cc = codegen.find_compiler()
+    r = subprocess.run([*cc, *codegen.STRICT_CFLAGS[:2], "-Wall", "-Wextra", "-pedantic", "-O2", "-c",
+                        f"{res.prefix}_casadi.c", "-o", str(tmp_path / "x.o")], cwd=d, capture_output=True, text=True)
+    assert r.returncode == 0
+    kinds = {line.rsplit("[", 1)[-1].rstrip("]") for line in r.stderr.splitlines() if "warning:" in line}
+    assert kinds <= {"-Wunused-parameter"}, kinds
+
+
+@pytest.mark.skipif(shutil.which("clang") is None, reason="clang not installed: clang build skipped")
+def test_generated_c_compiles_with_strict_clang_flags(built):
+    res, _ = built["fxt-nn"]
+    codegen.compile_objects(res.out_dir, [f"{res.prefix}_casadi.c", f"{res.prefix}.c", "main.c"], cc="clang")
+
+
+@needs_cc
+@pytest.mark.skipif(shutil.which("nm") is None, reason="nm (binutils) not installed")
+def test_generated_c_has_no_mutable_static_data_and_no_heap(built):
+    """Thread safety / no allocation: no .data/.bss symbols, no malloc/free in the library objects."""
+    for nm in NAMES:
+        res, _ = built[nm]
+        for obj in (f"{res.prefix}_casadi.o", f"{res.prefix}.o"):
+            out = subprocess.run(["nm", obj], cwd=res.out_dir, capture_output=True, text=True, check=True).stdout
+            syms = [line.split() for line in out.splitlines() if line.strip()]
+            mutable = [s for s in syms if len(s) == 3 and s[1] in "bBdDcCgGsS"]
+            assert not mutable, (nm, obj, mutable)
+            undefined = {s[-1] for s in syms if s[-2] == "U"}
+            assert not undefined & {"malloc", "calloc", "realloc", "free"}, (nm, obj, undefined)
+
+
+# ----------------------------------------------------------------------------- outputs equal the Function
+
+@needs_cc
+@pytest.mark.parametrize("name", NAMES)
+def test_c_controller_equals_function_on_1e4_valid_states_and_limits(built, name):
+    """Every output of the generated step equals the in-memory Function (1e4 random states in the safe set,
+    z1 = 0, z2 ~ 0, W = 0, x -> k_c); both are finite there (the finite limits of Remark 1)."""
+    res, lib = built[name]
+    code = res.code
+    ext = ca.external(code.prefix + "_ctrl", str(lib))
+    assert list(ext.name_in()) == list(code.step.name_in()) and list(ext.name_out()) == list(code.step.name_out())
+    N = 10_000
+    states = valid_states(code, N, seed=11)
+    spec = special_states(code)
+    allx = {k: np.hstack([states[k], spec[k]]) for k in states}
+    M = N + spec["t"].shape[1]
+    want = code.step.map(M)(**allx)
+    got = ext.map(M)(**allx)
+    worst = 0.0
+    for k in code.step.name_out():
+        a, b = np.asarray(got[k]), np.asarray(want[k])
+        assert np.all(np.isfinite(b)), f"{name}: Function output {k} not finite in the safe set"
+        assert np.all(np.isfinite(a)), f"{name}: C output {k} not finite"
+        worst = max(worst, max_rel(a, b))
+    assert worst <= 1e-12, f"{name}: max rel error C vs Function {worst:.3g}"
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["tviblf", "fxt-nn"])
+def test_c_step_and_update_match_python_reference(built, name):
+    """The status-checked wrapper (_step/_update through ctypes) equals the Python twin on valid states."""
+    res, lib = built[name]
+    code = res.code
+    c = CLib(lib, code)
+    st = valid_states(code, 500, seed=5)
+    spec = special_states(code)
+    for j in range(500 + spec["t"].shape[1]):
+        S = st if j < 500 else spec
+        jj = j if j < 500 else j - 500
+        args = [S["t"][0, jj]] + [S[k][:, jj] for k in ("q", "dq", "fe", "xa", "W")]
+        s_c, tau_c = c.step(*args)
+        s_p, tau_p = codegen.reference_step(code, *args)
+        assert s_c == s_p == STATUS["OK"]
+        assert max_rel(tau_c, tau_p) <= 1e-12
+        full_tau = np.asarray(code.step(*args)[0]).ravel()
+        assert max_rel(tau_c, full_tau) <= 1e-12  # the CSE'd torque Function is the step's tau
+        u_c, xa_c, w_c = c.update(*args)
+        u_p, xa_p, w_p = codegen.reference_update(code, *args)
+        assert u_c == u_p == STATUS["OK"]
+        assert max_rel(xa_c, xa_p) <= 1e-12 and max_rel(w_c, w_p) <= 1e-12
+        b_c = c.step_update(*args)
+        b_p = codegen.reference_step_update(code, *args)
+        assert b_c[0] == b_p[0] == STATUS["OK"]
+        for got, ref, alone in zip(b_c[1:], b_p[1:], (tau_c, xa_c, w_c)):
+            assert max_rel(got, ref) <= 1e-12 and max_rel(got, alone) <= 1e-12
+
+
+# ----------------------------------------------------------------------------- status codes
+
+def _nominal(code):
+    t, q = 7.3, np.array([0.9, 2.2])
+    x = np.asarray(code.kinematics(q)[0]).ravel()
+    xa = np.concatenate([x - 0.01, [0.02, -0.01]])
+    return [t, q, np.array([0.1, -0.3]), np.array([0.5, 1.0]), xa, np.full(code.n_W, 0.2)]
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["tviblf", "fxt-nn"])
+def test_c_step_status_codes_and_defined_outputs(built, name):
+    """Non-finite input, outside the safe set, singular J, overflow, NULL: documented status, tau = 0."""
+    res, lib = built[name]
+    code = res.code
+    c = CLib(lib, code)
+    nom = _nominal(code)
+    st, tau = c.step(*nom)
+    assert st == STATUS["OK"] and np.all(np.isfinite(tau)) and np.any(tau != 0)
+
+    def expect(args, status):
+        s_c, tau_c = c.step(*args)
+        s_p, _ = codegen.reference_step(code, *args)
+        assert s_c == s_p == status, (s_c, s_p, status)
+        b_c, b_tau, b_xa, b_w = c.step_update(*args)
+        b_p = codegen.reference_step_update(code, *args)
+        assert b_c == b_p[0] == status
+        for got, ref in zip((b_tau, b_xa, b_w), b_p[1:]):
+            assert np.array_equal(got, ref, equal_nan=True)
+        if status != STATUS["OK"]:
+            assert np.all(tau_c == 0.0) and np.all(b_tau == 0.0)
+            assert np.array_equal(b_w, np.asarray(args[5], float), equal_nan=True)  # weights held
+        return tau_c
+
+    for i in range(6):  # every input, NaN and inf
+        if i == 5 and code.n_W == 0:
+            continue
+        for bad in (np.nan, np.inf, -np.inf):
+            args = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
+            if i == 0:
+                args[0] = bad
+            else:
+                args[i][-1] = bad
+            expect(args, STATUS["E_NONFINITE_INPUT"])
+    # outside the safe set: x beyond k_c (q2 = 0.3: |x| ~ 0.59 > k_c), then x_r beyond k_c
+    out_q = list(nom)
+    out_q[1] = np.array([0.0, 0.3])
+    out_q[4] = np.array([0.0, 0.0, 0.0, 0.0])
+    expect(out_q, STATUS["E_OUTSIDE"])
+    out_r = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
+    out_r[4][0] = 0.7
+    expect(out_r, STATUS["E_OUTSIDE"])
+    # |x_r| exactly at the bound is outside (|x_r| < k_c is required)
+    kc = np.asarray(code.step(*nom)[code.step.index_out("k_c")]).ravel()
+    at = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
+    at[4][1] = kc[1]
+    expect(at, STATUS["E_OUTSIDE"])
+    # singular Jacobian: q2 = pi puts the tip at the origin (inside the set), det J = l1 l2 sin(pi) ~ 1e-17
+    sing = list(nom)
+    sing[1] = np.array([0.4, np.pi])
+    sing[4] = np.array([0.01, -0.01, 0.0, 0.0])
+    if code.check_jacobian:
+        expect(sing, STATUS["E_SINGULAR"])
+    else:
+        tau_s = expect(sing, STATUS["OK"])
+        assert max_rel(tau_s, np.asarray(code.step(*sing)[0]).ravel()) <= 1e-12
+    # overflow of the law: huge joint rates
+    big = list(nom)
+    big[2] = np.array([1e308, 1e308])  # finite, but J dq and the law overflow
+    expect(big, STATUS["E_NONFINITE_OUTPUT"])
+    # NULL pointers
+    for which in ("q", "dq", "fe", "s"):
+        s_c, tau_c = c.step(*nom, null=which)
+        assert s_c == STATUS["E_NULL"] and np.all(tau_c == 0.0)
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["tviblf", "fxt-nn"])
+def test_c_update_on_failure_holds_weights_and_advances_admittance(built, name):
+    res, lib = built[name]
+    code = res.code
+    c = CLib(lib, code)
+    nom = _nominal(code)
+    st, xa_ok, _ = c.update(*nom)
+    assert st == STATUS["OK"]
+    bad_q = list(nom)
+    bad_q[1] = np.array([np.nan, 1.0])
+    st, xa1, w1 = c.update(*bad_q)
+    assert st == STATUS["E_NONFINITE_INPUT"]
+    assert np.array_equal(xa1, xa_ok)  # (eq10) does not need q
+    assert np.array_equal(w1, nom[5])
+    out = list(nom)
+    out[1] = np.array([0.0, 0.3])
+    st, xa2, w2 = c.update(*out)
+    assert st == STATUS["E_OUTSIDE"] and np.array_equal(w2, nom[5]) and np.all(np.isfinite(xa2))
+    bad_fe = list(nom)
+    bad_fe[3] = np.array([np.inf, 0.0])
+    st, xa3, w3 = c.update(*bad_fe)
+    assert st == STATUS["E_NONFINITE_INPUT"] and np.array_equal(xa3, nom[4]) and np.array_equal(w3, nom[5])
+    for args in (bad_q, out, bad_fe):
+        s_p, xa_p, w_p = codegen.reference_update(code, *args)
+        s_c, xa_c, w_c = c.update(*args)
+        assert s_p == s_c and np.array_equal(xa_p, xa_c) and np.array_equal(w_p, w_c)
+
+
+@needs_cc
+@pytest.mark.slow
+def test_c_step_refuses_the_literal_negative_bound(tmp_path):
+    """Reading kc_sign='literal' (k_c2 < 0, empty constraint set as printed): status E_BOUND, tau = 0."""
+    sc = config.from_dict({"readings": {"kc_sign": "literal"}})
+    res = codegen.export_c("iblf", sc, tmp_path / "lit")
+    lib = codegen.compile_shared(res.out_dir, res.prefix)
+    c = CLib(lib, res.code)
+    st, tau = c.step(*_nominal(res.code))
+    assert st == STATUS["E_BOUND"] and np.all(tau == 0.0)
+
+
+# ----------------------------------------------------------------------------- discrete update scheme
+
+@needs_cc
+@pytest.mark.parametrize("name", ["tviblf", "fxt-nn"])
+def test_update_is_exact_zoh_of_eq10_and_euler_of_weight_law(built, name):
+    """xa_next equals a fine RK4 integration of the step's own dxa (eq10) with f_e held (1e-12);
+    W_next = W + DT dW exactly. The check can fail: holding f_e(t + DT) instead is caught."""
+    code = built[name][0].code
+    rng = np.random.default_rng(2)
+    f = code.step
+    for t in (3.1, 20.4, 30.7):  # outside and on the ramps of (fe)
+        q, dq = np.array([0.9, 2.2]), rng.normal(0, 0.3, 2)
+        fe = rng.normal(0, 2, 2)
+        xa0 = np.concatenate([np.asarray(code.kinematics(q)[0]).ravel() - 0.01, [0.02, -0.01]])
+        W = rng.normal(0, 0.5, code.n_W)
+        xa_next, W_next = (np.asarray(v).ravel() for v in code.update(t, q, dq, fe, xa0, W)[:2])
+
+        def rhs(s, y, fe_=fe):
+            return np.asarray(f(t=s, q=q, dq=dq, fe=fe_, xa=y, W=W)["dxa"]).ravel()
+
+        def rk4(fe_):
+            y, m = xa0.copy(), 400
+            h = code.dt / m
+            for k in range(m):
+                s = t + k * h
+                k1 = rhs(s, y, fe_)
+                k2 = rhs(s + h / 2, y + h / 2 * k1, fe_)
+                k3 = rhs(s + h / 2, y + h / 2 * k2, fe_)
+                k4 = rhs(s + h, y + h * k3, fe_)
+                y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            return y
+
+        ref = rk4(fe)
+        assert np.max(np.abs(xa_next - ref)) <= 1e-12 * max(1.0, np.max(np.abs(ref)))
+        wrong = rk4(fe + 0.5)  # a different held force must be visibly different
+        assert np.max(np.abs(wrong - ref)) > 1e-9
+        dW = np.asarray(f(t=t, q=q, dq=dq, fe=fe, xa=xa0, W=W)["dW"]).ravel()
+        assert np.array_equal(W_next, W + code.dt * dW)
+
+
+# ----------------------------------------------------------------------------- example, build systems
+
+def _loop_input(code):
+    """Rows across the (fe) ramp at 20 s, plus a NaN row and a row outside the safe set."""
+    t = 19.95 + np.arange(120) * code.dt
+    rows = codegen.measured_rows(code, t)
+    rows[60, 2] = np.nan
+    rows[80, 1:3] = [0.0, 0.3]
+    return rows
+
+
+@needs_cc
+@pytest.mark.skipif(shutil.which("make") is None, reason="make not installed: Makefile build skipped")
+@pytest.mark.parametrize("name", ["iblf", "fxt-nn"])
+def test_example_main_builds_with_makefile_and_matches_python(built, name, tmp_path):
+    res, _ = built[name]
+    d = tmp_path / name
+    shutil.copytree(res.out_dir, d, ignore=shutil.ignore_patterns("*.o", "*.so", "*.a"))
+    main = codegen.build_example(d)
+    code = res.code
+    for rows in (np.loadtxt(d / "example_input.txt"), _loop_input(code)):
+        (d / "in.txt").write_text(codegen.format_rows(rows, "test input"))
+        subprocess.run([str(main), "in.txt", "out.txt"], cwd=d, check=True, timeout=60)
+        got = np.loadtxt(d / "out.txt")
+        want = codegen.reference_loop(code, rows)
+        assert got.shape == want.shape
+        assert np.array_equal(got[:, 1:3], want[:, 1:3])  # statuses
+        assert max_rel(got, want) <= 1e-12
+    st = got[:, 1]
+    assert st[60] == STATUS["E_NONFINITE_INPUT"] and st[80] == STATUS["E_OUTSIDE"] and np.sum(st == 0) == len(st) - 2
+
+
+@pytest.mark.slow
+@needs_cc
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake not installed: CMake build skipped")
+def test_example_builds_with_cmake(built, tmp_path):
+    res, _ = built["tviblf-nn"]
+    src = tmp_path / "src"
+    shutil.copytree(res.out_dir, src, ignore=shutil.ignore_patterns("*.o", "*.so", "*.a", "main"))
+    b = tmp_path / "b"
+    subprocess.run(["cmake", "-S", str(src), "-B", str(b)], check=True, capture_output=True, timeout=120)
+    subprocess.run(["cmake", "--build", str(b)], check=True, capture_output=True, timeout=300)
+    exe = b / f"{res.prefix}_main"
+    subprocess.run([str(exe), "example_input.txt", str(tmp_path / "o.txt")], cwd=src, check=True, timeout=60)
+    got = np.loadtxt(tmp_path / "o.txt")
+    want = codegen.reference_loop(res.code, np.loadtxt(src / "example_input.txt"))
+    assert max_rel(got, want) <= 1e-12
+
+
+@needs_cc
+def test_c_step_is_reentrant_across_threads(built):
+    """Concurrent calls on different states (ctypes releases the GIL) give the sequential results."""
+    res, lib = built["fxt-nn"]
+    c = CLib(lib, res.code)
+    st = valid_states(res.code, 64, seed=9)
+    cases = [[st["t"][0, j]] + [st[k][:, j] for k in ("q", "dq", "fe", "xa", "W")] for j in range(64)]
+    seq = [c.step(*a)[1] for a in cases]
+
+    def work(offset):
+        out = []
+        for r in range(40):
+            j = (offset + r) % 64
+            out.append((j, c.step(*cases[j])[1]))
+        return out
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=4) as ex:
+        results = list(ex.map(work, range(0, 64, 4)))
+    for chunk in results:
+        for j, tau in chunk:
+            assert np.array_equal(tau, seq[j])
+
+
+# ----------------------------------------------------------------------------- simulate the generated C
+
+def _sim_pair(name, build_dir, t_final):
+    from fxtsym import sim
+
+    def run(fn):
+        try:
+            return fn(), None
+        except sim.SimulationError as exc:
+            return exc.partial, exc.t
+
+    sym, t_sym = run(lambda: sim.simulate(None, name, t_final=t_final, compile=False))
+    cres, t_c = run(lambda: codegen.simulate_c(None, name, build_dir=build_dir, t_final=t_final))
+    return sym, t_sym, cres, t_c
+
+
+@needs_cc
+@pytest.mark.parametrize("name", NAMES)
+def test_simulate_with_generated_c_equals_symbolic_function(built, name):
+    """casadi.external of the exported library in the closed loop = the symbolic simulation (1e-9 rel),
+    first 2 s of the paper scenario (an early blow-up of the law itself must happen at the same sample)."""
+    res, _ = built[name]
+    sym, t_sym, cres, t_c = _sim_pair(name, res.out_dir, 2.0)
+    assert t_sym == t_c
+    assert len(sym) == len(cres) > 0
+    for a in ("q", "dq", "x_r", "W", "tau", "u"):
+        assert max_rel(getattr(cres, a), getattr(sym, a)) <= 1e-9, a
+
+
+@pytest.mark.slow
+@needs_cc
+@pytest.mark.parametrize("name", NAMES)
+def test_simulate_with_generated_c_equals_symbolic_function_60s(built, name):
+    res, _ = built[name]
+    sym, t_sym, cres, t_c = _sim_pair(name, res.out_dir, None)
+    assert t_sym == t_c and len(sym) == len(cres)
+    for a in ("q", "dq", "x_r", "W", "tau", "u"):
+        assert max_rel(getattr(cres, a), getattr(sym, a)) <= 1e-9, a
+
+
+# ----------------------------------------------------------------------------- bad input
+
+def test_export_c_bad_input_is_refused_before_work(tmp_path, monkeypatch):
+    with pytest.raises(codegen.ExportError, match="--controller must be one of"):
+        codegen.export_c("fxtt", None, tmp_path / "x")
+    f = tmp_path / "afile"
+    f.write_text("x")
+    with pytest.raises(codegen.ExportError, match="not a directory"):
+        codegen.export_c("iblf", None, f)
+    with pytest.raises(codegen.ExportError, match="not writable"):
+        codegen.export_c("iblf", None, f / "sub")
+    occupied = tmp_path / "occ"
+    occupied.mkdir()
+    (occupied / "Makefile").write_text("mine")
+    with pytest.raises(codegen.ExportError, match="Makefile.*--force"):
+        codegen.export_c("iblf", None, occupied)
+    assert (occupied / "Makefile").read_text() == "mine"
+    codegen.export_c("iblf", None, occupied, force=True)
+    assert (occupied / "Makefile").read_text() != "mine"
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    monkeypatch.delenv("CC", raising=False)
+    with pytest.raises(codegen.CompilerNotFoundError, match="no C compiler found"):
+        codegen.find_compiler()
+    with pytest.raises(codegen.CompilerNotFoundError):
+        codegen.external_controller("iblf", None, tmp_path / "ext")
+    monkeypatch.setenv("CC", "no-such-cc")
+    with pytest.raises(codegen.CompilerNotFoundError, match="no-such-cc.*CC"):
+        codegen.find_compiler()
+
+
+def test_export_c_cli_reports_errors_with_exit_code_2(tmp_path, capsys):
+    from fxtsym import cli
+
+    assert cli.main(["export-c", "--controller", "nope", "--out", str(tmp_path / "o")]) == 2
+    assert "--controller must be one of" in capsys.readouterr().err
+    (tmp_path / "o").mkdir()
+    (tmp_path / "o" / "main.c").write_text("int main(void){return 0;}\n")
+    assert cli.main(["export-c", "--controller", "iblf", "--out", str(tmp_path / "o")]) == 2
+    assert "main.c" in capsys.readouterr().err
+    assert cli.main(["export-c", "--controller", "iblf", "--out", str(tmp_path / "o"), "--force"]) == 0
+    assert cli.main(["export-c", "--controller", "iblf", "--config", str(tmp_path / "none.toml"),
+                     "--out", str(tmp_path / "p")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert cli.main(["export-c", "--controller", "iblf", "--out", str(tmp_path / "q"), "--build",
+                     "--cc", "no-such-cc"]) == 2
+    assert "no-such-cc" in capsys.readouterr().err and not (tmp_path / "q").exists()
+
+
+@needs_cc
+def test_cli_simulate_backend_c_equals_casadi_backend(tmp_path):
+    """`fxtsym simulate --backend c` (generated C via casadi.external) reproduces the symbolic run exactly."""
+    import numpy as np
+
+    from fxtsym.cli import main
+
+    for backend in ("c", "casadi"):
+        rc = main(["simulate", "--controller", "fxt-nn", "--t-final", "0.5", "--backend", backend,
+                   "--out", str(tmp_path / backend)])
+        assert rc == 0
+    a, b = np.load(tmp_path / "c" / "fxt-nn.npz"), np.load(tmp_path / "casadi" / "fxt-nn.npz")
+    for k in ("q", "dq", "W", "tau"):
+        np.testing.assert_allclose(a[k], b[k], rtol=1e-9, atol=1e-12)
