@@ -70,7 +70,7 @@ def _extensions():
     import importlib
 
     regs = []
-    for mod in ("fxtsym.sim_cli", "fxtsym.bounds", "fxtsym.codegen"):
+    for mod in ("fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.codegen"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as exc:

@@ -1,0 +1,119 @@
+"""Figures corresponding to the paper's Figs. 5-9 (matplotlib, Agg backend).
+
+Every function takes :class:`fxtsym.sim.SimResult` objects and a path, and
+returns the path written. A run that leaves the constraint set is marked in
+red on the trajectory figures (safety is the paper's headline claim).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["trajectories", "tracking_errors", "nn_weights", "control_effort", "forces", "reference_vs_desired"]
+
+LABELS = {"iblf": "IBLF", "tviblf": "TVIBLF", "fxt": "FxTTVIBLF", "iblf-nn": "IBLF+NN",
+          "tviblf-nn": "TVIBLF+NN", "fxt-nn": "FxTTVIBLF+NN"}
+
+
+def _save(fig, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def trajectories(results, path, title: str) -> Path:
+    """Task-space x_i(t) of each controller with x_r and the time-varying bounds +-k_c (Figs. 5, 6)."""
+    n_ax = results[0].x.shape[1]
+    fig, axes = plt.subplots(len(results), n_ax, figsize=(10, 2.6 * len(results)), sharex=True, squeeze=False)
+    for r, row in zip(results, axes):
+        out = (r.margin() <= 0).any(axis=1)
+        for i, ax in enumerate(row):
+            ax.fill_between(r.t, -r.k_c[:, i], r.k_c[:, i], color="0.93", label="constraint set")
+            ax.plot(r.t, r.k_c[:, i], "k--", lw=0.8, label="$\\pm k_{c}$")
+            ax.plot(r.t, -r.k_c[:, i], "k--", lw=0.8)
+            ax.plot(r.t, r.x_r[:, i], "C1", lw=1.0, label="$x_r$")
+            ax.plot(r.t, r.x[:, i], "C0", lw=1.0, label="$x$")
+            if out.any():
+                ax.plot(r.t[out], r.x[out, i], "r.", ms=2, label="outside the constraint set")
+            ax.set_ylabel(f"$x_{i + 1}$ [m]")
+            ax.set_title(f"{LABELS.get(r.controller, r.controller)}: axis {i + 1}", fontsize=9)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, path)
+
+
+def tracking_errors(results, path) -> Path:
+    """Tracking errors x_i - x_r_i of all controllers (Fig. 7), log scale inset-free."""
+    n_ax = results[0].x.shape[1]
+    fig, axes = plt.subplots(n_ax, 1, figsize=(10, 3.0 * n_ax), sharex=True)
+    for i, ax in enumerate(np.atleast_1d(axes)):
+        for j, r in enumerate(results):
+            ax.semilogy(r.t, np.abs(r.error()[:, i]) + 1e-12, lw=0.9, color=f"C{j}",
+                        ls="-" if r.controller.endswith("-nn") else "--", label=LABELS.get(r.controller))
+        ax.set_ylabel(f"$|x_{i + 1} - x_{{r,{i + 1}}}|$ [m]")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=3)
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def nn_weights(result, path) -> Path:
+    """Evolution of the NN weights W_i of one controller (Fig. 8)."""
+    n_ax = result.x.shape[1]
+    W = result.W.reshape(result.W.shape[0], n_ax, -1)
+    fig, axes = plt.subplots(n_ax, 1, figsize=(10, 2.8 * n_ax), sharex=True)
+    for i, ax in enumerate(np.atleast_1d(axes)):
+        ax.plot(result.t, W[:, i, :], lw=0.8)
+        ax.set_ylabel(f"$\\hat W_{i + 1}$")
+        ax.set_title(f"{LABELS.get(result.controller)}: NN of axis {i + 1} ({W.shape[2]} nodes)", fontsize=9)
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def control_effort(results, path) -> Path:
+    """Joint torques tau_c = J^T u of all controllers (Fig. 9)."""
+    n_j = results[0].tau.shape[1]
+    fig, axes = plt.subplots(n_j, 1, figsize=(10, 3.0 * n_j), sharex=True)
+    for i, ax in enumerate(np.atleast_1d(axes)):
+        for j, r in enumerate(results):
+            ax.plot(r.t, r.tau[:, i], lw=0.7, color=f"C{j}", ls="-" if r.controller.endswith("-nn") else "--",
+                    label=LABELS.get(r.controller))
+        ax.set_ylabel(f"$\\tau_{{c,{i + 1}}}$ [N m]")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=3)
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def forces(result, path) -> Path:
+    """The human force profile (fe) (the paper's Fig. 4)."""
+    fig, ax = plt.subplots(figsize=(8, 2.8))
+    for i in range(result.f_e.shape[1]):
+        ax.plot(result.t, result.f_e[:, i], label=f"$f_{{e,{i + 1}}}$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("force [N]")
+    ax.legend()
+    return _save(fig, path)
+
+
+def reference_vs_desired(result, path) -> Path:
+    """x_r (admittance output, eq10) against x_d (xd) (the paper's Fig. 3)."""
+    n_ax = result.x.shape[1]
+    fig, axes = plt.subplots(n_ax, 1, figsize=(8, 2.6 * n_ax), sharex=True)
+    for i, ax in enumerate(np.atleast_1d(axes)):
+        ax.plot(result.t, result.x_d[:, i], "k--", lw=0.9, label="$x_d$")
+        ax.plot(result.t, result.x_r[:, i], "C1", lw=1.0, label="$x_r$")
+        ax.set_ylabel(f"axis {i + 1} [m]")
+    np.atleast_1d(axes)[0].legend()
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    return _save(fig, path)
