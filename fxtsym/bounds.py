@@ -91,11 +91,12 @@ class BoundsSettings:
     """If set (and ``v`` is not): the largest ``v`` whose residual set (in ``V``) is ``<= residual_max``."""
     r_min: float = 0.1
     """Inner radius [m] of the annulus workspace. The reference of Section IV stays in
-    ``0.124 <= |x_r| <= 0.226`` (circle of radius 0.18 moved by the admittance response to (fe);
+    ``0.124 <= |x_r| <= 0.226`` from the base under reading ``x0="from_q0"``, ``0.12 .. 0.48`` under ``"origin_at_q0"`` (circle of radius 0.18 moved by the admittance response to (fe);
     see :func:`reference_envelope`); 0.1 leaves a margin for the tracking error and stays clear of the
     singular ``x = 0``."""
-    r_max: float = 0.4
-    """Outer radius [m]; contains ``x(0) = fk(q(0)) = (0, 0.3)`` with margin. For the 2-link arm
+    r_max: float = 0.55
+    """Outer radius [m] (base frame); contains ``fk(q(0)) = (0, 0.3)`` and, under reading
+    ``x0="origin_at_q0"`` (reference circle centred at fk(q0)), the reference's radii up to 0.52 (measured by reference_envelope). For the 2-link arm
     ``lambda_max(M_x) = m_2 + m_1/sin^2 q_2`` is largest next to the singular radius 0, so any
     ``r_max <= 0.59`` gives the same bound as 0.3."""
     workspace: str = "annulus"
@@ -292,7 +293,7 @@ def validate(scenario: Scenario | None, settings: BoundsSettings, v: float | Non
             if any(h <= 0 for h in hw):
                 out.append(f"the {s.box} box |x_i| < k_c_i is empty (half-widths {list(hw)})")
             else:
-                lo, hi, _ = radius_range(scenario.lengths, hw, s)
+                lo, hi, _ = radius_range(scenario.lengths, hw, s, task_origin(scenario))
                 if lo > hi:
                     out.append(f"workspace empty: annulus [{s.r_min}, {s.r_max}] m does not meet the box "
                                f"(corner radius {math.hypot(*hw):.4g} m) and the reach "
@@ -503,6 +504,18 @@ def _iv_eval(expr, env):
     raise TypeError(f"interval evaluation does not support {type(expr).__name__}: {expr}")
 
 
+def task_origin(scenario: Scenario) -> tuple:
+    """Base-frame position of the task-space origin: ``fk(q0)`` under reading ``x0="origin_at_q0"``, else 0.
+
+    ``lambda(M_x)`` depends on the base-frame radius ``|x + origin|`` (through ``q2``), not on ``|x|``.
+    """
+    if getattr(scenario.readings, "x0", "from_q0") != "origin_at_q0":
+        return (0.0, 0.0)
+    q0 = scenario.sim.q0
+    l1, l2 = scenario.lengths
+    return (l1 * math.cos(q0[0]) + l2 * math.cos(q0[0] + q0[1]), l1 * math.sin(q0[0]) + l2 * math.sin(q0[0] + q0[1]))
+
+
 def _box_half_widths(scenario: Scenario, box: str) -> tuple:
     """``min_t`` or ``max_t`` of ``|k_c_i(t)|`` for (kc) = ``offset + amp cos(freq t + phase)``."""
     c = scenario.constraints
@@ -519,19 +532,21 @@ def _box_half_widths(scenario: Scenario, box: str) -> tuple:
     return tuple(out)
 
 
-def radius_range(lengths, half_widths, settings: BoundsSettings) -> tuple:
-    """``(r_lo, r_hi, singular_reason)``: the radii ``|x|`` of the workspace and why ``J`` is singular on it.
+def radius_range(lengths, half_widths, settings: BoundsSettings, center=(0.0, 0.0)) -> tuple:
+    """``(r_lo, r_hi, singular_reason)``: the base-frame radii of the workspace and why ``J`` is singular on it.
 
-    The open box is star-shaped about 0, so it meets every circle ``|x| = r < corner``; the arm reaches
+    The box (centred at ``center``, the task origin in the base frame) is convex, so the radii it
+    meets form the interval from its distance to the base to its farthest corner; the arm reaches
     ``|l_1 - l_2| <= r <= l_1 + l_2``; ``det J = l_1 l_2 sin q_2`` vanishes exactly at both reach radii.
     """
     l1, l2 = lengths
     r_in, r_out = abs(l1 - l2), l1 + l2
-    corner = math.hypot(*half_widths)
+    near = math.hypot(*(max(0.0, abs(c) - h) for c, h in zip(center, half_widths)))
+    corner = math.hypot(*(abs(c) + h for c, h in zip(center, half_widths)))
     if settings.workspace == "box":
-        lo, hi = r_in, min(corner, r_out)
+        lo, hi = max(r_in, near), min(corner, r_out)
     else:
-        lo, hi = max(settings.r_min, r_in), min(settings.r_max, corner, r_out)
+        lo, hi = max(settings.r_min, r_in, near), min(settings.r_max, corner, r_out)
     reasons = []
     if lo <= r_in <= hi:
         reasons.append(f"|x| = |l1 - l2| = {r_in:g} m (q2 = pi, det J = l1 l2 sin q2 = 0"
@@ -620,7 +635,7 @@ def lambda_max_cartesian(scenario: Scenario, settings: BoundsSettings) -> Matrix
     workspace reduces to its range of radii; both elbow branches share ``sin^2 q_2``.
     """
     hw = _box_half_widths(scenario, settings.box)
-    lo, hi, reason = radius_range(scenario.lengths, hw, settings)
+    lo, hi, reason = radius_range(scenario.lengths, hw, settings, task_origin(scenario))
     l1, l2 = scenario.lengths
     c_rng = tuple(min(1.0, max(-1.0, (r**2 - l1**2 - l2**2) / (2 * l1 * l2))) for r in (lo, hi))
     where = (f"{settings.workspace}: box |x_i| < {settings.box} of |k_c_i(t)| = {[round(h, 6) for h in hw]}"
@@ -643,7 +658,8 @@ def lambda_max_joint(scenario: Scenario, settings: BoundsSettings | None = None)
     if settings is None:
         lo, hi, where = abs(l1 - l2), l1 + l2, "all q"
     else:
-        lo, hi, _ = radius_range(scenario.lengths, _box_half_widths(scenario, settings.box), settings)
+        lo, hi, _ = radius_range(scenario.lengths, _box_half_widths(scenario, settings.box), settings,
+                                 task_origin(scenario))
         where = f"the {settings.workspace} workspace"
     rtol = settings.rtol if settings is not None else 1e-6
     up, low, ev = _certified_max(d["lam_max"]["M"], env, d["c"], scenario.lengths, lo, hi, rtol)
@@ -859,7 +875,8 @@ def reference_envelope(scenario: Scenario) -> dict:
     try:
         adm = importlib.import_module("fxtsym.admittance")
         t, xr, _ = adm.reference_trajectory(scenario, scenario.sim.t_final, 0.01)
-        r = np.hypot(xr[:, 0], xr[:, 1])
+        o = task_origin(scenario)
+        r = np.hypot(xr[:, 0] + o[0], xr[:, 1] + o[1])
         out.update(r_min=float(r.min()), r_max=float(r.max()), method="fxtsym.admittance.reference_trajectory, dt 0.01")
     except (ImportError, AttributeError, TypeError, ValueError) as exc:
         out.update(r_min=None, r_max=None, method=f"not available ({exc})")
@@ -1082,7 +1099,8 @@ def compare_with_simulation(scenario: Scenario, res: TmaxResult, *, fallback: bo
         if x is not None:
             x = np.asarray(x, dtype=float)
             x = x if x.shape[-1] == 2 else x.T
-            rad = np.hypot(x[:, 0], x[:, 1])
+            o = task_origin(scenario)
+            rad = np.hypot(x[:, 0] + o[0], x[:, 1] + o[1])
             row["radius_range"] = (float(rad.min()), float(rad.max()))
             if res.settings.workspace == "annulus":
                 row["inside_annulus"] = bool(res.settings.r_min <= rad.min() and rad.max() <= res.settings.r_max)

@@ -432,6 +432,26 @@ def _stub_sim(V_of_t, x_radius=0.2, fail_default=False):
     return mod, calls
 
 
+def _base_frame():
+    """Table I with the task origin at the base (reading x0="from_q0")."""
+    import dataclasses
+
+    sc = paper_scenario()
+    return dataclasses.replace(sc, readings=dataclasses.replace(sc.readings, x0="from_q0"))
+
+
+def test_task_origin_shifts_the_radii():
+    """lambda(M_x) depends on the base-frame radius: under x0="origin_at_q0" x is offset by fk(q0) = (0, 0.3)."""
+    o = bounds.task_origin(paper_scenario())
+    assert o[0] == pytest.approx(0.0, abs=2e-5) and o[1] == pytest.approx(0.3, abs=2e-5)
+    assert bounds.task_origin(_base_frame()) == (0.0, 0.0)
+    s = bounds.BoundsSettings(workspace="box")
+    lo, hi, why = bounds.radius_range((0.3, 0.3), (0.38, 0.38), s, center=(0.0, 0.3))
+    assert lo == 0.0 and hi == pytest.approx(0.6) and "x = 0" in why  # the base (singular) is inside
+    lo, hi, _ = bounds.radius_range((0.3, 0.3), (0.1, 0.1), s, center=(0.0, 0.3))
+    assert lo == pytest.approx(0.2) and hi == pytest.approx(math.hypot(0.1, 0.4))
+
+
 def test_simulation_comparison_entry_times_with_stub(monkeypatch):
     res = bounds.compute(envelope=False)
     level = res.residual_V
@@ -439,7 +459,7 @@ def test_simulation_comparison_entry_times_with_stub(monkeypatch):
     f = lambda t: 2 * level * np.exp(-t) + np.where(np.abs(t - 5) < 0.1, 2 * level, 0.0)  # noqa: E731
     mod, calls = _stub_sim(f)
     monkeypatch.setitem(sys.modules, "fxtsym.sim", mod)
-    out = bounds.compare_with_simulation(paper_scenario(), res)
+    out = bounds.compare_with_simulation(_base_frame(), res)  # the stub's x is in the base frame
     assert out["available"] and [c[0] for c in calls] == ["fxt", "fxt-nn"]
     nn = next(r for r in out["runs"] if r["controller"] == "fxt-nn")
     assert nn["t_enter"] == pytest.approx(math.log(2), abs=1.5e-3)
@@ -455,7 +475,7 @@ def test_simulation_comparison_leaving_annulus_and_fallback(monkeypatch):
     res = bounds.compute(envelope=False)
     mod, calls = _stub_sim(lambda t: np.exp(-t), x_radius=0.05, fail_default=True)
     monkeypatch.setitem(sys.modules, "fxtsym.sim", mod)
-    out = bounds.compare_with_simulation(paper_scenario(), res)
+    out = bounds.compare_with_simulation(_base_frame(), res)  # the stub's x is in the base frame
     run = out["runs"][0]
     assert "continuous CVODES" in run["mode"] and calls[1][1]["control"] == "continuous"
     assert run["inside_annulus"] is False
