@@ -54,10 +54,8 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass, field
-from fractions import Fraction
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -147,15 +145,6 @@ class BoundsSettings:
         return np.repeat(e, n) if e.size == 1 else e
 
 
-def _number(v: Any) -> Any:
-    if isinstance(v, str) and "/" in v:
-        num, den = v.split("/")
-        return float(Fraction(int(num), int(den)))
-    if isinstance(v, list):
-        return [_number(x) for x in v]
-    return v
-
-
 _KINDS = {"W_bar": "number", "eps_bar": "numbers", "v": "number", "residual_max": "number", "r_min": "number",
           "r_max": "number", "workspace": "str", "box": "str", "lemma3_exponent": "str", "rtol": "number",
           "simulate": "bool"}
@@ -172,7 +161,7 @@ def _settings_from_table(tbl: dict, problems: list) -> BoundsSettings:
         if kind is None:
             continue
         try:
-            v = _number(v)
+            v = cfg.parse_number(v)
         except (ValueError, ZeroDivisionError):
             problems.append(f"[bounds] {k}: cannot read {v!r} as a number")
             continue
@@ -219,10 +208,10 @@ def _raw_exponent_problems(data: dict) -> list:
     g = data.get("gains", {}) if isinstance(data.get("gains", {}), dict) else {}
     out = []
     try:
-        q = float(_number(g.get("q_c", Gains.q_c)))
+        q = float(cfg.parse_number(g.get("q_c", Gains.q_c)))
         if 0 < q < 1 and cfg.odd_ratio(q) is None:
             out.append(f"q_c must be a ratio of odd integers (Lemmas 3, 6), got {q}")
-        out += _exponent_problems(float(_number(g.get("p_c", Gains.p_c))), q)
+        out += _exponent_problems(float(cfg.parse_number(g.get("p_c", Gains.p_c))), q)
     except (TypeError, ValueError, ZeroDivisionError):
         pass
     return out

@@ -320,12 +320,13 @@ _SECTIONS = {"gains": Gains, "admittance": Admittance, "nn": NNConfig, "constrai
              "trajectory": Trajectory, "readings": Readings, "sim": SimSettings}
 
 
-def _parse_number(v: Any) -> Any:
+def parse_number(v: Any) -> Any:
+    """TOML value with ``"a/b"`` strings read as fractions (``q_c = \"99/101\"``), recursively in lists."""
     if isinstance(v, str) and "/" in v:
         num, den = v.split("/")
         return float(Fraction(int(num), int(den)))
     if isinstance(v, list):
-        return [_parse_number(x) for x in v]
+        return [parse_number(x) for x in v]
     return v
 
 
@@ -344,7 +345,7 @@ def from_dict(data: dict, base: Scenario | None = None) -> Scenario:
                 problems.append(f"[{key}] has unknown keys {unknown}; known: {sorted(names)}")
                 continue
             try:
-                kw[key] = replace(getattr(base, key), **{k: _parse_number(v) for k, v in val.items()})
+                kw[key] = replace(getattr(base, key), **{k: parse_number(v) for k, v in val.items()})
             except ConfigError as exc:
                 problems += exc.problems
             except (TypeError, ValueError) as exc:

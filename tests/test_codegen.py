@@ -177,7 +177,7 @@ def test_export_c_writes_planned_files_and_is_deterministic(tmp_path):
     assert "E_OUTSIDE" in header and "tau = 0" in header and "expm(A DT)" in header
     # a different scenario gives different code (the gains are constants in the C)
     sc2 = config.from_dict({"gains": {"k1": [6, 22]}})
-    c = codegen.export_c("iblf-nn", sc2, tmp_path / "c")
+    codegen.export_c("iblf-nn", sc2, tmp_path / "c")
     gen = f"{a.prefix}_casadi.c"
     assert (tmp_path / "c" / gen).read_bytes() != (tmp_path / "a" / gen).read_bytes()
     assert b.manifest["files"] == a.manifest["files"]

@@ -8,7 +8,6 @@ dynamics (RK4 on eq1), direct NumPy evaluation of lemmas, SciPy ODE integration.
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +15,8 @@ import sympy as sp
 
 from derivations import sec3
 from fxtsym import blf, plant, verify
+from conftest import PAPER
 
-PAPER = Path("/work/shared/paper/fxttviblf-paper.tex")
 SMALL = 4000
 CLAIMS = {c.id: c for c in sec3.claims()}
 

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,8 +9,8 @@ import sympy as sp
 
 from derivations import sec2, sec4
 from fxtsym.verify import Context, mutations
+from conftest import PAPER, entry_mutations, norm
 
-PAPER = Path("/work/shared/paper/fxttviblf-paper.tex")
 SMALL = 2000
 
 
@@ -24,25 +23,15 @@ def run(claims, cid, printed=None, *, samples=SMALL, seed=0):
     return claims[cid].run(Context(samples, seed), printed)
 
 
-def entry_mutations(mat, entries):
-    out = {}
-    for i, j in entries:
-        for kind, e in mutations(sp.Matrix(mat)[i, j]).items():
-            m = sp.Matrix(mat).copy()
-            m[i, j] = e
-            out[f"{kind}@{i}{j}"] = m
-    return out
 
 
-def _norm(s):
-    return " ".join(s.split())
 
 
 @pytest.mark.skipif(not PAPER.is_file(), reason="paper source not available")
 def test_sec4_latex_is_verbatim_from_the_tex(claims):
-    tex = _norm(PAPER.read_text())
+    tex = norm(PAPER.read_text())
     missing = [(c.id, frag[:60]) for c in claims.values() for frag in c.latex.split(sec2.SEP)
-               if _norm(frag) not in tex]
+               if norm(frag) not in tex]
     assert not missing
 
 

@@ -1,0 +1,42 @@
+"""Shared test helpers: the paper's LaTeX source and matrix-entry planted errors."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import sympy as sp
+
+from fxtsym.verify import mutations
+
+
+def _find_paper() -> Path:
+    """The paper's .tex: $FXTSYM_PAPER, else ``shared/paper/`` beside the checkout (as laid out for CI)."""
+    env = os.environ.get("FXTSYM_PAPER")
+    if env:
+        return Path(env)
+    root = Path(__file__).resolve().parents[1]
+    for base in (root.parent / "shared", root / "shared", Path("/work/shared")):
+        p = base / "paper" / "fxttviblf-paper.tex"
+        if p.is_file():
+            return p
+    return root.parent / "shared" / "paper" / "fxttviblf-paper.tex"
+
+
+#: path of the paper's LaTeX source (tests that need it skip when it is absent)
+PAPER = _find_paper()
+
+
+def norm(s: str) -> str:
+    """Whitespace-normalised text, for verbatim comparison with the .tex."""
+    return " ".join(s.split())
+
+
+def entry_mutations(mat, entries) -> dict:
+    """Planted errors in single entries of a matrix (``verify.mutations`` of one entry at a time)."""
+    out = {}
+    for i, j in entries:
+        for kind, e in mutations(sp.Matrix(mat)[i, j]).items():
+            m = sp.Matrix(mat).copy()
+            m[i, j] = e
+            out[f"{kind}@{i}{j}"] = m
+    return out
