@@ -52,7 +52,6 @@ import heapq
 import importlib
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -239,13 +238,7 @@ def load_bounds_config(path: str | Path | None) -> tuple:
     problems: list = []
     if path is None:
         return cfg.paper_scenario(), BoundsSettings(), problems
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError([f"config file {str(p)!r} does not exist"])
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"config file {str(p)!r} is not valid TOML: {exc}"]) from None
+    data = cfg.read_toml(path)
     tbl = data.pop("bounds", {})
     if not isinstance(tbl, dict):
         problems.append("[bounds] must be a table")

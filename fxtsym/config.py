@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 __all__ = ["ConfigError", "READINGS", "Gains", "Admittance", "NNConfig", "Constraints", "Trajectory", "Readings",
-           "SimSettings", "Scenario", "paper_scenario", "load", "odd_ratio"]
+           "SimSettings", "Scenario", "paper_scenario", "load", "read_toml", "from_dict", "parse_number",
+           "odd_ratio"]
 
 
 class ConfigError(ValueError):
@@ -357,18 +358,22 @@ def from_dict(data: dict, base: Scenario | None = None) -> Scenario:
     return replace(base, **kw)
 
 
-def load(path: str | Path | None) -> Scenario:
-    """Read a TOML scenario (``None``: the paper's)."""
-    if path is None:
-        return paper_scenario()
+def read_toml(path: str | Path) -> dict:
+    """The tables of a TOML file; :class:`ConfigError` naming the file if it is missing or invalid."""
     p = Path(path)
     if not p.is_file():
         raise ConfigError([f"config file {str(p)!r} does not exist"])
     try:
-        data = tomllib.loads(p.read_text())
+        return tomllib.loads(p.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError([f"config file {str(p)!r} is not valid TOML: {exc}"]) from None
-    return from_dict(data)
+
+
+def load(path: str | Path | None) -> Scenario:
+    """Read a TOML scenario (``None``: the paper's)."""
+    if path is None:
+        return paper_scenario()
+    return from_dict(read_toml(path))
 
 
 def as_dict(s: Scenario) -> dict:

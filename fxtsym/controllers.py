@@ -60,7 +60,7 @@ import sympy as sp
 from fxtsym import blf
 from fxtsym.admittance import OrientationRef, admittance_accel, desired_sx, human_force_sx
 from fxtsym.config import READINGS, ConfigError, Scenario
-from fxtsym.plant import PlanarArm, export_plant_model
+from fxtsym.plant import PlanarArm, cartesian_coefficients, export_plant_model
 from fxtsym.rbfnn import LAWS, adaptive_law, nn_output, rbf_features, signed_power
 
 __all__ = ["CONTROLLERS", "READINGS", "ControllerOptions", "Controller", "TaskModel", "task_model",
@@ -166,10 +166,8 @@ def task_model(scenario: Scenario) -> TaskModel:
         x, kind = ca.vertcat(pos, ca.sum1(q)), "pose"
     J = ca.jacobian(x, q)
     Jdot = ca.jtimes(J, q, dq)
-    Ji = ca.inv(J)
-    Mx = Ji.T @ pm.M @ Ji
-    Cx = Ji.T @ (pm.C - pm.M @ Ji @ Jdot) @ Ji
-    return TaskModel(arm, kind, q, dq, pm.M, pm.C, pm.G, pm.F, x, J, Jdot, Mx, Cx, Ji.T @ pm.G, Ji.T @ pm.F)
+    c = cartesian_coefficients(pm.M, pm.C, pm.G, pm.F, J, Jdot)
+    return TaskModel(arm, kind, q, dq, pm.M, pm.C, pm.G, pm.F, x, J, Jdot, c["Mx"], c["Cx"], c["Gx"], c["Fx"])
 
 
 def effective_theta(scenario: Scenario) -> tuple:

@@ -18,7 +18,7 @@ import sympy as sp
 
 from fxtsym.blf import sympy_to_casadi
 
-__all__ = ["PlanarArm", "paper_arm", "planar_arm_sympy", "paper_two_link_printed",
+__all__ = ["PlanarArm", "paper_arm", "cartesian_coefficients", "planar_arm_sympy", "paper_two_link_printed",
            "PlantModel", "export_plant_model", "paper_disturbance_sympy", "GRAVITY"]
 
 #: gravitational acceleration [m/s^2]; the paper does not print g, 9.81 is assumed
@@ -181,11 +181,15 @@ class PlantModel:
         """``Mx, Cx, Gx, Fx`` of (eq4) as SX (requires a square, non-singular ``J``)."""
         if self.J.shape[0] != self.J.shape[1]:
             raise ValueError(f"(eq4) needs a non-redundant arm (m = n); this arm has n = {self.arm.n}, m = 2")
-        Ji = ca.inv(self.J)
-        JiT = Ji.T
-        Mx = JiT @ self.M @ Ji
-        Cx = JiT @ (self.C - self.M @ Ji @ self.Jdot) @ Ji
-        return {"Mx": Mx, "Cx": Cx, "Gx": JiT @ self.G, "Fx": JiT @ self.F}
+        return cartesian_coefficients(self.M, self.C, self.G, self.F, self.J, self.Jdot)
+
+
+def cartesian_coefficients(M, C, G, F, J, Jdot) -> dict:
+    """(eq4) for any square task Jacobian ``J``: ``Mx = J^-T M J^-1``, ``Cx = J^-T (C - M J^-1 Jdot) J^-1``,
+    ``Gx = J^-T G``, ``Fx = J^-T F`` (CasADi expressions)."""
+    Ji = ca.inv(J)
+    JiT = Ji.T
+    return {"Mx": JiT @ M @ Ji, "Cx": JiT @ (C - M @ Ji @ Jdot) @ Ji, "Gx": JiT @ G, "Fx": JiT @ F}
 
 
 def export_plant_model(arm: PlanarArm | None = None) -> PlantModel:
