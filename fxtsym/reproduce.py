@@ -21,7 +21,8 @@ from fxtsym import config, plots
 
 __all__ = ["reproduce", "register_cli", "chattering", "VARIANTS"]
 
-#: alternative readings run beside the defaults: (name, controller, readings overrides, options overrides, why)
+#: alternative readings run beside the defaults:
+#: (name, controller, readings overrides, options overrides, why[, simulate() keyword arguments])
 VARIANTS = (
     ("x0=from_q0", "fxt", {"x0": "from_q0"}, {},
      "task origin at the base: x(0) = fk(q0) = [0, 0.3], Table I's x(0) = [0, 0] violated"),
@@ -37,6 +38,12 @@ VARIANTS = (
     ("eps=0 (unregularised)", "fxt", {}, {"eps": 0.0}, "no regularisation of sig(z1)^(2q_c-1) in alpha"),
     ("eps=1e-3", "fxt", {}, {"eps": 1e-3}, "10x the default regularisation length"),
     ("iblf_bound=mean", "iblf", {}, {"iblf_bound": (0.48, 0.48)}, "IBLF with the mean bound 0.48 instead of the min"),
+    # where the unregularised law runs at all (z1(0) != 0, variable-step BDF): its effect measured
+    ("eps=0, cvodes continuous, x0=from_q0", "fxt", {"x0": "from_q0"}, {"eps": 0.0},
+     "unregularised law, continuous control (CVODES); compare with the next row",
+     {"integrator": "cvodes", "control": "continuous"}),
+    ("eps=1e-4, cvodes continuous, x0=from_q0", "fxt", {"x0": "from_q0"}, {},
+     "default regularisation, same setting as the row above", {"integrator": "cvodes", "control": "continuous"}),
 )
 
 CHATTER_WINDOWS = ((19.5, 21.5), (29.5, 31.5))
@@ -107,9 +114,9 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
     out.mkdir(parents=True, exist_ok=True)
     if not out.is_dir():
         raise ValueError(f"--out {out} is not a writable directory")
-    jobs = [(n, n, {}, {}, "") for n in CONTROLLERS]
+    jobs = [(n, n, {}, {}, "", {}) for n in CONTROLLERS]
     if variants:
-        jobs += list(VARIANTS)
+        jobs += [v if len(v) == 6 else (*v, {}) for v in VARIANTS]
     try:
         from tqdm import tqdm
         bar = tqdm(jobs, desc="reproduce", unit="run", disable=not progress)
@@ -120,11 +127,11 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
     main, alt, failed = {}, {}, {}
     t0 = time.perf_counter()
     for job in bar:
-        label, name, rd, opt, why = job
+        label, name, rd, opt, why, kw = job
         if hasattr(bar, "set_postfix_str"):
             bar.set_postfix_str(label)
         sc = dataclasses.replace(scenario, readings=dataclasses.replace(scenario.readings, **rd))
-        kw = {"allow_infeasible": True} if rd.get("kc_sign") == "literal" else {}
+        kw = dict(kw, allow_infeasible=True) if rd.get("kc_sign") == "literal" else dict(kw)
         res, err = _run(sc, name, ControllerOptions(**opt) if opt else None, t_final=t_final, **kw)
         if label in CONTROLLERS:
             if res is None or len(res) < 2:
@@ -235,6 +242,17 @@ def _reproduction_md(scenario, main, alt, summaries, figs, wall) -> str:
             L.append(f"| `{label}` | {name} | {what} | {outcome} | "
                      f"{', '.join(f'{v:.3g}' for v in s['rmse'])} | {_margin_cell(s['min_margin'])} | "
                      f"{s['max_abs_u']:.3g} |")
+    a, b = alt.get("eps=0, cvodes continuous, x0=from_q0 (fxt)"), alt.get("eps=1e-4, cvodes continuous, x0=from_q0 (fxt)")
+    if a and b and a[3] is None and b[3] is None:
+        sa, sb = a[2].summary(), b[2].summary()
+        drm = max(abs(x - y) / abs(y) for x, y in zip(sa["rmse"], sb["rmse"]))
+        du = abs(sa["max_abs_u"] - sb["max_abs_u"]) / sb["max_abs_u"]
+        effort = [float(np.sqrt(np.mean(r.u ** 2))) for r in (a[2], b[2])]
+        L += ["", f"Regularisation sig_eps(z)^r = z (z^2 + eps^2)^((r-1)/2), eps = 1e-4, against the unregularised "
+              f"law where that one runs (FxTTVIBLF, CVODES, continuous control, x0=from_q0): RMSE differs by "
+              f"{drm:.2g} (relative, worst axis), max abs u by {du:.2g}, RMS control effort "
+              f"{effort[0]:.6g} vs {effort[1]:.6g} N. With x0=origin_at_q0, z1_2(0) = 0 exactly and the "
+              "unregularised derivative |z1|^(2q_c-2) is infinite at t = 0 (the eps=0 row above)."]
     L += ["", "## The paper's qualitative claims", "", "| claim | holds? | evidence |", "|---|---|---|"]
     for claim, holds, ev in _claims(main, summaries):
         L.append(f"| {claim} | {'yes' if holds else '**no**'} | {ev} |")

@@ -1,0 +1,46 @@
+"""`fxtsym reproduce`: Table II rows against independent runs, the chattering measure, the report files."""
+import json
+import types
+
+import numpy as np
+import pytest
+
+from fxtsym import reproduce, sim
+from fxtsym.cli import main
+
+
+def test_chattering_measure_on_a_known_signal():
+    """Total variation per second: a square wave of amplitude 1 at 10 Hz inside the windows only."""
+    t = np.arange(0, 40, 1e-3)
+    u = np.zeros((t.size, 1))
+    on = ((t >= 19.5) & (t <= 21.5)) | ((t >= 29.5) & (t <= 31.5))
+    u[on, 0] = np.sign(np.sin(2 * np.pi * 10 * t[on]))
+    u[:, 0] += 0.01 * np.sin(t)  # calm: TV rate ~ 0.01 * 2/pi per second
+    r = reproduce.chattering(types.SimpleNamespace(t=t, u=u))
+    assert r["switch_tv_rate"] == pytest.approx(40.0, rel=0.06)  # 20 sign changes of size 2 per second
+    assert r["calm_tv_rate"] == pytest.approx(0.01 * 2 / np.pi, rel=0.2)
+    assert r["ratio"] > 1000
+
+
+@pytest.mark.slow
+def test_reproduce_short_horizon_matches_independent_runs(tmp_path):
+    rc = main(["reproduce", "--out", str(tmp_path), "--t-final", "2", "--no-variants", "--quiet"])
+    assert rc == 0
+    for f in ("table2.md", "reproduction.md", "reproduce.json", "fig5_model_based.png", "fig9_control_effort.png"):
+        assert (tmp_path / f).stat().st_size > 0
+    runs = json.loads((tmp_path / "reproduce.json").read_text())["runs"]
+    assert set(runs) == {"iblf", "tviblf", "fxt", "iblf-nn", "tviblf-nn", "fxt-nn"}
+    ref = sim.simulate(None, "fxt", t_final=2.0).summary()
+    np.testing.assert_allclose(runs["fxt"]["rmse"], ref["rmse"], rtol=1e-12)
+    table = (tmp_path / "table2.md").read_text()
+    assert table.count("| FxTTVIBLF |") == 2 and f"{ref['rmse'][1]:.3g}" in table
+    text = (tmp_path / "reproduction.md").read_text()
+    assert "x0` | `origin_at_q0`" in text and "## The paper's qualitative claims" in text
+
+
+def test_reproduce_rejects_a_bad_config(tmp_path, capsys):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[gains]\np_c = 0.5\n")
+    assert main(["reproduce", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    assert "p_c must be > 1" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
