@@ -52,19 +52,26 @@ def trajectories(results, path, title: str) -> Path:
     return _save(fig, path)
 
 
-def tracking_errors(results, path) -> Path:
-    """Tracking errors x_i - x_r_i of all controllers (Fig. 7), log scale inset-free."""
-    n_ax = results[0].x.shape[1]
-    fig, axes = plt.subplots(n_ax, 1, figsize=(10, 3.0 * n_ax), sharex=True)
+def _per_axis_all(results, values, ylabel, path, *, log: bool = False, lw: float = 0.9) -> Path:
+    """One subplot per axis, one line per controller (dashed: model-based, solid: with NN)."""
+    n = values(results[0]).shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(10, 3.0 * n), sharex=True)
     for i, ax in enumerate(np.atleast_1d(axes)):
         for j, r in enumerate(results):
-            ax.semilogy(r.t, np.abs(r.error()[:, i]) + 1e-12, lw=0.9, color=f"C{j}",
-                        ls="-" if r.controller.endswith("-nn") else "--", label=LABELS.get(r.controller))
-        ax.set_ylabel(f"$|x_{i + 1} - x_{{r,{i + 1}}}|$ [m]")
+            (ax.semilogy if log else ax.plot)(r.t, values(r)[:, i], lw=lw, color=f"C{j}",
+                                              ls="-" if r.controller.endswith("-nn") else "--",
+                                              label=LABELS.get(r.controller))
+        ax.set_ylabel(ylabel(i + 1))
         ax.grid(alpha=0.3)
     np.atleast_1d(axes)[0].legend(fontsize=7, ncol=3)
     np.atleast_1d(axes)[-1].set_xlabel("t [s]")
     return _save(fig, path)
+
+
+def tracking_errors(results, path) -> Path:
+    """Tracking errors x_i - x_r_i of all controllers (Fig. 7), log scale."""
+    return _per_axis_all(results, lambda r: np.abs(r.error()) + 1e-12,
+                         lambda i: f"$|x_{i} - x_{{r,{i}}}|$ [m]", path, log=True)
 
 
 def nn_weights(result, path) -> Path:
@@ -82,17 +89,7 @@ def nn_weights(result, path) -> Path:
 
 def control_effort(results, path) -> Path:
     """Joint torques tau_c = J^T u of all controllers (Fig. 9)."""
-    n_j = results[0].tau.shape[1]
-    fig, axes = plt.subplots(n_j, 1, figsize=(10, 3.0 * n_j), sharex=True)
-    for i, ax in enumerate(np.atleast_1d(axes)):
-        for j, r in enumerate(results):
-            ax.plot(r.t, r.tau[:, i], lw=0.7, color=f"C{j}", ls="-" if r.controller.endswith("-nn") else "--",
-                    label=LABELS.get(r.controller))
-        ax.set_ylabel(f"$\\tau_{{c,{i + 1}}}$ [N m]")
-        ax.grid(alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=3)
-    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
-    return _save(fig, path)
+    return _per_axis_all(results, lambda r: r.tau, lambda i: f"$\\tau_{{c,{i}}}$ [N m]", path, lw=0.7)
 
 
 def forces(result, path) -> Path:

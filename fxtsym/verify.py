@@ -23,12 +23,15 @@ import numpy as np
 import sympy as sp
 
 __all__ = [
-    "STATUSES", "Claim", "Result", "Context", "UnknownClaimError", "CheckError",
+    "STATUSES", "Claim", "Result", "Context", "UnknownClaimError",
     "lambdify", "sample_blf", "compare", "inequality", "symbolic_zero", "result_from_compare",
     "run", "write_markdown", "write_json", "mutations",
 ]
 
 STATUSES = ("pass", "fail", "conditional", "unchecked")
+
+#: method of the Result recorded for a check that raised instead of completing
+ERROR_METHOD = "error"
 
 
 class UnknownClaimError(KeyError):
@@ -36,10 +39,6 @@ class UnknownClaimError(KeyError):
 
     def __str__(self):
         return self.args[0]
-
-
-class CheckError(RuntimeError):
-    """A check itself could not run (as opposed to a claim that fails)."""
 
 
 @dataclass
@@ -293,14 +292,14 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
     ------
     UnknownClaimError
         If ``only`` names an id (or prefix) that matches no claim -- before running anything.
-    CheckError
-        Never raised for a failing claim; a check that raises is reported with
-        status ``unchecked`` and the exception text in the note, and counted
-        by :func:`count_errors`.
+
+
+    A failing claim never raises; a check that raises is reported with status
+    ``unchecked``, method ``"error"`` and the exception text in the note, and
+    counted by :func:`count_errors`.
     """
     claims = list(claims)
-    ctx0 = Context(samples, seed)  # validates arguments before any work
-    del ctx0
+    Context(samples, seed)  # validates the arguments before any work
     if only:
         ids = [c.id for c in claims]
         def match(i, o):  # an id, a label's parts (s3_111 -> s3_111.rho) or a prefix (s3 -> s3_5)
@@ -317,8 +316,7 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
         try:
             res = c.run(ctx)
         except Exception as exc:  # a check that cannot run is reported, not hidden
-            res = Result("unchecked", "error", note=f"check raised {type(exc).__name__}: {exc}")
-            res.error = True  # type: ignore[attr-defined]
+            res = Result("unchecked", ERROR_METHOD, note=f"check raised {type(exc).__name__}: {exc}")
         out.append((c, res, time.perf_counter() - t0))
         if progress:
             progress(c, res)
@@ -327,7 +325,7 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
 
 def count_errors(results) -> int:
     """Number of checks that raised instead of completing."""
-    return sum(1 for _, r, _ in results if getattr(r, "error", False))
+    return sum(1 for _, r, _ in results if r.status == "unchecked" and r.method == ERROR_METHOD)
 
 
 def _fmt(x) -> str:
