@@ -39,6 +39,7 @@ import numpy as np
 import sympy as sp
 
 from fxtsym import blf
+from fxtsym.printed import printed_omega  # noqa: F401  (the laws' transcription of (s3_7))
 from fxtsym.verify import (Claim, Context, Result, compare, evaluate, ill_conditioned, inequality,
                            result_from_compare, sample_blf, symbolic_zero)
 
@@ -117,12 +118,6 @@ def _symbolic_or_sampled(printed, reference, ctx, *, method, corrected=None, not
 def printed_rho():
     """(s3_5) as printed."""
     return K / (2 * Z) * sp.log((K + ETA) * (K - XR) / ((K - ETA) * (K + XR)))
-
-
-def printed_omega():
-    """(s3_7) as printed."""
-    return (-XR * K / (K**2 - ETA**2) + K / Z * sp.log((K**2 - ETA**2) / (K**2 - XR**2))
-            + XR / (2 * Z) * sp.log((K**2 - XR**2) / (K**2 - ETA**2)))
 
 
 def corrected_omega():

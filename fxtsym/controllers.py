@@ -60,7 +60,8 @@ import sympy as sp
 from fxtsym import blf
 from fxtsym.admittance import OrientationRef, admittance_accel, desired_sx, human_force_sx
 from fxtsym.config import READINGS, ConfigError, Scenario
-from fxtsym.plant import PlanarArm, cartesian_coefficients, export_plant_model
+from fxtsym.design import design_function
+from fxtsym.task import TaskModel, task_model
 from fxtsym.rbfnn import LAWS, adaptive_law, nn_output, rbf_features, signed_power
 
 __all__ = ["CONTROLLERS", "READINGS", "ControllerOptions", "Controller", "TaskModel", "task_model",
@@ -100,74 +101,6 @@ class ControllerOptions:
     """Taylor-branch radius of the TVIBLF core (fraction of ``k_c - |x_r|``). With ``blf_order = 8``
     V, rho, omega and their first partials agree with the core's default (order 16, tau 0.05) to
     ~1e-12 relative (measured in tests) at half the operation count."""
-
-
-@dataclass(frozen=True)
-class TaskModel:
-    """Plant (eq1) and task map of an ``n``-link planar arm as SX in ``q``, ``dq``.
-
-    ``kind="position"`` (n = 2): ``x = fk(q)``; ``kind="pose"`` (n = 3):
-    ``x = [fk(q); q1 + q2 + q3]`` so that ``m = n`` and (eq4) is square.
-    With reading ``x0="origin_at_q0"`` the position is measured from ``fk(q0)``.
-    ``Mx, Cx, Gx, Fx`` are (eq4).
-    """
-
-    arm: PlanarArm
-    kind: str
-    q: ca.SX
-    dq: ca.SX
-    M: ca.SX
-    C: ca.SX
-    G: ca.SX
-    F: ca.SX
-    x: ca.SX
-    J: ca.SX
-    Jdot: ca.SX
-    Mx: ca.SX
-    Cx: ca.SX
-    Gx: ca.SX
-    Fx: ca.SX
-
-    @property
-    def n(self) -> int:
-        return self.arm.n
-
-    def forward_dynamics(self) -> ca.Function:
-        """``plant(q, dq, tau, fe) -> ddq`` of (eq1) with ``tau_e = J^T f_e``."""
-        tau, fe = ca.SX.sym("tau", self.n), ca.SX.sym("fe", self.n)
-        rhs = tau + self.J.T @ fe - self.C @ self.dq - self.G - self.F
-        ddq = ca.solve(self.M, rhs)
-        return ca.Function("plant", [self.q, self.dq, tau, fe], [ddq], ["q", "dq", "tau", "fe"], ["ddq"])
-
-    def function(self) -> ca.Function:
-        """``task(q, dq) -> x, dx, J, Jdot, M, C, G, F, Mx, Cx, Gx, Fx``."""
-        names = ["x", "dx", "J", "Jdot", "M", "C", "G", "F", "Mx", "Cx", "Gx", "Fx"]
-        vals = [self.x, self.J @ self.dq, self.J, self.Jdot, self.M, self.C, self.G, self.F,
-                self.Mx, self.Cx, self.Gx, self.Fx]
-        return ca.Function("task", [self.q, self.dq], vals, ["q", "dq"], names)
-
-
-def task_model(scenario: Scenario) -> TaskModel:
-    """Build the :class:`TaskModel` of the scenario's arm (Section IV's F for 2 links, F = 0 otherwise)."""
-    n = len(scenario.masses)
-    if n not in (2, 3):
-        raise ConfigError([f"masses has {n} links; the task map is defined for 2 (position) or 3 (pose)"])
-    arm = PlanarArm(scenario.masses, scenario.lengths, disturbance="paper" if n == 2 else "none")
-    pm = export_plant_model(arm)
-    q, dq = pm.q, pm.dq
-    pos = pm.fk
-    if scenario.readings.x0 == "origin_at_q0":
-        # task frame at the initial tip position: Table I's x(0) = [0, 0] and q(0) both hold
-        origin = ca.Function("fk", [q], [pm.fk])(list(scenario.sim.q0))
-        pos = pm.fk - origin
-    if n == 2:
-        x, kind = pos, "position"
-    else:
-        x, kind = ca.vertcat(pos, ca.sum1(q)), "pose"
-    J = ca.jacobian(x, q)
-    Jdot = ca.jtimes(J, q, dq)
-    c = cartesian_coefficients(pm.M, pm.C, pm.G, pm.F, J, Jdot)
-    return TaskModel(arm, kind, q, dq, pm.M, pm.C, pm.G, pm.F, x, J, Jdot, c["Mx"], c["Cx"], c["Gx"], c["Fx"])
 
 
 def effective_theta(scenario: Scenario) -> tuple:
@@ -322,52 +255,6 @@ class Controller:
         return np.concatenate([s.q0, s.dq0, self.initial_admittance(), np.zeros(self.n_W)])
 
 
-def _printed_omega_sx(z1, xr, k, order: int = 4, tau: float = 1e-3):
-    """(s3_7) *as printed* (reading ``omega="printed"``), with a SymPy Taylor branch near ``z1 = 0``."""
-    from derivations.sec3 import printed_omega  # the single transcription of (s3_7)
-
-    expr = printed_omega()
-    Z, XR, K = blf.Z1, blf.X_R, blf.K_C
-    ser = sp.series(expr, Z, 0, order).removeO()
-    radius = tau * (ca.fabs(k) - ca.fabs(xr))
-    near = ca.fabs(z1) < radius
-    zf = ca.if_else(near, radius, z1)
-    far = blf.sympy_to_casadi(expr, {Z: zf, XR: xr, K: k})
-    nr = blf.sympy_to_casadi(ser, {Z: z1, XR: xr, K: k})
-    return ca.if_else(near, nr, far)
-
-
-@lru_cache(maxsize=64)
-def _design_function(m: int, theta1: tuple, theta2: tuple, kappa1: tuple, p_c: float, q_c: float,
-                     exponent: str, omega: str, eps: float, fixed_time: bool, blf_order: int,
-                     blf_tau: float) -> ca.Function:
-    syms = {nm: ca.SX.sym(nm, m) for nm in ("eta1", "eta2", "x_r", "dx_r", "ddx_r", "k_c", "dk_c", "ddk_c")}
-    eta1, xr, dxr, k, dk = (syms[nm] for nm in ("eta1", "x_r", "dx_r", "k_c", "dk_c"))
-    z1 = eta1 - xr
-    # V, rho, gain are even and omega is odd in k_c (V depends on k_c^2 only), so the core is
-    # evaluated at |k_c|: identical for k_c > 0, and the literal (negative) k_c2 keeps the
-    # core's stable Taylor branch instead of dividing 0/0 at z1 = 0
-    sk = ca.sign(k)
-    core = blf.tviblf_sx(z1, xr, sk * k, blf.derive_paper(order=blf_order, limits=False), tau=blf_tau)
-    om = sk * core["omega"] if omega == "derived" else _printed_omega_sx(z1, xr, k)
-    D = k * k - eta1 * eta1
-    k2 = k * k
-    alpha = D * dxr * core["rho"] / k2 - D * dk * om / k2 + z1 * dk / k - ca.DM(list(kappa1)) * z1
-    if fixed_time:
-        e1, e2 = (p_c - 1, q_c - 1) if exponent == "consistent" else (p_c + 1, q_c + 1)
-        # k^(2p-2) written (k^2)^(p-1): real also for the literal (negative) k_c2
-        alpha = (alpha
-                 - ca.DM(list(theta1)) * signed_power(z1, 2 * p_c - 1) * ca.power(k2, p_c - 1) / ca.power(D, e1)
-                 - ca.DM(list(theta2)) * signed_power(z1, 2 * q_c - 1, eps) * ca.power(k2, q_c - 1)
-                 / ca.power(D, e2))
-    args = ca.vertcat(eta1, xr, dxr, k, dk)
-    rates = ca.vertcat(syms["eta2"], dxr, syms["ddx_r"], dk, syms["ddk_c"])
-    dalpha = ca.jtimes(alpha, args, rates)
-    names = list(syms)
-    return ca.Function("design", [syms[nm] for nm in names], ca.cse([alpha, dalpha, core["gain"], core["V"]]),
-                       names, ["alpha", "dalpha", "gain", "V1"])
-
-
 def build_controller(name: str, scenario: Scenario, options: ControllerOptions | None = None) -> Controller:
     """Build controller ``name`` (one of :data:`CONTROLLERS`) for ``scenario``.
 
@@ -391,7 +278,7 @@ def build_controller(name: str, scenario: Scenario, options: ControllerOptions |
     theta1, theta2 = effective_theta(scenario)
     eps_alpha = float(options.eps)
     eps_rest = eps_alpha if options.reg_scope == "all" else 0.0
-    design = _design_function(n, tuple(theta1), tuple(theta2), tuple(g.kappa1), g.p_c, g.q_c,
+    design = design_function(n, tuple(theta1), tuple(theta2), tuple(g.kappa1), g.p_c, g.q_c,
                               rd.alpha_exponent, rd.omega, eps_alpha, fixed_time, options.blf_order,
                               options.blf_tau)
 

@@ -1,0 +1,57 @@
+"""``[admittance]``: the admittance model (eq10) and the human force profile (fe)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from fxtsym.config._base import raise_if, vec
+
+__all__ = ["Admittance"]
+
+
+@dataclass(frozen=True)
+class Admittance:
+    """Admittance model (eq10) per task axis and the human force (fe) of Section IV."""
+
+    km: tuple = (20.0, 20.0)
+    """Virtual mass ``k_m_i`` (Table I: 20)."""
+    kb: tuple = (20.0, 20.0)
+    """Coefficient ``k_b_i`` of the velocity error (a damping, though the text calls it spring)."""
+    kk: tuple = (100.0, 100.0)
+    """Coefficient ``k_k_i`` of the position error (a stiffness, though the text calls it damping)."""
+    a: tuple = (1.0, 2.0)
+    """Force scaling ``a_i`` of (fe) [N] (Table I: a1 = 1, a2 = 2)."""
+    t_on: float = 20.0
+    """Start of the ramp-up of (fe) [s]."""
+    t_full: float = 21.0
+    """End of the ramp-up [s]."""
+    t_release: float = 30.0
+    """Start of the ramp-down [s]."""
+    t_off: float = 31.0
+    """Force removed [s]."""
+
+    def __post_init__(self):
+        for f in ("km", "kb", "kk", "a"):
+            object.__setattr__(self, f, vec(getattr(self, f)))
+        raise_if(self.problems())
+
+    def problems(self) -> list:
+        """Every violated condition of this table.
+
+        Returns
+        -------
+        list of str
+            Messages naming ``[admittance]`` and the key.
+        """
+        out = []
+        for f in ("km", "kb", "kk"):
+            if any(not (math.isfinite(x) and x > 0) for x in getattr(self, f)):
+                out.append(f"[admittance] {f} must be finite and > 0, got {list(getattr(self, f))}")
+        if any(not math.isfinite(x) for x in self.a):
+            out.append(f"[admittance] a must be finite, got {list(self.a)}")
+        times = (self.t_on, self.t_full, self.t_release, self.t_off)
+        if not all(math.isfinite(x) for x in times) or not (self.t_on <= self.t_full <= self.t_release
+                                                             <= self.t_off):
+            out.append("[admittance] force profile times must satisfy t_on <= t_full <= t_release <= t_off, "
+                       f"got {list(times)}")
+        return out

@@ -1,0 +1,42 @@
+"""``[barrier]``: the integrand of the integral barrier Lyapunov function (s3_2).
+
+``integrand`` is a SymPy expression in the paper's symbols ``delta`` (the integration variable),
+``x_r`` and ``k_c`` (symmetric bounds) or ``k_l``, ``k_u`` (asymmetric bounds); empty means the
+paper's ``delta k_c^2/(k_c^2 - (delta + x_r)^2)`` (or its asymmetric generalisation). The symbolic
+core checks it is a barrier (:func:`fxtsym.blf.barrier_problems`) before any use.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from fxtsym.config._base import raise_if
+
+__all__ = ["Barrier"]
+
+
+@dataclass(frozen=True)
+class Barrier:
+    """The IBLF integrand ``f(delta; x_r, k_c) = delta g(delta + x_r)`` of (s3_2)."""
+
+    integrand: str = ""
+    """SymPy text in ``delta, x_r, k_c`` (or ``delta, x_r, k_l, k_u``); ``""`` = the paper's integrand."""
+
+    def __post_init__(self):
+        raise_if(self.problems())
+
+    @property
+    def is_paper(self) -> bool:
+        """Whether this is the paper's integrand (the default)."""
+        return not self.integrand.strip()
+
+    def problems(self) -> list:
+        """Syntax problems of ``integrand`` (whether it is a barrier is checked by the core).
+
+        Returns
+        -------
+        list of str
+            Messages naming ``[barrier] integrand``.
+        """
+        if not isinstance(self.integrand, str):
+            return [f"[barrier] integrand must be a string (a SymPy expression), got {self.integrand!r}"]
+        return []

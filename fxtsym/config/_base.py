@@ -1,0 +1,155 @@
+"""What every settings table shares: the error type, number parsing and vector coercion."""
+from __future__ import annotations
+
+import tomllib
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if"]
+
+
+class ConfigError(ValueError):
+    """One or more parameters break the paper's conditions (all listed).
+
+    Parameters
+    ----------
+    problems : iterable of str
+        One message per violated condition, each naming the parameter (``[gains] k1``).
+    """
+
+    def __init__(self, problems):
+        self.problems = list(dict.fromkeys(problems))
+        super().__init__("invalid configuration:\n  - " + "\n  - ".join(self.problems))
+
+
+def raise_if(problems) -> None:
+    """Raise :class:`ConfigError` if ``problems`` is not empty.
+
+    Parameters
+    ----------
+    problems : list of str
+        Messages naming the parameter and the broken condition.
+
+    Raises
+    ------
+    ConfigError
+        Listing every message.
+    """
+    if problems:
+        raise ConfigError(problems)
+
+
+def odd_ratio(x: float, max_den: int = 1001) -> Fraction | None:
+    """``x`` as ``a/b`` with ``a, b`` odd integers (Lemmas 3 and 6), or ``None``.
+
+    Parameters
+    ----------
+    x : float
+        The exponent (``q_c``).
+    max_den : int
+        Largest denominator tried.
+
+    Returns
+    -------
+    fractions.Fraction or None
+        The odd ratio equal to ``x`` to 1e-12, if there is one.
+    """
+    f = Fraction(x).limit_denominator(max_den)
+    if abs(float(f) - x) > 1e-12 or f.numerator % 2 == 0 or f.denominator % 2 == 0:
+        return None
+    return f
+
+
+def vec(x, n: int | None = None) -> tuple:
+    """``x`` as a flat tuple of floats (a scalar is broadcast to ``n`` entries when ``n`` is given).
+
+    Parameters
+    ----------
+    x : float or sequence of float
+        The value of a per-axis field.
+    n : int, optional
+        Length to broadcast a scalar to.
+
+    Returns
+    -------
+    tuple of float
+    """
+    a = np.atleast_1d(np.asarray(x, dtype=float)).reshape(-1)
+    if n is not None and a.size == 1:
+        a = np.repeat(a, n)
+    return tuple(float(v) for v in a)
+
+
+def diag(x) -> tuple:
+    """Diagonal of a gain given as a vector or a (diagonal) matrix.
+
+    Parameters
+    ----------
+    x : sequence of float or sequence of sequence of float
+        A vector (the diagonal) or a square matrix.
+
+    Returns
+    -------
+    tuple of float
+    """
+    a = np.asarray(x, dtype=float)
+    return vec(np.diag(a) if a.ndim == 2 else a)
+
+
+def parse_number(v: Any) -> Any:
+    """TOML value with ``"a/b"`` strings read as fractions (``q_c = "99/101"``), recursively in lists.
+
+    Parameters
+    ----------
+    v : object
+        A TOML value.
+
+    Returns
+    -------
+    object
+        ``v`` with every ``"a/b"`` string replaced by the float ``a/b``.
+
+    Raises
+    ------
+    ValueError
+        If a ``"a/b"`` string is not a ratio of integers.
+    """
+    if isinstance(v, str) and "/" in v:
+        num, den = v.split("/")
+        try:
+            return float(Fraction(int(num), int(den)))
+        except ZeroDivisionError:
+            raise ValueError(f"{v!r} divides by zero") from None
+    if isinstance(v, list):
+        return [parse_number(x) for x in v]
+    return v
+
+
+def read_toml(path: str | Path) -> dict:
+    """The tables of a TOML file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The scenario file.
+
+    Returns
+    -------
+    dict
+        The parsed tables.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file if it is missing or not valid TOML.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError([f"config file {str(p)!r} does not exist"])
+    try:
+        return tomllib.loads(p.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError([f"config file {str(p)!r} is not valid TOML: {exc}"]) from None

@@ -1,0 +1,277 @@
+"""A whole scenario (every table of the TOML file), the cross-table checks, and loading.
+
+:func:`check` holds every condition that couples two tables (counts per axis and per joint, the
+bound staying positive or ``k_l < k_u`` over the run, a user barrier being a barrier); each table
+checks its own fields. :func:`from_dict` lists every problem of every table at once.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from fxtsym.config._admittance import Admittance
+from fxtsym.config._barrier import Barrier
+from fxtsym.config._base import ConfigError, parse_number, raise_if, read_toml
+from fxtsym.config._bounds import BoundsSettings
+from fxtsym.config._constraints import T, Constraints
+from fxtsym.config._controller import ControllerSettings
+from fxtsym.config._gains import Gains
+from fxtsym.config._nn import NNConfig
+from fxtsym.config._plant import Plant
+from fxtsym.config._readings import Readings
+from fxtsym.config._sim import SimSettings
+from fxtsym.config._trajectory import Trajectory
+
+__all__ = ["Scenario", "TABLES", "check", "from_dict", "load", "paper_scenario", "PAPER_TOML"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Every table of a scenario file; the defaults are Section IV / Table I with the default readings."""
+
+    plant: Plant = field(default_factory=Plant)
+    """``[plant]``: the arm (eq1)."""
+    gains: Gains = field(default_factory=Gains)
+    """``[gains]``: (s3_9), (s3_14), (s3_22)."""
+    admittance: Admittance = field(default_factory=Admittance)
+    """``[admittance]``: (eq10) and (fe)."""
+    nn: NNConfig = field(default_factory=NNConfig)
+    """``[nn]``: the RBF network (s3_20)."""
+    constraints: Constraints = field(default_factory=Constraints)
+    """``[constraints]``: (kc), or asymmetric bounds."""
+    trajectory: Trajectory = field(default_factory=Trajectory)
+    """``[trajectory]``: (xd)."""
+    readings: Readings = field(default_factory=Readings)
+    """``[readings]``: the named readings of the paper."""
+    sim: SimSettings = field(default_factory=SimSettings)
+    """``[sim]``: duration, sampling, initial state."""
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    """``[controller]``: regularisation, IBLF bound, NN law, core accuracy."""
+    bounds: BoundsSettings = field(default_factory=BoundsSettings)
+    """``[bounds]``: assumptions of ``fxtsym tmax``."""
+    barrier: Barrier = field(default_factory=Barrier)
+    """``[barrier]``: the IBLF integrand (the paper's by default)."""
+
+    def __post_init__(self):
+        raise_if(check(self))
+
+    @property
+    def masses(self) -> tuple:
+        """``plant.masses``."""
+        return self.plant.masses
+
+    @property
+    def lengths(self) -> tuple:
+        """``plant.lengths``."""
+        return self.plant.lengths
+
+    @property
+    def n(self) -> int:
+        """Joints of the arm."""
+        return self.plant.n
+
+    @property
+    def m(self) -> int:
+        """Task-space axes (2 for n = 2, 3 for n >= 3)."""
+        return self.plant.m
+
+
+_CLASSES = {"plant": Plant, "gains": Gains, "admittance": Admittance, "nn": NNConfig,
+            "constraints": Constraints, "trajectory": Trajectory, "readings": Readings, "sim": SimSettings,
+            "controller": ControllerSettings, "bounds": BoundsSettings, "barrier": Barrier}
+#: TOML table name -> settings class (every table of a scenario file)
+TABLES = dict(_CLASSES)
+
+
+def _count(out: list, where: str, value, want: int, what: str) -> None:
+    if len(value) != want:
+        out.append(f"{where} has {len(value)} entries, {what}")
+
+
+@lru_cache(maxsize=64)
+def _asymmetric_gap(lower: tuple, upper: tuple, t_final: float, dt: float) -> list:
+    """``min_t (k_u - k_l)`` per axis on the control grid (and where), as problems if ``<= 0``."""
+    import sympy as sp
+
+    from fxtsym.config._constraints import parse_time_expression
+
+    grid = np.arange(int(round(t_final / dt)) + 1) * dt
+    out = []
+    for i, (lo, hi) in enumerate(zip(lower, upper)):
+        f = sp.lambdify(T, [parse_time_expression(lo), parse_time_expression(hi)], "numpy")
+        kl, ku = (np.broadcast_to(np.asarray(v, dtype=float), grid.shape) for v in f(grid))
+        bad = ~(np.isfinite(kl) & np.isfinite(ku))
+        if bad.any():
+            out.append(f"[constraints] lower[{i}]/upper[{i}] not finite at t = {grid[np.argmax(bad)]:g} s")
+            continue
+        gap = ku - kl
+        k = int(np.argmin(gap))
+        if gap[k] <= 0:
+            out.append(f"[constraints] lower[{i}] = {kl[k]:.6g} >= upper[{i}] = {ku[k]:.6g} at t = {grid[k]:g} s: "
+                       "k_l < k_u must hold at every time of the run")
+    return out
+
+
+def check(s: Scenario) -> list:
+    """Every condition that couples two tables of ``s``.
+
+    Parameters
+    ----------
+    s : Scenario
+
+    Returns
+    -------
+    list of str
+        Messages naming the TOML path (``[gains] k1``) and the broken condition.
+    """
+    out = []
+    n, m = s.plant.n, s.plant.m
+    if n < 2:
+        return out  # [plant] reported it; counts per axis are meaningless
+    axes = f"the task space has m = {m} axes ({'position' if m == 2 else 'pose x, y, phi'} of the {n}-link arm)"
+    for name in ("theta1", "theta2", "kappa1", "k1", "k2", "k3"):
+        _count(out, f"[gains] {name}", getattr(s.gains, name), m, axes)
+    for name in ("km", "kb", "kk", "a"):
+        _count(out, f"[admittance] {name}", getattr(s.admittance, name), m, axes)
+    c = s.constraints
+    if c.asymmetric:
+        _count(out, "[constraints] upper", c.upper, m, axes)
+        if not out and len(c.lower) == len(c.upper) == m and not c.problems():
+            out += _asymmetric_gap(c.lower, c.upper, s.sim.t_final, s.sim.dt)
+    else:
+        _count(out, "[constraints] offset", c.offset, m, axes)
+        if s.readings.kc_sign == "abs":
+            for i, (o, a) in enumerate(zip(c.offset, c.amp)):
+                if not abs(o) > abs(a):
+                    out.append(f"[constraints] |offset[{i}]| = {abs(o)} must be > |amp[{i}]| = {abs(a)} "
+                               f"so that |k_c{i + 1}(t)| > 0 for all t")
+    for name in ("q0", "dq0"):
+        _count(out, f"[sim] {name}", getattr(s.sim, name), n, f"the arm has n = {n} joints")
+    if s.readings.theta == "per_axis" and m != 2:
+        out.append("[readings] theta='per_axis' is a reading of Table I's 2 x 2 pairs (m = 2 axes only)")
+    if s.readings.kc_sign == "literal" and c.asymmetric:
+        out.append("[readings] kc_sign='literal' is a reading of the symmetric (kc); asymmetric bounds have none")
+    kb = s.controller.iblf_bound
+    if kb != "min" and not s.controller.problems():
+        _count(out, "[controller] iblf_bound", tuple(kb), m, axes)
+        if c.asymmetric:
+            out.append("[controller] iblf_bound: a constant symmetric bound; with asymmetric [constraints] "
+                       "the IBLF controllers take 'min' (the tightest constant box)")
+    if len(s.bounds.eps_bar) not in (1, m):
+        out.append(f"[bounds] eps_bar has {len(s.bounds.eps_bar)} entries, need 1 or m = {m}")
+    if not s.barrier.is_paper:
+        from fxtsym import blf
+
+        out += blf.barrier_problems(s.barrier.integrand, asymmetric=c.asymmetric)
+    return out
+
+
+def _table(out: list, key: str, val, base):
+    cls = _CLASSES[key]
+    if not isinstance(val, dict):
+        out.append(f"[{key}] must be a table, got {type(val).__name__}")
+        return None
+    names = {f.name for f in fields(cls)}
+    unknown = sorted(set(val) - names)
+    if unknown:
+        out.append(f"[{key}] has unknown keys {unknown}; known: {sorted(names)}")
+        return None
+    kw = {}
+    for k, v in val.items():
+        try:
+            kw[k] = parse_number(v)
+        except ValueError as exc:
+            out.append(f"[{key}] {k}: cannot read {v!r} as a number ({exc})")
+            return None
+    try:
+        return replace(base, **kw)
+    except ConfigError as exc:
+        out.extend(exc.problems)
+    except (TypeError, ValueError) as exc:
+        out.append(f"[{key}]: {exc}")
+    return None
+
+
+def from_dict(data: dict, base: Scenario | None = None) -> Scenario:
+    """Scenario from a nested dict in the TOML layout, overriding ``base``.
+
+    Parameters
+    ----------
+    data : dict
+        Tables by name (:data:`TABLES`).
+    base : Scenario, optional
+        What the file overrides (default: :func:`paper_scenario`).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ConfigError
+        Listing every problem of every table and every cross-table condition at once.
+    """
+    base = base if base is not None else paper_scenario()
+    out, kw = [], {}
+    for key, val in data.items():
+        if key in _CLASSES:
+            t = _table(out, key, val, getattr(base, key))
+            if t is not None:
+                kw[key] = t
+        elif key in ("masses", "lengths"):
+            out.append(f"top-level key {key!r} belongs in [plant] ([plant] {key} = ...)")
+        else:
+            out.append(f"unknown top-level key {key!r}; known tables: {', '.join(_CLASSES)}")
+    if out:
+        raise ConfigError(out)
+    return replace(base, **kw)
+
+
+def load(path: str | Path | None) -> Scenario:
+    """Read a scenario file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path or None
+        A TOML file whose tables override the paper's; ``None``: :func:`paper_scenario`.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the table and the key of every problem.
+    """
+    if path is None:
+        return paper_scenario()
+    try:
+        return from_dict(read_toml(path))
+    except ConfigError as exc:
+        if any(str(path) in p for p in exc.problems):
+            raise
+        raise ConfigError([f"{path}: {p}" for p in exc.problems]) from None
+
+
+#: the shipped scenario file of Section IV / Table I
+PAPER_TOML = "paper.toml"
+
+
+@lru_cache(maxsize=1)
+def paper_scenario() -> Scenario:
+    """Section IV / Table I: the shipped ``fxtsym/data/paper.toml`` over the dataclass defaults.
+
+    Returns
+    -------
+    Scenario
+    """
+    import tomllib
+
+    text = resources.files("fxtsym").joinpath("data", PAPER_TOML).read_text()
+    return from_dict(tomllib.loads(text), base=Scenario())

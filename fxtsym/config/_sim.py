@@ -1,0 +1,46 @@
+"""``[sim]``: duration, sampling and the initial state of a closed-loop run."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from fxtsym.config._base import raise_if, vec
+
+__all__ = ["SimSettings"]
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Simulation settings (Table I "initial values")."""
+
+    t_final: float = 60.0
+    """Duration [s]."""
+    dt: float = 1e-3
+    """Control sample time [s] (1 kHz); the paper does not state it."""
+    q0: tuple = (0.5236, 2.0944)
+    """Initial joint angles [rad] (Table I), one per joint."""
+    dq0: tuple = (0.0, 0.0)
+    """Initial joint rates [rad/s], one per joint."""
+
+    def __post_init__(self):
+        object.__setattr__(self, "q0", vec(self.q0))
+        object.__setattr__(self, "dq0", vec(self.dq0))
+        raise_if(self.problems())
+
+    def problems(self) -> list:
+        """Every violated condition of this table.
+
+        Returns
+        -------
+        list of str
+            Messages naming ``[sim]`` and the key.
+        """
+        out = []
+        if not (math.isfinite(self.t_final) and self.t_final > 0):
+            out.append(f"[sim] t_final must be finite and > 0, got {self.t_final}")
+        if not (math.isfinite(self.dt) and 0 < self.dt <= self.t_final):
+            out.append(f"[sim] dt must be in (0, t_final], got {self.dt}")
+        for f in ("q0", "dq0"):
+            if any(not math.isfinite(x) for x in getattr(self, f)):
+                out.append(f"[sim] {f} must be finite, got {list(getattr(self, f))}")
+        return out
