@@ -3,7 +3,9 @@
 Run from the repository root: ``python -m bench.bench_blf [--points N]``; writes
 ``reports/blf_accuracy.md``: worst relative error of V, dV/dx_r, dV/dk_c, rho, omega per decade of
 |z1|/k_c (dV/dk_c and omega relative to their natural scales V/k_c and |z1| g/k_c, since both vanish
-as x_r -> 0), plus the cost of the Function (SX instructions) and of one call.
+as x_r -> 0), plus the cost of the Function (SX instructions) and of one call. The asymmetric core
+(:func:`fxtsym.blf.tviblf_asym_function`) is measured against the same reference at ``k_l = -k_c``,
+``k_u = k_c`` (``dV/dk_c = dV/dk_u - dV/dk_l``, ``omega = omega_u - omega_l + z1 g/k_c``).
 """
 from __future__ import annotations
 
@@ -39,10 +41,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="reports/blf_accuracy.md")
     args = ap.parse_args(argv)
     F = blf.tviblf_function()
+    Fa = blf.tviblf_asym_function()
     rng = np.random.default_rng(0)
-    rows = []
+    rows, rows_a = [], []
     for lo in range(-12, 0):
         worst = dict.fromkeys(NAMES, 0.0)
+        worst_a = dict.fromkeys(NAMES, 0.0)
         for _ in range(args.points):
             k = rng.uniform(0.1, 2.0)
             xr = rng.uniform(-0.99, 0.99) * k
@@ -50,12 +54,17 @@ def main(argv=None) -> int:
             if abs(z + xr) >= k * (1 - 1e-6):
                 continue
             out = dict(zip(F.name_out(), (float(v) for v in F(z, xr, k))))
+            a = dict(zip(Fa.name_out(), (float(v) for v in Fa(z, xr, -k, k))))
+            out_a = {"V": a["V"], "dV_dxr": a["dV_dxr"], "dV_dkc": a["dV_dku"] - a["dV_dkl"], "rho": a["rho"],
+                     "omega": a["omega_u"] - a["omega_l"] + z * a["gain"] / k}
             ref = reference(z, xr, k)
             for n in NAMES:
                 scale = {"dV_dkc": ref["scale_dkc"], "omega": ref["scale_omega"]}.get(n, 0)
                 den = max(abs(float(ref[n])), float(scale))
                 worst[n] = max(worst[n], abs(out[n] - float(ref[n])) / den)
+                worst_a[n] = max(worst_a[n], abs(out_a[n] - float(ref[n])) / den)
         rows.append((lo, worst))
+        rows_a.append((lo, worst_a))
     out = dict(zip(F.name_out(), (float(v) for v in F(0.0, 0.3, 0.5))))
     Fm = F.map(10_000)
     zz = rng.uniform(-0.4, 0.4, 10_000)
@@ -71,15 +80,24 @@ def main(argv=None) -> int:
     for lo, w in rows:
         lines.append(f"| 1e{lo}..1e{lo + 1} | " + " | ".join(f"{w[n]:.2g}" for n in NAMES) + " |")
     overall = max(max(w.values()) for _, w in rows)
+    overall_a = max(max(w.values()) for _, w in rows_a)
     lines += ["", f"Worst over all decades: **{overall:.2g}**.", "",
+              "Asymmetric core (`fxtsym.blf.tviblf_asym_function`) at k_l = -k_c, k_u = k_c, same points and "
+              "reference (dV_dkc = dV_dku - dV_dkl, omega = omega_u - omega_l + z1 g/k_c):", "",
+              "| abs(z1)/k_c | " + " | ".join(NAMES) + " |", "|---" * (len(NAMES) + 1) + "|"]
+    for lo, w in rows_a:
+        lines.append(f"| 1e{lo}..1e{lo + 1} | " + " | ".join(f"{w[n]:.2g}" for n in NAMES) + " |")
+    lines += ["", f"Asymmetric, worst over all decades: **{overall_a:.2g}**.", "",
               f"At z1 = 0 exactly (x_r = 0.3, k_c = 0.5): V = {out['V']}, rho = {out['rho']!r} "
               f"(= k_c^2/(k_c^2 - x_r^2) = {0.25 / 0.16!r}), omega = {out['omega']}.", "",
               f"Cost: {F.n_instructions()} SX instructions; {per_call * 1e9:.0f} ns per point through "
               "`Function.map(10000)` (virtual machine, not compiled)."]
     p = Path(args.out)
     p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text("\n".join(lines) + "\n")
-    print(f"worst relative error {overall:.2g} -> {p}")
+    tmp = p.with_suffix(p.suffix + ".tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(p)
+    print(f"worst relative error {overall:.2g} (asymmetric core {overall_a:.2g}) -> {p}")
     return 0
 
 

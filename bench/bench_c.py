@@ -3,10 +3,10 @@
 For each of the six controllers:
 
 * per-call time of ``<prefix>_step`` (the torque), ``_update`` and the fused
-  ``_step_update`` in C (``codegen/templates/bench_step.c.in``: CLOCK_MONOTONIC
+  ``_step_update`` in C (``fxtsym/codegen/templates/bench_step.c.in``: CLOCK_MONOTONIC
   read once per batch of 100 calls, median over the batches, >= 1e6 calls,
-  1000 valid states visited cyclically), compiled with gcc ``-O2`` and the
-  strict flags;
+  1000 valid states visited cyclically), compiled with ``-O2`` and the
+  strict flags (no warning switched off);
 * the same ``casadi.Function`` (``<prefix>_tau``, and the controller's full
   ``step``) called from Python, median per call, and the ratio;
 * SX instruction counts and flops per call (:func:`fxtsym.codegen.sx_op_counts`);
@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fxtsym import codegen, config, controllers
+from fxtsym import codegen, config, registry
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "codegen" / "build" / "bench"
@@ -49,8 +49,8 @@ def _states(code, n_states: int = 1000, seed: int = 0) -> np.ndarray:
     for r in rows:
         xa = np.asarray(code.init(r[0])[0]).ravel() + rng.normal(0, 0.005, code.n_xa)
         W = rng.normal(0, 0.5, code.n_W)
-        n = code.n
-        st, _ = codegen.reference_step(code, r[0], r[1:1 + n], r[1 + n:1 + 2 * n], r[1 + 2 * n:1 + 3 * n], xa, W)
+        n, m = code.n, code.m
+        st, _ = codegen.reference_step(code, r[0], r[1:1 + n], r[1 + n:1 + 2 * n], r[1 + 2 * n:1 + 2 * n + m], xa, W)
         if st == codegen.STATUS["OK"]:
             out.append(np.concatenate([r, xa, W]))
     return np.array(out)
@@ -69,12 +69,12 @@ def _parse(text: str) -> dict:
     return out
 
 
-def _python_ns(f, states: np.ndarray, n: int, n_xa: int, calls: int = 20000, batch: int = 100) -> float:
+def _python_ns(f, states: np.ndarray, n: int, m: int, n_xa: int, calls: int = 20000, batch: int = 100) -> float:
     """Median per-call time [ns] of ``f(t, q, dq, fe, xa, W)`` called from Python with NumPy rows."""
     args = []
+    a = 1 + 2 * n + m  # start of xa in a row t, q (n), dq (n), fe (m), xa, W
     for r in states[:200]:
-        args.append((float(r[0]), r[1:1 + n], r[1 + n:1 + 2 * n], r[1 + 2 * n:1 + 3 * n],
-                     r[1 + 3 * n:1 + 3 * n + n_xa], r[1 + 3 * n + n_xa:]))
+        args.append((float(r[0]), r[1:1 + n], r[1 + n:1 + 2 * n], r[1 + 2 * n:a], r[a:a + n_xa], r[a + n_xa:]))
     per = []
     j = 0
     for _ in range(calls // batch):
@@ -103,8 +103,8 @@ def bench_one(name: str, calls: int, repeats: int) -> dict:
         r = _parse(_run([d / "bench_step", mode, "states.txt", calls, 100], d))
         assert int(r["nonok"]) == 0, (name, mode, r)
         c_ns[mode] = float(r["median_ns"])
-    py_tau = _python_ns(code.tau, states, code.n, code.n_xa)
-    py_step = _python_ns(code.step, states, code.n, code.n_xa)
+    py_tau = _python_ns(code.tau, states, code.n, code.m, code.n_xa)
+    py_step = _python_ns(code.step, states, code.n, code.m, code.n_xa)
     scen = _parse(_run([d / "bench_scenario", 60, repeats, "traj.txt"], d))
     traj = np.loadtxt(d / "traj.txt")
     bad = np.flatnonzero(traj[:, 1] != 0)
@@ -146,7 +146,7 @@ def write_report(rows: list, calls: int, machine: str, wall: float, path: Path =
     flags = " ".join(codegen.STRICT_CFLAGS) + " -O2"
     L = ["# C export benchmark (`python -m bench.bench_c`)", "",
          f"Machine: {machine}.", "",
-         f"Compiled with `{flags}` (the CasADi-generated file also `{' '.join(codegen.CASADI_EXTRA_CFLAGS)}`).",
+         f"Compiled with `{flags}`, every file including the CasADi-generated one (no warning switched off).",
          f"C timings: median over batches of 100 calls, {calls:,} calls per entry, "
          f"{rows[0]['states']} valid states visited cyclically. Python: the same `casadi.Function` called with "
          "NumPy arguments (`f(t, q, dq, fe, xa, W)`), median over batches of 100, 20,000 calls.", "",
@@ -198,12 +198,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=1_000_000, help="C calls per timing (>= 1e6 for the report)")
     ap.add_argument("--repeats", type=int, default=10, help="timed runs of the 60-s scenario")
-    ap.add_argument("--controllers", nargs="+", default=list(controllers.CONTROLLERS), metavar="NAME")
+    ap.add_argument("--controllers", nargs="+", default=list(registry.CONTROLLERS), metavar="NAME")
     ap.add_argument("--report", default=str(REPORT))
     args = ap.parse_args(argv)
-    bad = [c for c in args.controllers if c not in controllers.CONTROLLERS]
+    bad = [c for c in args.controllers if c not in registry.CONTROLLERS]
     if bad:
-        ap.error(f"--controllers must be among {', '.join(controllers.CONTROLLERS)}, got {bad}")
+        ap.error(f"--controllers must be among {', '.join(registry.CONTROLLERS)}, got {bad}")
     if args.calls < 100 or args.repeats < 1:
         ap.error("--calls must be >= 100 and --repeats >= 1")
     codegen.find_compiler()

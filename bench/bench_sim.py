@@ -18,7 +18,7 @@ import numpy as np
 from bench import numpy_reference as R
 from fxtsym import sim
 from fxtsym.config import paper_scenario
-from fxtsym.controllers import CONTROLLERS
+from fxtsym.registry import CONTROLLERS
 
 
 def main(argv=None) -> int:

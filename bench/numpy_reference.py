@@ -199,6 +199,8 @@ def reference_params(scenario=None, **overrides) -> RefParams:
     problems = []
     if len(s.masses) != 2 or len(s.lengths) != 2:
         problems.append(f"masses/lengths must have 2 entries (two-link arm of Section IV), got {s.masses}, {s.lengths}")
+    if s.constraints.asymmetric or not s.barrier.is_paper or s.plant.arm_disturbance != "paper":
+        problems.append("this reference implements Section IV only: symmetric (kc), the paper's barrier and F")
     if r.x0 not in ("from_q0", "origin_at_q0"):
         problems.append(f"readings.x0 = {r.x0!r} not supported (only 'from_q0', 'origin_at_q0')")
     if r.model_based_known not in ("all_but_F", "all"):
@@ -207,7 +209,7 @@ def reference_params(scenario=None, **overrides) -> RefParams:
         raise ValueError("; ".join(problems))
     arr = lambda v: np.asarray(v, dtype=float)  # noqa: E731
     p = RefParams(
-        m1=s.masses[0], m2=s.masses[1], l1=s.lengths[0], l2=s.lengths[1], g=9.81, use_F=True,
+        m1=s.masses[0], m2=s.masses[1], l1=s.lengths[0], l2=s.lengths[1], g=s.plant.gravity, use_F=True,
         known_F=(r.model_based_known == "all"),
         p_c=s.gains.p_c, q_c=s.gains.q_c, theta1=arr(s.gains.theta1), theta2=arr(s.gains.theta2),
         kappa1=arr(s.gains.kappa1), k1=arr(s.gains.k1), k2=arr(s.gains.k2), k3=arr(s.gains.k3),

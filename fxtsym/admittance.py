@@ -20,33 +20,23 @@ Table I's times 20, 21, 30, 31 (checked in the tests) and stays continuous
 for others.
 
 For a 3-link arm the task space is the planar pose ``(x, y, phi)``; the
-orientation reference ``phi_d(t) = offset + amp sin(freq t)`` is an
-:class:`OrientationRef` (config.Trajectory has no field for it yet).
+orientation reference ``phi_d(t) = offset + amp sin(freq t)`` is
+``Trajectory.orientation`` (the ``phi_offset``, ``phi_amp``, ``phi_freq`` keys
+of ``[trajectory]``) unless an explicit :class:`~fxtsym.config.OrientationRef`
+is passed.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from fxtsym.config import Admittance, ConfigError, Scenario, Trajectory
+# OrientationRef lives in fxtsym.config; re-exported here so `from fxtsym.admittance import OrientationRef` keeps working
+from fxtsym.config import Admittance, ConfigError, OrientationRef, Scenario, Trajectory
 
 __all__ = ["OrientationRef", "human_force_sx", "human_force", "desired_sx", "desired",
            "admittance_accel", "admittance_function", "reference_trajectory"]
-
-
-@dataclass(frozen=True)
-class OrientationRef:
-    """Orientation reference of a pose task (3-link arm): ``phi_d = offset + amp sin(freq t)`` [rad]."""
-
-    offset: float = 0.0
-    """Mean end-effector angle [rad]."""
-    amp: float = 0.0
-    """Amplitude [rad]."""
-    freq: float = 0.0
-    """Angular rate [rad/s]."""
 
 
 def _force_profile(t, adm: Admittance, *, lib):
@@ -66,25 +56,56 @@ def _force_profile(t, adm: Admittance, *, lib):
 
 
 def human_force_sx(t, adm: Admittance):
-    """Human force (fe) as a CasADi column (one entry per axis of ``adm.a``)."""
+    """Human force (fe) as a CasADi expression.
+
+    Parameters
+    ----------
+    t : casadi.SX or casadi.MX or float
+        Time [s] (scalar).
+    adm : fxtsym.config.Admittance
+        Force scalings ``a_i`` and ramp times of ``[admittance]``.
+
+    Returns
+    -------
+    casadi.SX or casadi.MX
+        Column ``f_e(t)`` [N], one entry per entry of ``adm.a``.
+    """
     s = _force_profile(t, adm, lib=ca)
     return ca.vertcat(*[a * s for a in adm.a])
 
 
 def human_force(t, adm: Admittance) -> np.ndarray:
-    """Human force (fe) in NumPy: shape ``(len(t), m)``."""
+    """Human force (fe) evaluated in NumPy.
+
+    Parameters
+    ----------
+    t : float or array_like
+        Times [s].
+    adm : fxtsym.config.Admittance
+        Force scalings ``a_i`` and ramp times of ``[admittance]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``f_e`` [N], shape ``(len(t), len(adm.a))``.
+    """
     s = _force_profile(np.atleast_1d(np.asarray(t, dtype=float)), adm, lib=np)
     return s[:, None] * np.asarray(adm.a)[None, :]
+
+
+def _orientation(traj: Trajectory, orientation: OrientationRef | None) -> OrientationRef:
+    """The explicit ``orientation`` if given, else ``phi_d`` of ``[trajectory]``."""
+    return traj.orientation if orientation is None else orientation
 
 
 def _desired_expr(t, traj: Trajectory, m: int, orientation: OrientationRef | None):
     cx, cy = traj.center
     xd = [cx + traj.radius * ca.cos(traj.omega * t), cy + traj.radius * ca.sin(traj.omega * t)]
     if m == 3:
-        o = orientation or OrientationRef()
+        o = _orientation(traj, orientation)
         xd.append(o.offset + o.amp * ca.sin(o.freq * t))
     elif m != 2:
-        raise ConfigError([f"task-space dimension must be 2 (position) or 3 (pose), got {m}"])
+        raise ConfigError([f"task-space dimension m must be 2 (position) or 3 (pose), got {m}"])
     return ca.vertcat(*xd)
 
 
@@ -95,12 +116,22 @@ def desired_sx(t, traj: Trajectory, m: int = 2, orientation: OrientationRef | No
     ----------
     t : casadi.SX
         Scalar symbol (the derivatives are taken with respect to it).
+    traj : fxtsym.config.Trajectory
+        Circle of (xd) and, for ``m = 3``, the orientation ``phi_d`` (``traj.orientation``).
     m : int
-        Task dimension: 2 = (xd) as printed; 3 = (xd) plus ``phi_d`` of ``orientation``.
+        Task dimension: 2 = (xd) as printed; 3 = (xd) plus ``phi_d``.
+    orientation : fxtsym.config.OrientationRef, optional
+        Overrides ``traj.orientation`` for ``m = 3``; ignored for ``m = 2``.
 
     Returns
     -------
     x_d, dx_d, ddx_d : casadi.SX
+        Columns of length ``m``: position (pose), velocity, acceleration.
+
+    Raises
+    ------
+    fxtsym.config.ConfigError
+        If ``m`` is not 2 or 3.
     """
     xd = _desired_expr(t, traj, m, orientation)
     dxd = ca.jacobian(xd, t)
@@ -109,7 +140,29 @@ def desired_sx(t, traj: Trajectory, m: int = 2, orientation: OrientationRef | No
 
 
 def desired(t, traj: Trajectory, m: int = 2, orientation: OrientationRef | None = None) -> np.ndarray:
-    """(xd) in NumPy: shape ``(len(t), m)``."""
+    """Desired trajectory (xd) evaluated in NumPy.
+
+    Parameters
+    ----------
+    t : float or array_like
+        Times [s].
+    traj : fxtsym.config.Trajectory
+        Circle of (xd) and, for ``m = 3``, the orientation ``phi_d`` (``traj.orientation``).
+    m : int
+        Task dimension (2 or 3), as in :func:`desired_sx`.
+    orientation : fxtsym.config.OrientationRef, optional
+        Overrides ``traj.orientation`` for ``m = 3``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``x_d``, shape ``(len(t), m)``.
+
+    Raises
+    ------
+    fxtsym.config.ConfigError
+        If ``m`` is not 2 or 3.
+    """
     ts = ca.SX.sym("t")
     f = ca.Function("xd", [ts], [_desired_expr(ts, traj, m, orientation)])
     t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -117,12 +170,36 @@ def desired(t, traj: Trajectory, m: int = 2, orientation: OrientationRef | None 
 
 
 def admittance_accel(xa, fe, x_d, dx_d, ddx_d, adm: Admittance):
-    """``xdd_r`` solved from (eq10); returns ``(dxa, ddx_r)`` with ``dxa = [xd_r; xdd_r]``.
+    """Reference acceleration ``xdd_r`` solved from (eq10).
 
-    ``xa = [x_r; xd_r]``; all arguments are CasADi columns of the task dimension ``m``
-    (``xa`` has ``2 m``).
+    Parameters
+    ----------
+    xa : casadi.SX or casadi.MX
+        Admittance state ``[x_r; xd_r]`` (``2 m`` entries).
+    fe : casadi.SX or casadi.MX
+        Human force (fe), ``m`` entries [N].
+    x_d, dx_d, ddx_d : casadi.SX or casadi.MX
+        Desired trajectory (xd) and its first two time derivatives, ``m`` entries each.
+    adm : fxtsym.config.Admittance
+        ``k_m``, ``k_b``, ``k_k`` of (eq10); the first ``m`` entries are used.
+
+    Returns
+    -------
+    dxa : casadi.SX or casadi.MX
+        State rate ``[xd_r; xdd_r]`` (``2 m`` entries).
+    ddx_r : casadi.SX or casadi.MX
+        ``xdd_r`` (``m`` entries).
+
+    Raises
+    ------
+    fxtsym.config.ConfigError
+        If ``km``, ``kb`` or ``kk`` has fewer than ``m`` entries.
     """
     m = x_d.shape[0]
+    short = [f"[admittance] {k} has {len(getattr(adm, k))} entries, the task has m = {m} axes"
+             for k in ("km", "kb", "kk") if len(getattr(adm, k)) < m]
+    if short:
+        raise ConfigError(short)
     xr, dxr = xa[:m], xa[m:]
     km, kb, kk = (ca.DM(list(v[:m])) for v in (adm.km, adm.kb, adm.kk))
     ddxr = ddx_d + (fe - kb * (dxr - dx_d) - kk * (xr - x_d)) / km
@@ -130,7 +207,27 @@ def admittance_accel(xa, fe, x_d, dx_d, ddx_d, adm: Admittance):
 
 
 def admittance_function(scenario: Scenario, m: int = 2, orientation: OrientationRef | None = None) -> ca.Function:
-    """``casadi.Function`` ``admittance(t, xa, fe) -> (dxa, x_d, dx_d, ddx_d, ddx_r)`` of (eq10)."""
+    """(eq10) with (xd) as one ``casadi.Function``.
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+        Its ``trajectory`` and ``admittance`` tables are used.
+    m : int
+        Task dimension (2 or 3), as in :func:`desired_sx`.
+    orientation : fxtsym.config.OrientationRef, optional
+        Overrides ``scenario.trajectory.orientation`` for ``m = 3``.
+
+    Returns
+    -------
+    casadi.Function
+        ``admittance(t, xa, fe) -> (dxa, x_d, dx_d, ddx_d, ddx_r)``.
+
+    Raises
+    ------
+    fxtsym.config.ConfigError
+        If ``m`` is not 2 or 3, or ``[admittance]`` has fewer than ``m`` gains.
+    """
     t, xa, fe = ca.SX.sym("t"), ca.SX.sym("xa", 2 * m), ca.SX.sym("fe", m)
     xd, dxd, ddxd = desired_sx(t, scenario.trajectory, m, orientation)
     dxa, ddxr = admittance_accel(xa, fe, xd, dxd, ddxd, scenario.admittance)
@@ -140,19 +237,57 @@ def admittance_function(scenario: Scenario, m: int = 2, orientation: Orientation
 
 def reference_trajectory(scenario: Scenario, t_final: float, dt: float, m: int = 2,
                          orientation: OrientationRef | None = None, substeps: int = 4) -> tuple:
-    """``(t, x_r, dx_r)`` on the grid ``k dt`` by fixed-step RK4 of (eq10) alone (cheap pre-check).
+    """Reference ``x_r`` of (eq10) alone, by fixed-step RK4 from ``x_r(0) = x_d(0)`` (cheap pre-check).
 
     Used to refuse, before the closed loop is run, a bound that crosses the
     reference. RK4 with ``substeps`` per sample on this linear, well-damped
     system is accurate to ~1e-12 m at 1 kHz.
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+        Its ``trajectory`` and ``admittance`` tables are used.
+    t_final : float
+        End time [s], >= 0; the grid is ``k dt``, ``k = 0 .. round(t_final / dt)``.
+    dt : float
+        Sampling period [s], > 0.
+    m : int
+        Task dimension (2 or 3), as in :func:`desired_sx`.
+    orientation : fxtsym.config.OrientationRef, optional
+        Overrides ``scenario.trajectory.orientation`` for ``m = 3``.
+    substeps : int
+        RK4 steps per sample, >= 1.
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Grid, shape ``(N + 1,)``.
+    x_r, dx_r : numpy.ndarray
+        Reference position and velocity, shape ``(N + 1, m)``.
+
+    Raises
+    ------
+    ValueError
+        If ``t_final``, ``dt`` or ``substeps`` is out of range.
+    fxtsym.config.ConfigError
+        If ``m`` is not 2 or 3, or ``[admittance]`` has fewer than ``m`` gains.
     """
+    problems = []
+    if not (math.isfinite(t_final) and t_final >= 0):
+        problems.append(f"t_final must be finite and >= 0, got {t_final}")
+    if not (math.isfinite(dt) and dt > 0):
+        problems.append(f"dt must be finite and > 0, got {dt}")
+    if int(substeps) != substeps or substeps < 1:
+        problems.append(f"substeps must be an integer >= 1, got {substeps}")
+    if problems:
+        raise ValueError("reference_trajectory: " + "; ".join(problems))
     f = admittance_function(scenario, m, orientation)
     t, xa = ca.SX.sym("t"), ca.SX.sym("xa", 2 * m)
     fe = lambda s: human_force_sx(s, scenario.admittance)[:m]  # noqa: E731
     rhs = lambda s, y: f(s, y, fe(s))[0]  # noqa: E731
     h = dt / substeps
     y, s = xa, t
-    for _ in range(substeps):
+    for _ in range(int(substeps)):
         k1 = rhs(s, y)
         k2 = rhs(s + h / 2, y + h / 2 * k1)
         k3 = rhs(s + h / 2, y + h / 2 * k2)
@@ -163,6 +298,7 @@ def reference_trajectory(scenario: Scenario, t_final: float, dt: float, m: int =
     grid = np.arange(n + 1) * dt
     xd0 = ca.Function("xd0", [t], list(desired_sx(t, scenario.trajectory, m, orientation)[:2]))(0.0)
     y0 = np.concatenate([np.asarray(xd0[0]).ravel(), np.asarray(xd0[1]).ravel()])
-    ys = np.asarray(step.mapaccum("adm_sim", n)(y0, grid[:-1].reshape(1, -1)))
-    ys = np.hstack([y0[:, None], ys]).T
+    ys = y0[None, :]
+    if n > 0:  # casadi's mapaccum refuses N = 0 (t_final < dt / 2: the grid is t = 0 alone)
+        ys = np.hstack([y0[:, None], np.asarray(step.mapaccum("adm_sim", n)(y0, grid[:-1].reshape(1, -1)))]).T
     return grid, ys[:, :m], ys[:, m:]

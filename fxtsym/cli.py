@@ -1,28 +1,37 @@
 """Command line: ``fxtsym verify | simulate | reproduce | tmax | export-c``.
 
-Each subcommand validates its arguments before any long work and exits with a
-one-line message naming the bad parameter (exit code 2) instead of a traceback.
+Every subcommand is registered in :data:`SUBCOMMANDS` (one place); each validates its arguments
+and the scenario before any long work and exits with a message naming the bad parameter
+(exit code 2) instead of a traceback.
 """
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import time
 from pathlib import Path
 
-__all__ = ["main"]
+__all__ = ["main", "build_parser", "SUBCOMMANDS"]
+
+#: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
+SUBCOMMANDS = ("fxtsym.cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.codegen")
 
 
-class UsageError(Exception):
+class UsageError(ValueError):
     """Bad input: printed as ``fxtsym: error: ...`` with exit code 2."""
 
 
 def _cmd_verify(args) -> int:
-    from derivations import all_claims
     from fxtsym import verify
+    from fxtsym._io import atomic_path
+    from fxtsym.claims import all_claims
 
     if args.samples < 10:
         raise UsageError(f"--samples must be >= 10, got {args.samples}")
+    for opt, path in (("--report", args.report), ("--json", args.json)):
+        if path is not None and Path(path).is_dir():
+            raise UsageError(f"{opt} {path} is a directory, not a file")
     claims = all_claims()
     t0 = time.perf_counter()
 
@@ -33,12 +42,14 @@ def _cmd_verify(args) -> int:
     try:
         results = verify.run(claims, samples=args.samples, seed=args.seed, only=args.only, progress=progress)
     except verify.UnknownClaimError as exc:
-        raise UsageError(str(exc)) from None
+        raise UsageError(str(exc.args[0] if exc.args else exc)) from None
     wall = time.perf_counter() - t0
     out = Path(args.report)
-    verify.write_markdown(results, out, samples=args.samples, seed=args.seed, wall=wall)
+    with atomic_path(out) as tmp:
+        verify.write_markdown(results, tmp, samples=args.samples, seed=args.seed, wall=wall)
     if args.json:
-        verify.write_json(results, Path(args.json))
+        with atomic_path(args.json) as tmp:
+            verify.write_json(results, tmp)
     counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in verify.STATUSES}
     print(f"{len(results)} claims: " + ", ".join(f"{n} {s}" for s, n in counts.items())
           + f" in {wall:.1f} s -> {out}")
@@ -49,9 +60,14 @@ def _cmd_verify(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
+def register_cli(sub) -> None:
+    """Add ``verify`` to the ``fxtsym`` command line.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``fxtsym`` parser's subcommands.
+    """
     v = sub.add_parser("verify", help="check every formula of the paper against an independent computation")
     v.add_argument("--samples", type=int, default=100_000, help="samples per numeric claim (default 1e5)")
     v.add_argument("--seed", type=int, default=0, help="seed of the samplers")
@@ -60,34 +76,40 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--report", default="reports/derivations.md", help="Markdown report path")
     v.add_argument("--quiet", action="store_true", help="no per-claim progress lines")
     v.set_defaults(func=_cmd_verify)
-    for register in _extensions():
-        register(sub)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``fxtsym`` argument parser with every subcommand of :data:`SUBCOMMANDS`.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
+    p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    for mod in SUBCOMMANDS:
+        importlib.import_module(mod).register_cli(sub)
     return p
 
 
-def _extensions():
-    """Subcommands of other modules (each exposes ``register_cli(subparsers)``)."""
-    import importlib
-
-    regs = []
-    for mod in ("fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.codegen"):
-        try:
-            m = importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name != mod:
-                raise
-            continue
-        if hasattr(m, "register_cli"):
-            regs.append(m.register_cli)
-    return regs
-
-
 def main(argv=None) -> int:
+    """Run the ``fxtsym`` command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit code: 0 success, 1 a run or check failed, 2 bad input.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (UsageError, ValueError) as exc:
+    except ValueError as exc:  # ConfigError, UsageError and the libraries' argument checks
         print(f"fxtsym: error: {exc}", file=sys.stderr)
         return 2
 

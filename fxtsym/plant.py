@@ -10,6 +10,7 @@ symmetric (Property 2); the matrix *as printed* in Section IV is available as
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -29,40 +30,75 @@ GRAVITY = 9.81
 class PlanarArm:
     """Parameters of an ``n``-link planar arm with point masses at the link tips.
 
-    Attributes
+    The programmatic twin of :class:`fxtsym.config.Plant` (the user-facing ``[plant]`` table):
+    the same rules on every field, except that ``n = 1`` is allowed here, because the
+    verifier's claims also evaluate one-link models; :class:`~fxtsym.config.Plant` asks
+    ``n >= 2`` since a task space needs two axes. Build one from a scenario with
+    :meth:`from_plant`.
+
+    Parameters
     ----------
     masses : tuple of float
-        Link masses ``m_i`` [kg] (Table I: ``m1 = 1.5, m2 = 1.0``).
+        Link masses ``m_i`` [kg], each finite and > 0 (Table I: ``m1 = 1.5, m2 = 1.0``).
     lengths : tuple of float
-        Link lengths ``l_i`` [m] (Table I: ``l1 = l2 = 0.3``).
+        Link lengths ``l_i`` [m], one per mass, each finite and > 0 (Table I: ``l1 = l2 = 0.3``).
     gravity : float
-        ``g`` [m/s^2] along ``-x_2`` (the plane is vertical, as in Section IV's ``G``).
+        ``g`` [m/s^2] along ``-x_2``, finite and >= 0 (the plane is vertical, as in Section IV's ``G``).
     disturbance : str
-        ``"paper"`` for Section IV's ``F(q, qdot)`` (2 links only), ``"none"`` for ``F = 0``.
+        ``"paper"`` for Section IV's ``F(q, qdot)`` (2 links only), ``"none"`` for ``F = 0``,
+        ``"auto"`` for the paper's with 2 links and none otherwise (stored resolved).
+
+    Raises
+    ------
+    ValueError
+        Listing every violated condition, each naming the field.
     """
 
     masses: tuple = (1.5, 1.0)
     lengths: tuple = (0.3, 0.3)
     gravity: float = GRAVITY
-    disturbance: str = "paper"
+    disturbance: str = "auto"
 
     def __post_init__(self):
         object.__setattr__(self, "masses", tuple(float(m) for m in self.masses))
         object.__setattr__(self, "lengths", tuple(float(x) for x in self.lengths))
+        object.__setattr__(self, "gravity", float(self.gravity))
+        if self.disturbance == "auto":
+            object.__setattr__(self, "disturbance", "paper" if len(self.masses) == 2 else "none")
         problems = []
-        if len(self.masses) != len(self.lengths) or len(self.masses) < 1:
-            problems.append(f"masses ({len(self.masses)}) and lengths ({len(self.lengths)}) "
-                            "must have the same length >= 1")
-        problems += [f"masses[{i}] must be > 0, got {m}" for i, m in enumerate(self.masses) if not m > 0]
-        problems += [f"lengths[{i}] must be > 0, got {x}" for i, x in enumerate(self.lengths) if not x > 0]
-        if not self.gravity >= 0:
-            problems.append(f"gravity must be >= 0, got {self.gravity}")
+        if len(self.masses) < 1:
+            problems.append("masses must have at least 1 entry (one per link)")
+        if len(self.lengths) != len(self.masses):
+            problems.append(f"lengths has {len(self.lengths)} entries, masses has {len(self.masses)} "
+                            "(one per link)")
+        problems += [f"masses[{i}] must be finite and > 0, got {m}"
+                     for i, m in enumerate(self.masses) if not (math.isfinite(m) and m > 0)]
+        problems += [f"lengths[{i}] must be finite and > 0, got {x}"
+                     for i, x in enumerate(self.lengths) if not (math.isfinite(x) and x > 0)]
+        if not (math.isfinite(self.gravity) and self.gravity >= 0):
+            problems.append(f"gravity must be finite and >= 0, got {self.gravity}")
         if self.disturbance not in ("paper", "none"):
-            problems.append(f"disturbance must be 'paper' or 'none', got {self.disturbance!r}")
+            problems.append(f"disturbance must be 'auto', 'paper' or 'none', got {self.disturbance!r}")
         elif self.disturbance == "paper" and len(self.masses) != 2:
-            problems.append("disturbance='paper' is Section IV's F for 2 links; use 'none' for n != 2")
+            problems.append("disturbance='paper' is Section IV's F of the 2-link arm; use 'none' or 'auto' "
+                            f"for n = {len(self.masses)}")
         if problems:
             raise ValueError("invalid PlanarArm: " + "; ".join(problems))
+
+    @classmethod
+    def from_plant(cls, plant) -> "PlanarArm":
+        """The arm of a validated ``[plant]`` table.
+
+        Parameters
+        ----------
+        plant : fxtsym.config.Plant
+            Masses, lengths, gravity and the resolved ``arm_disturbance``.
+
+        Returns
+        -------
+        PlanarArm
+        """
+        return cls(plant.masses, plant.lengths, plant.gravity, plant.arm_disturbance)
 
     @property
     def n(self) -> int:
@@ -76,27 +112,68 @@ class PlanarArm:
 
 
 def paper_arm() -> PlanarArm:
-    """The two-link arm of Section IV / Table I."""
+    """The two-link arm of Section IV / Table I.
+
+    Returns
+    -------
+    PlanarArm
+        ``m = (1.5, 1.0)`` kg, ``l = (0.3, 0.3)`` m, ``g = 9.81``, Section IV's ``F``.
+    """
     return PlanarArm()
 
 
 def paper_disturbance_sympy(q) -> sp.Matrix:
-    """Section IV's ``F(q, qdot) = [4 c1 s2 + 6 c1^2 - 2, -4 c1 s2 - 6 c1^2 + 2]``."""
+    """Section IV's ``F(q, qdot) = [4 c1 s2 + 6 c1^2 - 2, -4 c1 s2 - 6 c1^2 + 2]``.
+
+    Parameters
+    ----------
+    q : sequence of sympy.Expr
+        Joint angles ``(q1, q2, ...)``; only ``q1, q2`` enter.
+
+    Returns
+    -------
+    sympy.Matrix
+        The 2 x 1 disturbance torque.
+    """
     c1, s2 = sp.cos(q[0]), sp.sin(q[1])
     f = 4 * c1 * s2 + 6 * c1**2 - 2
     return sp.Matrix([f, -f])
 
 
 @lru_cache(maxsize=8)
-def planar_arm_sympy(n: int) -> dict:
+def planar_arm_sympy(n: int, closed_form: bool | None = None) -> dict:
     """Symbolic Euler-Lagrange model of an ``n``-link point-mass planar arm.
+
+    ``M = sum_k m_k J_k^T J_k`` (``J_k`` the Jacobian of the tip of link ``k``), ``G = dP/dq``
+    of the potential ``P = g sum_k m_k y_k``, ``C`` from the Christoffel symbols of ``M``.
+
+    Parameters
+    ----------
+    n : int
+        Number of links (>= 1).
+    closed_form : bool, optional
+        ``False``: ``M`` and ``G`` expanded from the chain and reduced by ``sympy.simplify``
+        (minutes beyond 3 links); ``True``: ``M`` written directly in its reduced form
+        ``M_ij = sum_{k >= max(i, j)} m_k sum_{a=i..k} sum_{b=j..k} l_a l_b cos(theta_a - theta_b)``
+        (``sin sin + cos cos = cos(difference)``, ``theta_a = q_1 + ... + q_a``), no simplify.
+        Default ``n > 3``, so the 2- and 3-link expressions (and every number computed from
+        them) stay those of the simplify path.
 
     Returns
     -------
     dict
         ``q, dq, ddq, m, l, g`` symbols and ``M, C, G, fk, J, tau`` where ``fk`` is
         the tip position ``[x1, x2]`` and ``tau = M ddq + C dq + G``.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 1``.
     """
+    if n < 1:
+        raise ValueError(f"n must be >= 1 links, got {n}")
+    closed_form = n > 3 if closed_form is None else closed_form
+    simplify = (lambda e: e) if closed_form else sp.simplify
     q = sp.Matrix(sp.symbols(f"q1:{n + 1}", real=True))
     dq = sp.Matrix(sp.symbols(f"dq1:{n + 1}", real=True))
     ddq = sp.Matrix(sp.symbols(f"ddq1:{n + 1}", real=True))
@@ -109,20 +186,25 @@ def planar_arm_sympy(n: int) -> dict:
     for i in range(n):
         px, py = px + l[i] * sp.cos(theta[i]), py + l[i] * sp.sin(theta[i])
         pos.append(sp.Matrix([px, py]))
-    M = sp.zeros(n, n)
-    for i in range(n):
-        Ji = pos[i].jacobian(q)
-        M += m[i] * Ji.T * Ji
-    M = M.applyfunc(lambda e: sp.simplify(sp.trigsimp(e)))
+    if closed_form:
+        M = sp.Matrix(n, n, lambda i, j: sum(
+            m[k] * sum(l[a] * l[b] * sp.cos(theta[a] - theta[b]) for a in range(i, k + 1) for b in range(j, k + 1))
+            for k in range(max(i, j), n)))
+    else:
+        M = sp.zeros(n, n)
+        for i in range(n):
+            Ji = pos[i].jacobian(q)
+            M += m[i] * Ji.T * Ji
+        M = M.applyfunc(lambda e: sp.simplify(sp.trigsimp(e)))
     P = sum(m[i] * g * pos[i][1] for i in range(n))
-    G = sp.Matrix([sp.diff(P, qi) for qi in q]).applyfunc(sp.simplify)
+    G = sp.Matrix([sp.diff(P, qi) for qi in q]).applyfunc(simplify)
     C = sp.zeros(n, n)
     for i in range(n):
         for j in range(n):
-            C[i, j] = sp.simplify(sum(sp.Rational(1, 2) * (sp.diff(M[i, j], q[k]) + sp.diff(M[i, k], q[j])
-                                                            - sp.diff(M[j, k], q[i])) * dq[k] for k in range(n)))
+            C[i, j] = simplify(sum(sp.Rational(1, 2) * (sp.diff(M[i, j], q[k]) + sp.diff(M[i, k], q[j])
+                                                         - sp.diff(M[j, k], q[i])) * dq[k] for k in range(n)))
     fk = pos[-1]
-    J = fk.jacobian(q).applyfunc(sp.simplify)
+    J = fk.jacobian(q).applyfunc(simplify)
     tau = (M * ddq + C * dq + G).applyfunc(sp.expand)
     return dict(q=q, dq=dq, ddq=ddq, m=m, l=l, g=g, M=M, C=C, G=G, fk=fk, J=J, tau=tau)
 
@@ -130,8 +212,11 @@ def planar_arm_sympy(n: int) -> dict:
 def paper_two_link_printed() -> dict:
     """Section IV's two-link model transcribed *as printed* (not corrected).
 
-    Returns the printed ``tau`` equations, ``M``, ``C``, ``G``, ``F`` and ``J``
-    in the symbols of :func:`planar_arm_sympy` ``(2)``.
+    Returns
+    -------
+    dict
+        The printed ``tau`` equations, ``M``, ``C``, ``G``, ``F`` and ``J`` in the symbols
+        of :func:`planar_arm_sympy` ``(2)``.
     """
     s = planar_arm_sympy(2)
     q1, q2 = s["q"]
@@ -160,9 +245,24 @@ def paper_two_link_printed() -> dict:
 class PlantModel:
     """CasADi SX container of a planar arm (cf. ``acados_template``'s ``export_*_model``).
 
-    All entries are SX expressions of ``q`` and ``dq`` (n x 1 symbols).
-    ``Mx, Cx, Gx, Fx`` are the Cartesian coefficients of (eq4) (only for n = 2,
-    the non-redundant case the paper assumes); ``Jdot = dJ/dt``.
+    All entries are SX expressions of ``q`` and ``dq`` (n x 1 symbols); build it with
+    :func:`export_plant_model`. The Cartesian coefficients of (eq4) (:meth:`cartesian`) exist
+    only for n = 2, the non-redundant case the paper assumes; other task maps are
+    :mod:`fxtsym.task`'s.
+
+    Attributes
+    ----------
+    arm : PlanarArm
+    q, dq : casadi.SX
+        Joint angles and rates (n x 1).
+    M, C, G, F : casadi.SX
+        (eq1): inertia, Coriolis (Christoffel), gravity and disturbance.
+    fk : casadi.SX
+        Tip position ``[x1, x2]``.
+    J, Jdot : casadi.SX
+        ``d fk / dq`` and its time derivative (CasADi AD).
+    functions : dict
+        ``casadi.Function`` s, see :func:`export_plant_model`.
     """
 
     arm: PlanarArm
@@ -178,26 +278,63 @@ class PlantModel:
     functions: dict = field(default_factory=dict, repr=False)
 
     def cartesian(self) -> dict:
-        """``Mx, Cx, Gx, Fx`` of (eq4) as SX (requires a square, non-singular ``J``)."""
+        """``Mx, Cx, Gx, Fx`` of (eq4) of the tip position.
+
+        Returns
+        -------
+        dict
+            ``Mx, Cx, Gx, Fx`` as SX.
+
+        Raises
+        ------
+        ValueError
+            If the arm is not a 2-link one (the position Jacobian is not square).
+        """
         if self.J.shape[0] != self.J.shape[1]:
             raise ValueError(f"(eq4) needs a non-redundant arm (m = n); this arm has n = {self.arm.n}, m = 2")
         return cartesian_coefficients(self.M, self.C, self.G, self.F, self.J, self.Jdot)
 
 
 def cartesian_coefficients(M, C, G, F, J, Jdot) -> dict:
-    """(eq4) for any square task Jacobian ``J``: ``Mx = J^-T M J^-1``, ``Cx = J^-T (C - M J^-1 Jdot) J^-1``,
-    ``Gx = J^-T G``, ``Fx = J^-T F`` (CasADi expressions)."""
+    """(eq4) for a square task Jacobian.
+
+    ``Mx = J^-T M J^-1``, ``Cx = J^-T (C - M J^-1 Jdot) J^-1``, ``Gx = J^-T G``, ``Fx = J^-T F``.
+    For a redundant arm (more joints than task axes) see
+    :func:`fxtsym.task.dynamically_consistent_coefficients`.
+
+    Parameters
+    ----------
+    M, C : casadi.SX
+        Joint inertia and Coriolis matrices (n x n).
+    G, F : casadi.SX
+        Gravity and disturbance torques (n x 1).
+    J, Jdot : casadi.SX
+        Square, non-singular task Jacobian (n x n) and its time derivative.
+
+    Returns
+    -------
+    dict
+        ``Mx, Cx`` (n x n) and ``Gx, Fx`` (n x 1) as CasADi expressions.
+    """
     Ji = ca.inv(J)
     JiT = Ji.T
     return {"Mx": JiT @ M @ Ji, "Cx": JiT @ (C - M @ Ji @ Jdot) @ Ji, "Gx": JiT @ G, "Fx": JiT @ F}
 
 
 def export_plant_model(arm: PlanarArm | None = None) -> PlantModel:
-    """Build the CasADi model of ``arm`` (default: Section IV's arm).
+    """Build the CasADi model of ``arm``.
 
-    The container's ``functions`` hold ``casadi.Function`` s ``dynamics`` (q, dq ->
-    M, C, G, F), ``kinematics`` (q, dq -> x, dx, J, Jdot) and, for two links,
-    ``cartesian`` (q, dq -> Mx, Cx, Gx, Fx).
+    Parameters
+    ----------
+    arm : PlanarArm, optional
+        The arm (default: Section IV's, :func:`paper_arm`).
+
+    Returns
+    -------
+    PlantModel
+        Whose ``functions`` hold ``casadi.Function`` s ``dynamics`` (q, dq -> M, C, G, F),
+        ``kinematics`` (q, dq -> x, dx, J, Jdot) and, for two links, ``cartesian``
+        (q, dq -> Mx, Cx, Gx, Fx).
     """
     arm = arm if arm is not None else paper_arm()
     s = planar_arm_sympy(arm.n)

@@ -14,6 +14,7 @@ regularisation for ``r < 1`` whose derivative is singular at 0.
 """
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import casadi as ca
@@ -37,10 +38,21 @@ def signed_power(z, r: float, eps: float = 0.0):
     Parameters
     ----------
     z : casadi.SX or casadi.MX
+        Argument (any shape; the power is elementwise).
     r : float
         Exponent > 0.
     eps : float
         Regularisation length (same unit as ``z``); used only when ``r < 1``.
+
+    Returns
+    -------
+    casadi.SX or casadi.MX
+        ``sig(z)^r`` (regularised if ``r < 1`` and ``eps > 0``), the shape of ``z``.
+
+    Raises
+    ------
+    ValueError
+        If ``r`` is not > 0.
     """
     if not r > 0:
         raise ValueError(f"signed_power exponent r must be > 0, got {r}")
@@ -57,14 +69,59 @@ def rbf_features(Z, centers, width: float):
 
     Node ``j``'s centre is ``c_j`` in every input component (Table I's ``C``
     lists one scalar per node).
+
+    Parameters
+    ----------
+    Z : casadi.SX or casadi.MX
+        Network input column (``[q, dq, alpha, dalpha]`` in Section IV).
+    centers : sequence of float
+        One scalar centre ``c_j`` per node (``l`` entries).
+    width : float
+        Width ``B`` of every node, > 0.
+
+    Returns
+    -------
+    casadi.SX or casadi.MX
+        ``S(Z)``, a column of ``l`` entries.
+
+    Raises
+    ------
+    ValueError
+        If ``width`` is not finite and > 0 or ``centers`` is empty.
     """
+    if not (math.isfinite(float(width)) and float(width) > 0):
+        raise ValueError(f"rbf_features width must be finite and > 0, got {width}")
+    if len(centers) == 0:
+        raise ValueError("rbf_features centers must list at least one node centre")
     B2 = float(width) ** 2
     return ca.vertcat(*[ca.exp(-ca.sumsqr(Z - float(c)) / B2) for c in centers])
 
 
 def nn_output(W, S, n: int):
-    """``W_hat^T S`` of (s3_20): ``[W_i^T S]_i`` for row-major ``W`` (``n l``) and shared ``S`` (``l``)."""
+    """Network output ``W_hat^T S`` of (s3_20): ``[W_i^T S]_i``.
+
+    Parameters
+    ----------
+    W : casadi.SX or casadi.MX
+        Weights, row-major per axis (``n l`` entries, ``W[i*l:(i+1)*l] = W_i``).
+    S : casadi.SX or casadi.MX
+        Shared hidden layer ``S(Z)`` (``l`` entries), e.g. from :func:`rbf_features`.
+    n : int
+        Number of axes (networks).
+
+    Returns
+    -------
+    casadi.SX or casadi.MX
+        Column of ``n`` entries ``W_i^T S``.
+
+    Raises
+    ------
+    ValueError
+        If ``W`` does not have ``n l`` entries.
+    """
     l = S.shape[0]
+    if W.shape[0] != n * l:
+        raise ValueError(f"nn_output: W has {W.shape[0]} entries, expected n*l = {n}*{l}")
     return ca.vertcat(*[ca.dot(W[i * l:(i + 1) * l], S) for i in range(n)])
 
 
@@ -75,6 +132,37 @@ def adaptive_law(W, S, z2, *, law: str, k4: float, k5: float, p_c: float, q_c: f
     ``dW_i = S z2_i - k4 sig(W_i)^(2p_c-1) - k5 sig(W_i)^(2q_c-1)``;
     ``law="sigma"``: the traditional law (sigma-modification, [RN103]) ``dW_i = S z2_i - k4 W_i``.
     ``eps`` regularises the ``2 q_c - 1 < 1`` power (see :func:`signed_power`).
+
+    Parameters
+    ----------
+    W : casadi.SX or casadi.MX
+        Weight estimate ``W_hat``, row-major per axis (``n l`` entries).
+    S : casadi.SX or casadi.MX
+        Shared hidden layer ``S(Z)`` (``l`` entries).
+    z2 : casadi.SX or casadi.MX
+        Velocity-level error ``z_2`` (``n`` entries) that drives the law.
+    law : {"fixed_time", "sigma"}
+        Which adaptive law (:data:`LAWS`).
+    k4 : float
+        Gain ``k_4`` of (s3_22) (the sigma-modification gain for ``law="sigma"``).
+    k5 : float
+        Gain ``k_5`` of (s3_22); unused for ``law="sigma"``.
+    p_c : float
+        Exponent ``p_c`` of (s3_22) (power ``2 p_c - 1``).
+    q_c : float
+        Exponent ``q_c`` of (s3_22) (power ``2 q_c - 1``).
+    eps : float
+        Regularisation of the ``2 q_c - 1`` power (:func:`signed_power`); 0 = exact.
+
+    Returns
+    -------
+    casadi.SX or casadi.MX
+        ``dW_hat``, the shape of ``W``.
+
+    Raises
+    ------
+    ValueError
+        If ``law`` is unknown or ``W`` does not have ``n l`` entries.
     """
     if law not in LAWS:
         raise ValueError(f"NN law must be one of {LAWS}, got {law!r}")

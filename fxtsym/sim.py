@@ -47,28 +47,28 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from fxtsym._io import atomic_path
 from fxtsym.admittance import admittance_function, human_force, reference_trajectory
-from fxtsym.config import ConfigError, Scenario, Trajectory, paper_scenario
-from fxtsym.controllers import Controller, ControllerOptions, build_controller
+from fxtsym.config import ConfigError, ControllerSettings, Scenario, paper_scenario
+from fxtsym.controllers import Controller, build_controller
+from fxtsym.registry import REGISTRY
 
 __all__ = ["SimResult", "SimulationError", "simulate", "build_simulator", "Simulator", "INTEGRATORS",
-           "CONTROL_MODES", "PAPER_RMSE", "LOGGED", "three_link_scenario", "three_link_options", "compiled",
-           "check_feasible"]
+           "CONTROL_MODES", "LOGGED", "compiled", "check_feasible", "result_from_log"]
 
 INTEGRATORS = ("rk", "cvodes")
 CONTROL_MODES = ("zoh", "continuous")
 
-#: Table II of the paper: RMSE per axis [m] (the printed "2.73.59e-2" read as 2.73e-2)
-PAPER_RMSE = {
-    "iblf": (3.74e-2, 4.68e-2), "tviblf": (3.73e-2, 4.69e-2), "fxt": (3.2e-3, 8.63e-4),
-    "iblf-nn": (2.56e-2, 2.73e-2), "tviblf-nn": (2.56e-2, 2.74e-2), "fxt-nn": (6.10e-4, 7.71e-4),
-}
-
 #: logged controller outputs (name -> per-axis?) in SimResult order
 LOGGED = ("x", "dx", "x_r", "dx_r", "x_d", "bound", "k_c", "u", "tau", "z1", "z2", "alpha", "dalpha",
-          "V1", "V2", "V3")
+          "V1", "V2", "V3", "lower", "upper")
 
 RMSE_ERROR = "task-space tracking error x - x_r per axis [m], over the samples t_k"
+
+
+def _paper_rmse(name: str, m: int):
+    spec = REGISTRY.get(name)
+    return list(spec.paper_rmse) if spec is not None and spec.paper_rmse is not None and m == 2 else None
 
 
 class SimulationError(RuntimeError):
@@ -98,52 +98,101 @@ class SimulationError(RuntimeError):
 class SimResult:
     """A closed-loop trajectory on the samples ``t_k`` (arrays of shape ``(N+1, dim)``).
 
-    ``k_c`` is the safety bound of the scenario ``|k_c(t)|`` (reading ``kc_sign``; signed for
-    ``"literal"``); ``k_c_design`` is the bound the controller uses (constant for IBLF).
+    ``lower``, ``upper`` are the safety set ``lower_i < x_i < upper_i`` of the scenario; ``k_c`` its
+    half-width, i.e. the bound ``|k_c(t)|`` of (kc) (reading ``kc_sign``; signed for ``"literal"``);
+    ``k_c_design`` is the (half-width of the) bound the controller uses (constant for IBLF).
     ``f_e`` is the human force (fe); ``u`` the Cartesian control force, ``tau = J^T u``.
     ``V1, V2, V3`` are (s3_2), (s3_12), (s3_23) (the latter with ideal weights 0).
     """
 
     controller: str
+    """Registry name of the controller."""
     t: np.ndarray
+    """Sample times ``t_k`` [s], shape ``(N+1,)``."""
     q: np.ndarray
+    """Joint angles [rad], ``(N+1, n)``."""
     dq: np.ndarray
+    """Joint rates [rad/s], ``(N+1, n)``."""
     x: np.ndarray
+    """Task position ``eta1`` (m axes; pose tasks: x, y [m], phi [rad])."""
     dx: np.ndarray
+    """Task velocity ``eta2 = J dq``."""
     x_r: np.ndarray
+    """Admittance reference (eq10)."""
     dx_r: np.ndarray
+    """Its rate."""
     x_d: np.ndarray
+    """Desired trajectory (xd)."""
     k_c: np.ndarray
+    """Half-width of the safety set (the bound of (kc))."""
     k_c_design: np.ndarray
+    """Half-width of the bound the law uses (constant for IBLF)."""
+    lower: np.ndarray
+    """Lower bound of the safety set per axis."""
+    upper: np.ndarray
+    """Upper bound of the safety set per axis."""
     f_e: np.ndarray
+    """Human force (fe) [N]."""
     u: np.ndarray
+    """Task-space control force (s3_14)/(s3_32)."""
     tau: np.ndarray
+    """Joint torque ``tau_c`` [N m]."""
     W: np.ndarray
+    """NN weights ``W_hat``, ``(N+1, m l)`` (``(N+1, 0)`` for model-based laws)."""
     V1: np.ndarray
+    """TVIBLF (s3_2) summed over the axes."""
     V2: np.ndarray
+    """``1/2 z2^T M_x z2`` (s3_12)."""
     V3: np.ndarray
+    """``1/2 |W_hat|^2`` (s3_23, ideal weights 0)."""
     alpha: np.ndarray
+    """Stabilising function (s3_9)."""
     dalpha: np.ndarray
+    """Its total time derivative."""
     z1: np.ndarray
+    """``eta1 - x_r`` (s3_1)."""
     z2: np.ndarray
+    """``eta2 - alpha`` (s3_1)."""
     meta: dict = field(default_factory=dict)
+    """Run information: integrator, control mode, wall time, readings, flags."""
 
-    ARRAYS = ("t", "q", "dq", "x", "dx", "x_r", "dx_r", "x_d", "k_c", "k_c_design", "f_e", "u", "tau", "W",
+    ARRAYS = ("t", "q", "dq", "x", "dx", "x_r", "dx_r", "x_d", "k_c", "k_c_design", "lower", "upper", "f_e", "u", "tau", "W",
               "V1", "V2", "V3", "alpha", "dalpha", "z1", "z2")
 
     def __len__(self):
         return self.t.size
 
     def error(self) -> np.ndarray:
-        """Tracking error ``x - x_r`` (the error of the RMSE)."""
+        """Tracking error ``x - x_r`` (the error of the RMSE).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(N+1, m)``.
+        """
         return self.x - self.x_r
 
     def margin(self) -> np.ndarray:
-        """Safety margin ``k_c(t) - |x|`` per axis (negative = outside the constraint set)."""
-        return self.k_c - np.abs(self.x)
+        """Safety margin ``min(x - lower, upper - x)`` per axis (``k_c - |x|`` for (kc)).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(N+1, m)``; negative = outside the constraint set.
+        """
+        return np.minimum(self.x - self.lower, self.upper - self.x)
 
     def truncated(self, k: int) -> "SimResult":
-        """The first ``k`` samples."""
+        """The first ``k`` samples.
+
+        Parameters
+        ----------
+        k : int
+
+        Returns
+        -------
+        SimResult
+        """
         kw = {a: getattr(self, a)[:k] for a in self.ARRAYS}
         return replace(self, **kw)
 
@@ -152,6 +201,17 @@ class SimResult:
 
         ``settling_time``: the first sample time after which ``max_i |x_i - x_r_i| <= settle_tol``
         for the rest of the run (``None`` if never).
+
+        Parameters
+        ----------
+        t0 : float
+            Start of ``rmse_after`` [s].
+        settle_tol : float
+            Tolerance of the settling time on ``max_i |x_i - x_r_i|`` [m].
+
+        Returns
+        -------
+        dict
         """
         e = self.error()
         rmse = np.sqrt(np.mean(e**2, axis=0))
@@ -184,8 +244,7 @@ class SimResult:
             "max_abs_tau": float(np.abs(self.tau).max()),
             "settling_time": settle,
             "settling_tol": settle_tol,
-            "paper_rmse": list(PAPER_RMSE[self.controller]) if self.controller in PAPER_RMSE and e.shape[1] == 2
-            else None,
+            "paper_rmse": _paper_rmse(self.controller, e.shape[1]),
         }
         out.update({k: self.meta[k] for k in ("wall_s", "build_s", "integrator", "control", "dt", "n_sub",
                                               "t_final", "compiled", "readings", "options", "flags")
@@ -193,21 +252,49 @@ class SimResult:
         return out
 
     def save_npz(self, path) -> Path:
-        """All arrays plus ``meta`` (as JSON text) to ``path`` (``.npz``)."""
+        """All arrays plus ``meta`` (as JSON text) to ``path`` (``.npz``, written atomically).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+
+        Returns
+        -------
+        pathlib.Path
+        """
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, controller=self.controller, meta=json.dumps(self.meta, default=str),
-                            **{a: getattr(self, a) for a in self.ARRAYS})
+        with atomic_path(path) as tmp:
+            np.savez_compressed(tmp, controller=self.controller, meta=json.dumps(self.meta, default=str),
+                                **{a: getattr(self, a) for a in self.ARRAYS})
         return path
 
     @classmethod
     def load_npz(cls, path) -> "SimResult":
+        """Read a result written by :meth:`save_npz`.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+
+        Returns
+        -------
+        SimResult
+        """
         d = np.load(path, allow_pickle=False)
         return cls(controller=str(d["controller"]), meta=json.loads(str(d["meta"])),
                    **{a: d[a] for a in cls.ARRAYS})
 
     def save_csv(self, path) -> Path:
-        """One row per sample; columns ``t, q1.., dq1.., x1.., ...`` (1-based axis suffixes)."""
+        """One row per sample; columns ``t, q1.., dq1.., x1.., ...`` (1-based axis suffixes), written atomically.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+
+        Returns
+        -------
+        pathlib.Path
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         cols, header = [], []
@@ -218,7 +305,7 @@ class SimResult:
             header += [a] if v.shape[1] == 1 and a in ("t", "V1", "V2", "V3") else \
                 [f"{a}{j + 1}" for j in range(v.shape[1])]
         data = np.hstack(cols)
-        with open(path, "w", newline="") as fh:
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(header)
             w.writerows(data.tolist())
@@ -273,86 +360,76 @@ def compiled(fun: ca.Function, flags=("-O2",)) -> ca.Function | None:
 
 # ----------------------------------------------------------------------------- the simulator
 
-def three_link_scenario() -> Scenario:
-    """A 3-link planar arm with task ``(x, y, phi)`` (m = n = 3) through the same code (F = 0).
-
-    Links 0.3, 0.3, 0.2 m, masses 1.5, 1.0, 1.0 kg; ``q(0) = (pi/6, 2 pi/3, -5 pi/6)``
-    (tip at (0.2, 0.3), ``phi = q1 + q2 + q3 = 0``); reading ``x0 = "origin_at_q0"``
-    (task position measured from the initial tip, as for the 2-link reading of
-    Table I's ``x(0) = 0``) so the wrist stays 0.12-0.48 m from the base and
-    ``M_x`` well conditioned. Table I's gains on axes 1, 2; the orientation
-    axis has gains scaled to its ~1/100 smaller inertia (``k3 / M_x33`` sets the
-    ZOH stability limit of the fixed-time loop). Bounds (kc) plus
-    ``0.5 + 0.1 cos(0.2 t)`` rad on ``phi``; human force ``a = (1, 2, 0.2)``;
-    ``phi_d`` from :func:`three_link_options`.
-    """
-    from fxtsym.config import Admittance, Constraints, Gains, Readings, SimSettings
-
-    g = Gains(theta1=(10, 20, 1), theta2=(0.01, 0.01, 0.01), kappa1=(5, 22, 5), k1=(5, 22, 1),
-              k2=(100, 2000, 1), k3=(200, 3000, 2))
-    adm = Admittance(km=(20, 20, 20), kb=(20, 20, 20), kk=(100, 100, 100), a=(1, 2, 0.2))
-    con = Constraints(offset=(0.48, -0.48, 0.5), amp=(0.1, 0.1, 0.1), freq=(0.2, 0.2, 0.2),
-                      phase=(-math.pi / 3, -math.pi / 2, 0.0))
-    sim = SimSettings(q0=(math.pi / 6, 2 * math.pi / 3, -5 * math.pi / 6), dq0=(0, 0, 0))
-    return Scenario(masses=(1.5, 1.0, 1.0), lengths=(0.3, 0.3, 0.2), gains=g, admittance=adm,
-                    constraints=con, trajectory=Trajectory(), readings=Readings(x0="origin_at_q0"), sim=sim)
-
-
-def three_link_options(**kw) -> ControllerOptions:
-    """Options for :func:`three_link_scenario`: ``phi_d = 0.1 sin(0.5 t)`` rad."""
-    from fxtsym.admittance import OrientationRef
-
-    return ControllerOptions(orientation=OrientationRef(0.0, 0.1, 0.5), **kw)
-
-
 def check_feasible(ctrl: Controller, t_final: float, dt: float, *, allow_infeasible: bool = False) -> list:
     """Problems with the initial state, the bound and the reference (checked on the sample grid).
 
-    * ``k_c_i(t) > 0`` for all samples (a bound ``<= 0`` is refused unless
-      ``allow_infeasible``, for the literal reading of (kc): then ``|k_c|`` is used below);
-    * ``J(q0)`` non-singular;
-    * ``|x_i(0)| < k_c_i(0)`` (and ``< `` the IBLF's constant bound);
-    * ``|x_r_i(t)| < k_c_i(t)`` along the admittance reference (eq10) (RK4 of (eq10) alone).
+    * ``lower_i(t) < upper_i(t)`` for all samples (for (kc): ``k_c_i(t) > 0``; a bound ``<= 0`` is
+      refused unless ``allow_infeasible``, for the literal reading of (kc): then ``|k_c|`` is used below);
+    * ``J(q0)`` of full row rank;
+    * ``lower_i(0) < x_i(0) < upper_i(0)`` (and inside the IBLF's constant bound);
+    * ``lower_i(t) < x_r_i(t) < upper_i(t)`` along the admittance reference (eq10) (RK4 of (eq10) alone).
+
+    Parameters
+    ----------
+    ctrl : fxtsym.controllers.Controller
+    t_final, dt : float
+        The run's duration and sample time [s].
+    allow_infeasible : bool
+        Accept an empty constraint set (reading ``kc_sign="literal"``).
+
+    Returns
+    -------
+    list of str
+        Messages naming the parameter and the broken condition.
     """
     sc = ctrl.scenario
     out = []
-    n = ctrl.n
+    m = ctrl.m
     grid = np.arange(int(round(t_final / dt)) + 1) * dt
-    kb = np.asarray(ctrl.bound.map(grid.size)(grid.reshape(1, -1))[0]).T
-    bad = np.argwhere(~(kb > 0))
+    lo, hi = (np.asarray(v).T for v in ctrl.bound.map(grid.size)(grid.reshape(1, -1)))
+    bad = np.argwhere(~(hi - lo > 0))
     if bad.size:
         k, i = bad[0]
-        msg = (f"constraints axis {i + 1}: bound k_c{i + 1}(t={grid[k]:g}) = {kb[k, i]:.4g} must be > 0 "
-               f"(readings.kc_sign={sc.readings.kc_sign!r}: |x_{i + 1}| <= k_c{i + 1} is then empty)")
-        if not allow_infeasible:
-            out.append(msg)
-        kb = np.abs(kb)
+        if sc.constraints.asymmetric:
+            out.append(f"[constraints] axis {i + 1}: lower({grid[k]:g}) = {lo[k, i]:.4g} must be < "
+                       f"upper = {hi[k, i]:.4g}")
+        else:
+            msg = (f"[constraints] axis {i + 1}: bound k_c{i + 1}(t={grid[k]:g}) = {hi[k, i]:.4g} must be > 0 "
+                   f"(readings.kc_sign={sc.readings.kc_sign!r}: |x_{i + 1}| <= k_c{i + 1} is then empty)")
+            if not allow_infeasible:
+                out.append(msg)
+            hi = np.abs(hi)
+            lo = -hi
     tf = ctrl.task.function()
     q0, dq0 = np.asarray(sc.sim.q0), np.asarray(sc.sim.dq0)
     J0 = np.asarray(tf(q0, dq0)[2])
-    if abs(np.linalg.det(J0)) < 1e-9:
-        out.append(f"sim.q0 = {list(q0)}: the Jacobian is singular (det J = {np.linalg.det(J0):.3g}); "
-                   "(eq4) needs a non-singular J")
+    sv = np.linalg.svd(J0, compute_uv=False)
+    if sv.min() < 1e-6 * max(sv.max(), 1e-300):
+        out.append(f"[sim] q0 = {list(q0)}: the Jacobian is singular (singular values {sv.round(9).tolist()}); "
+                   "(eq4) needs J of full rank")
     x0 = np.asarray(tf(q0, dq0)[0]).ravel()
-    kdes = np.asarray(ctrl.k_c_design) if ctrl.k_c_design is not None else None
-    for i in range(n):
-        if not abs(x0[i]) < kb[0, i]:
-            out.append(f"sim.q0: initial state outside the constraint set: |x{i + 1}(0)| = {abs(x0[i]):.4g} "
-                       f"must be < k_c{i + 1}(0) = {kb[0, i]:.4g}")
-        if kdes is not None and not abs(x0[i]) < abs(kdes[i]):
-            out.append(f"sim.q0: |x{i + 1}(0)| = {abs(x0[i]):.4g} must be < the IBLF bound {abs(kdes[i]):.4g}")
-    _, xr, _ = reference_trajectory(sc, t_final, dt, n, ctrl.options.orientation)
-    for i in range(n):
-        over = np.flatnonzero(~(np.abs(xr[:, i]) < kb[:, i]))
+    kdes = ctrl.k_c_design
+    if kdes is not None:
+        klo, khi = (np.asarray(kdes[0]), np.asarray(kdes[1])) if sc.constraints.asymmetric else \
+            (-np.abs(kdes), np.abs(kdes))
+    for i in range(m):
+        if not lo[0, i] < x0[i] < hi[0, i]:
+            out.append(f"[sim] q0: initial state outside the constraint set: x{i + 1}(0) = {x0[i]:.4g} must be in "
+                       f"({lo[0, i]:.4g}, {hi[0, i]:.4g})")
+        if kdes is not None and not klo[i] < x0[i] < khi[i]:
+            out.append(f"[sim] q0: x{i + 1}(0) = {x0[i]:.4g} must be inside the IBLF bound ({klo[i]:.4g}, {khi[i]:.4g})")
+    _, xr, _ = reference_trajectory(sc, t_final, dt, m)
+    for i in range(m):
+        over = np.flatnonzero(~((lo[:, i] < xr[:, i]) & (xr[:, i] < hi[:, i])))
         if over.size:
             k = over[0]
-            out.append(f"constraints axis {i + 1}: the bound crosses the reference: |x_r{i + 1}(t={grid[k]:g})| = "
-                       f"{abs(xr[k, i]):.4g} >= k_c{i + 1} = {kb[k, i]:.4g}")
+            out.append(f"[constraints] axis {i + 1}: the bound crosses the reference: x_r{i + 1}(t={grid[k]:g}) = "
+                       f"{xr[k, i]:.4g} is not in ({lo[k, i]:.4g}, {hi[k, i]:.4g})")
         if kdes is not None:
-            over = np.flatnonzero(~(np.abs(xr[:, i]) < abs(kdes[i])))
+            over = np.flatnonzero(~((klo[i] < xr[:, i]) & (xr[:, i] < khi[i])))
             if over.size:
-                out.append(f"options.iblf_bound axis {i + 1}: |x_r{i + 1}(t={grid[over[0]]:g})| = "
-                           f"{abs(xr[over[0], i]):.4g} >= the IBLF bound {abs(kdes[i]):.4g}")
+                out.append(f"[controller] iblf_bound axis {i + 1}: x_r{i + 1}(t={grid[over[0]]:g}) = "
+                           f"{xr[over[0], i]:.4g} is outside the IBLF bound ({klo[i]:.4g}, {khi[i]:.4g})")
     return out
 
 
@@ -361,23 +438,49 @@ class Simulator:
     """A built (and possibly compiled) simulator for one controller, mode, integrator and grid."""
 
     ctrl: Controller
+    """The controller in the loop."""
     integrator: str
+    """``"rk"`` or ``"cvodes"``."""
     control: str
+    """``"zoh"`` or ``"continuous"``."""
     dt: float
+    """Sample time [s]."""
     N: int
+    """Number of samples."""
     n_sub: int
+    """RK4 steps per sample."""
     log: ca.Function
+    """``log(X, t)``: the :data:`LOGGED` controller outputs."""
     run: object
+    """The ``mapaccum`` loop (compiled where a compiler exists), or a cache of them for CVODES."""
     compiled: bool
+    """Whether :attr:`run` is compiled C."""
     build_s: float
+    """Time to build (and compile) [s]."""
     nx: int
+    """Closed-loop state size ``2 n + 2 m + n_W``."""
     log_sizes: dict
+    """Size of each logged output."""
     chunk: int = 0
+    """Samples per CVODES call (0: the whole ``mapaccum``)."""
     abstol: float = 1e-10
+    """CVODES absolute tolerance."""
     reltol: float = 1e-9
+    """CVODES relative tolerance."""
 
     def simulate(self, X0: np.ndarray | None = None) -> tuple:
-        """``(X (N+1, nx), L (N+1, nlog), wall_s, failure)``; ``failure`` = (k, message) or None."""
+        """Run the loop from ``X0``.
+
+        Parameters
+        ----------
+        X0 : numpy.ndarray, optional
+            Initial state (default :meth:`fxtsym.controllers.Controller.initial_state`).
+
+        Returns
+        -------
+        tuple
+            ``(X (N+1, nx), L (N+1, nlog), wall_s, failure)``; ``failure`` = (k, message) or None.
+        """
         X0 = self.ctrl.initial_state() if X0 is None else np.asarray(X0, dtype=float)
         t0 = time.perf_counter()
         grid = np.arange(self.N + 1) * self.dt
@@ -448,8 +551,8 @@ class _Mapaccums(dict):
 
 
 def _log_expr(ctrl: Controller, X, t):
-    n, nW = ctrl.n, ctrl.n_W
-    q, dq, xa, W = X[:n], X[n:2 * n], X[2 * n:4 * n], X[4 * n:4 * n + nW]
+    n, m, nW = ctrl.n, ctrl.m, ctrl.n_W
+    q, dq, xa, W = X[:n], X[n:2 * n], X[2 * n:2 * n + 2 * m], X[2 * n + 2 * m:2 * n + 2 * m + nW]
     fe = ctrl.human_force(t)
     out = ctrl.step(t=t, q=q, dq=dq, fe=fe, xa=xa, W=W)
     return out, ca.vertcat(*[out[k] for k in LOGGED]), {k: out[k].shape[0] for k in LOGGED}
@@ -462,11 +565,29 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str = 
 
     Parameters
     ----------
+    ctrl : fxtsym.controllers.Controller
+    integrator : {"rk", "cvodes"}
+    control : {"zoh", "continuous"}
+    dt, t_final : float, optional
+        Default: ``[sim]`` of the controller's scenario.
     n_sub : int
         RK4 steps per sample (``"rk"``); default 1 for ZOH (tau is held: the plant alone is smooth)
         and 4 for continuous control (the fixed-time loop is stiff, ``|lambda| ~ 1e3 /s``).
     compile : bool or "auto"
         Code-generate and compile the ``mapaccum`` loop (``"rk"`` only); ``"auto"``: if a compiler exists.
+    abstol, reltol : float
+        CVODES tolerances.
+    chunk : int, optional
+        Samples per CVODES call (default ``min(N, 200)``).
+
+    Returns
+    -------
+    Simulator
+
+    Raises
+    ------
+    ConfigError
+        Naming every bad argument.
     """
     problems = []
     if integrator not in INTEGRATORS:
@@ -490,9 +611,10 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str = 
     if abs(N * dt - t_final) > 1e-9 * t_final:
         raise ConfigError([f"t_final = {t_final} must be a multiple of dt = {dt}"])
     t_build = time.perf_counter()
-    n, nW = ctrl.n, ctrl.n_W
-    nx = 4 * n + nW
-    adm = admittance_function(ctrl.scenario, n, ctrl.options.orientation)
+    n, m, nW = ctrl.n, ctrl.m, ctrl.n_W
+    ny = 2 * n + 2 * m  # plant and admittance state; W follows
+    nx = ny + nW
+    adm = admittance_function(ctrl.scenario, m)
     hf, plant = ctrl.human_force, ctrl.plant
 
     Xs, ts = ca.SX.sym("X", nx), ca.SX.sym("t")
@@ -502,7 +624,7 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str = 
     s = ca.SX.sym("s")  # local time within the sample interval
     sym = ca.SX if integrator == "rk" else ca.MX
     if control == "zoh":
-        Y, p = ca.SX.sym("Y", 4 * n), ca.SX.sym("p", n + 1)
+        Y, p = ca.SX.sym("Y", ny), ca.SX.sym("p", n + 1)
         tt = p[n] + s
         fe = hf(tt)
         ode = ca.vertcat(Y[n:2 * n], plant(Y[:n], Y[n:2 * n], p[:n], fe), adm(tt, Y[2 * n:], fe)[0])
@@ -511,7 +633,7 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str = 
         Y, p = ca.SX.sym("Y", nx), ca.SX.sym("p", 1)
         tt = p[0] + s
         fe = hf(tt)
-        o = ctrl.step(t=tt, q=Y[:n], dq=Y[n:2 * n], fe=fe, xa=Y[2 * n:4 * n], W=Y[4 * n:])
+        o = ctrl.step(t=tt, q=Y[:n], dq=Y[n:2 * n], fe=fe, xa=Y[2 * n:ny], W=Y[ny:])
         ode = ca.vertcat(Y[n:2 * n], plant(Y[:n], Y[n:2 * n], o["tau"], fe), o["dxa"], o["dW"])
         dae = {"x": Y, "p": p, "t": s, "ode": ode}
 
@@ -523,8 +645,8 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str = 
     X, tk = sym.sym("X", nx), sym.sym("t")
     out, logx, _ = _log_expr(ctrl, X, tk)
     if control == "zoh":
-        Ynext = F(x0=X[:4 * n], p=ca.vertcat(out["tau"], tk))["xf"]
-        Xnext = ca.vertcat(Ynext, X[4 * n:] + dt * out["dW"])
+        Ynext = F(x0=X[:ny], p=ca.vertcat(out["tau"], tk))["xf"]
+        Xnext = ca.vertcat(Ynext, X[ny:] + dt * out["dW"])
     else:
         Xnext = F(x0=X, p=tk)["xf"]
     outs = [Xnext, logx]
@@ -549,22 +671,44 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str = 
                      chunk_n, abstol, reltol)
 
 
-def _result(ctrl: Controller, Xs, Ls, grid, sizes, meta) -> SimResult:
-    n, nW = ctrl.n, ctrl.n_W
+def result_from_log(ctrl: Controller, Xs, Ls, grid, sizes, meta) -> SimResult:
+    """A :class:`SimResult` from the closed-loop states and the logged controller outputs.
+
+    Parameters
+    ----------
+    ctrl : fxtsym.controllers.Controller
+    Xs : numpy.ndarray
+        States ``X`` on the samples, shape ``(N+1, 2 n + 2 m + n_W)``.
+    Ls : numpy.ndarray
+        The :data:`LOGGED` outputs concatenated, shape ``(N+1, sum(sizes))``.
+    grid : numpy.ndarray
+        Sample times ``t_k`` [s].
+    sizes : dict
+        Size of each :data:`LOGGED` output.
+    meta : dict
+        Run information (integrator, control mode, wall time, ...).
+
+    Returns
+    -------
+    SimResult
+    """
+    n, m, nW = ctrl.n, ctrl.m, ctrl.n_W
     cols, a = {}, 0
     for k in LOGGED:
         cols[k] = Ls[:, a:a + sizes[k]]
         a += sizes[k]
-    fe = human_force(grid, ctrl.scenario.admittance)[:, :n]
+    fe = human_force(grid, ctrl.scenario.admittance)[:, :m]
+    ny = 2 * n + 2 * m
     return SimResult(controller=ctrl.name, t=grid, q=Xs[:, :n], dq=Xs[:, n:2 * n], x=cols["x"], dx=cols["dx"],
                      x_r=cols["x_r"], dx_r=cols["dx_r"], x_d=cols["x_d"], k_c=cols["bound"],
-                     k_c_design=cols["k_c"], f_e=fe, u=cols["u"], tau=cols["tau"], W=Xs[:, 4 * n:4 * n + nW],
-                     V1=cols["V1"][:, 0], V2=cols["V2"][:, 0], V3=cols["V3"][:, 0], alpha=cols["alpha"],
-                     dalpha=cols["dalpha"], z1=cols["z1"], z2=cols["z2"], meta=meta)
+                     k_c_design=cols["k_c"], lower=cols["lower"], upper=cols["upper"], f_e=fe, u=cols["u"],
+                     tau=cols["tau"], W=Xs[:, ny:ny + nW], V1=cols["V1"][:, 0], V2=cols["V2"][:, 0],
+                     V3=cols["V3"][:, 0], alpha=cols["alpha"], dalpha=cols["dalpha"], z1=cols["z1"], z2=cols["z2"],
+                     meta=meta)
 
 
 def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str = "rk", control: str = "zoh",
-             options: ControllerOptions | None = None, t_final: float | None = None, dt: float | None = None,
+             options: ControllerSettings | None = None, t_final: float | None = None, dt: float | None = None,
              n_sub: int | None = None, compile: bool | str = "auto", abstol: float = 1e-10, reltol: float = 1e-9,
              allow_infeasible: bool = False, X0=None) -> SimResult:
     """Simulate ``controller_name`` on ``scenario`` (default: the paper's Section IV).
@@ -575,15 +719,31 @@ def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str
 
     Parameters
     ----------
+    scenario : fxtsym.config.Scenario or None
+        Any valid scenario; ``None``: :func:`fxtsym.config.paper_scenario`.
+    controller_name : str
+        A key of :data:`fxtsym.registry.REGISTRY`.
     integrator : {"rk", "cvodes"}
     control : {"zoh", "continuous"}
+    options : fxtsym.config.ControllerSettings, optional
+        Overrides ``scenario.controller``.
     t_final, dt : float
         Default: ``scenario.sim`` (60 s, 1 kHz).
+    n_sub : int, optional
+        RK4 steps per sample (see :func:`build_simulator`).
+    compile : bool or "auto"
+        Compile the loop (see :func:`build_simulator`).
+    abstol, reltol : float
+        CVODES tolerances.
     allow_infeasible : bool
         Run even if a bound is ``<= 0`` (the literal reading of (kc)); the margin is then
         measured against the signed bound and is negative.
     X0 : array, optional
         Initial closed-loop state (default ``[q0, dq0, x_d(0), dx_d(0), 0]``); not checked.
+
+    Returns
+    -------
+    SimResult
 
     Raises
     ------
@@ -593,7 +753,7 @@ def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str
         NaN/inf or a solver failure, with the time, the state and the partial trajectory.
     """
     scenario = scenario or paper_scenario()
-    options = options or ControllerOptions()
+    options = options or scenario.controller
     if scenario.readings.x0 == "printed":
         raise ConfigError(["readings.x0='printed': Table I's x(0) = [0, 0] is the singular configuration "
                            "q2 = pi (det J = l1 l2 sin q2 = 0) and contradicts q(0); only 'from_q0' runs"])
@@ -616,7 +776,7 @@ def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str
         meta.update(abstol=abstol, reltol=reltol)
     if allow_infeasible and scenario.readings.kc_sign == "literal":
         meta["flags"].append("kc_sign='literal': a bound is <= 0, the constraint set is empty as printed")
-    res = _result(ctrl, Xs, Ls, grid, sim.log_sizes, meta)
+    res = result_from_log(ctrl, Xs, Ls, grid, sim.log_sizes, meta)
     finite = np.isfinite(Xs).all(axis=1) & np.isfinite(Ls).all(axis=1)
     marg = res.margin()
     out_k = np.flatnonzero((marg <= 0).any(axis=1) & np.isfinite(marg).all(axis=1))

@@ -14,37 +14,28 @@ and exits 1.
 """
 from __future__ import annotations
 
-import json
 import sys
-from pathlib import Path
 
 __all__ = ["register_cli"]
 
 
 def _cmd_simulate(args) -> int:
-    from fxtsym import config
-    from fxtsym.controllers import ControllerOptions
-    from fxtsym.sim import SimulationError, simulate, three_link_options, three_link_scenario
-
-    if args.arm == "three-link":
-        if args.config:
-            raise ValueError("--arm three-link uses the built-in 3-link scenario; drop --config")
-        scenario, base_opts = three_link_scenario(), three_link_options()
-    else:
-        scenario, base_opts = config.load(args.config), ControllerOptions()
-    kw = {}
-    if args.eps is not None:
-        kw["eps"] = args.eps
-    if args.reg_scope is not None:
-        kw["reg_scope"] = args.reg_scope
     from dataclasses import replace
 
-    options = replace(base_opts, **kw)
+    from fxtsym import config
+    from fxtsym._io import writable_dir, write_json
+    from fxtsym.sim import SimulationError, simulate
+
+    scenario = config.load(args.config)
+    kw = {k: v for k, v in (("eps", args.eps), ("reg_scope", args.reg_scope)) if v is not None}
+    if kw:
+        scenario = replace(scenario, controller=replace(scenario.controller, **kw))
+    options = scenario.controller
     dt = None if args.rate is None else 1.0 / args.rate
     if args.rate is not None and not args.rate > 0:
         raise ValueError(f"--rate must be > 0 Hz, got {args.rate}")
-    out = Path(args.out)
-    stem = args.controller if args.arm == "paper" else f"{args.controller}-{args.arm}"
+    out = writable_dir(args.out)
+    stem = args.controller
     if args.backend == "c" and args.allow_infeasible:
         raise ValueError("--backend c: the generated C refuses an empty constraint set (status E_BOUND); "
                          "drop --allow-infeasible")
@@ -65,11 +56,10 @@ def _cmd_simulate(args) -> int:
             else {"controller": args.controller}
         summary.update(error=str(exc), t_error=exc.t, left_constraints_t=exc.left_at)
         code = 1
-    out.mkdir(parents=True, exist_ok=True)
     if res is not None and len(res) > 0:
         res.save_npz(out / f"{stem}.npz")
         res.save_csv(out / f"{stem}.csv")
-    (out / f"{stem}.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    write_json(out / f"{stem}.json", summary)
     rm = ", ".join(f"{v:.3g}" for v in summary.get("rmse", []))
     msg = (f"{args.controller}: rmse [{rm}] m, min margin {summary.get('min_margin', float('nan')):.3g} m, "
            f"max|u| {summary.get('max_abs_u', float('nan')):.3g} N, wall {summary.get('wall_s', 0):.3f} s -> {out}")
@@ -82,8 +72,14 @@ def _cmd_simulate(args) -> int:
 
 
 def register_cli(subparsers) -> None:
-    """Add ``simulate`` to the ``fxtsym`` command line."""
-    from fxtsym.controllers import CONTROLLERS
+    """Add ``simulate`` to the ``fxtsym`` command line.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``fxtsym`` parser's subcommands.
+    """
+    from fxtsym.registry import CONTROLLERS
     from fxtsym.sim import CONTROL_MODES, INTEGRATORS
 
     p = subparsers.add_parser("simulate", help="closed-loop simulation of one controller (NPZ + CSV + JSON)")
@@ -98,9 +94,8 @@ def register_cli(subparsers) -> None:
     p.add_argument("--t-final", type=float, default=None, help="duration [s] (default: config, 60)")
     p.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: config, 1000)")
     p.add_argument("--n-sub", type=int, default=None, help="RK4 steps per sample (default 1 zoh, 4 continuous)")
-    p.add_argument("--eps", type=float, default=None, help="regularisation of sig(z)^(2q-1) (default 1e-4; 0 = off)")
-    p.add_argument("--reg-scope", choices=("alpha", "all"), default=None)
-    p.add_argument("--arm", choices=("paper", "three-link"), default="paper")
+    p.add_argument("--eps", type=float, default=None, help="override [controller] eps, the regularisation of sig(z)^(2q-1) (0 = off)")
+    p.add_argument("--reg-scope", choices=("alpha", "all"), default=None, help="override [controller] reg_scope")
     p.add_argument("--rmse-t0", type=float, default=10.0, help="start of rmse_after [s]")
     p.add_argument("--settle-tol", type=float, default=5e-3, help="settling tolerance on max|x - x_r| [m]")
     p.add_argument("--allow-infeasible", action="store_true",

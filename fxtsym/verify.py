@@ -5,8 +5,9 @@ transcription, not corrected) and a check that compares it with an
 independent computation. Checks take the printed object as an argument, so a
 test can hand in a mutated formula and watch the claim turn to ``fail``.
 
-The claims themselves live in the top-level ``derivations`` package
-(one module per section); this module provides the machinery: statuses,
+The claims themselves live in :mod:`fxtsym.claims` (one module per topic,
+each claim registered by ``@claim`` beside its check); this module provides
+the machinery, and imports no claim: statuses,
 results, seeded samplers of the paper's domains, the comparison helpers and
 the Markdown/JSON report.
 """
@@ -14,6 +15,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -25,7 +28,7 @@ import sympy as sp
 __all__ = [
     "STATUSES", "Claim", "Result", "Context", "UnknownClaimError",
     "lambdify", "sample_blf", "compare", "inequality", "symbolic_zero", "result_from_compare",
-    "run", "write_markdown", "write_json", "mutations",
+    "evaluate", "ill_conditioned", "run", "count_errors", "write_markdown", "write_json", "mutations",
 ]
 
 STATUSES = ("pass", "fail", "conditional", "unchecked")
@@ -79,11 +82,27 @@ class Result:
 
 @dataclass
 class Context:
-    """What a check may use: sample count and a seeded generator."""
+    """What a check may use: sample count and a seeded generator.
+
+    Parameters
+    ----------
+    samples : int, optional
+        Samples per numeric check (at least 10).
+    seed : int, optional
+        Seed of :attr:`rng`.
+
+    Raises
+    ------
+    ValueError
+        If ``samples`` is not an integer >= 10.
+    """
 
     samples: int = 100_000
+    """Samples per numeric check."""
     seed: int = 0
+    """Seed of the generator."""
     rng: np.random.Generator = field(init=False)
+    """``numpy.random.default_rng(seed)``, fresh for each claim."""
 
     def __post_init__(self):
         if not (isinstance(self.samples, int) and self.samples >= 10):
@@ -120,14 +139,39 @@ class Claim:
     summary: str = ""
 
     def run(self, ctx: Context, printed: Any = None) -> Result:
-        """Run the check on the printed formula, or on ``printed`` (e.g. a mutation)."""
+        """Run the check on the printed formula, or on ``printed`` (e.g. a mutation).
+
+        Parameters
+        ----------
+        ctx : Context
+            Sample count and seeded generator.
+        printed : object, optional
+            Checked in place of :attr:`printed` (a planted error, a corrected form).
+
+        Returns
+        -------
+        Result
+        """
         return self.check(self.printed if printed is None else printed, ctx)
 
 
 # --------------------------------------------------------------------------- numerics
 
 def lambdify(args: Sequence[sp.Symbol], expr) -> Callable:
-    """Vectorised NumPy function of a SymPy expression (broadcasts constants)."""
+    """Vectorised NumPy function of a SymPy expression (broadcasts constants).
+
+    Parameters
+    ----------
+    args : sequence of sympy.Symbol
+        Arguments, in call order.
+    expr : sympy.Expr
+        The expression.
+
+    Returns
+    -------
+    callable
+        ``f(*arrays) -> numpy.ndarray`` of the broadcast shape of the arguments.
+    """
     f = sp.lambdify(list(args), expr, modules=[{"log1p": np.log1p}, "numpy"])
 
     def wrapped(*vals):
@@ -143,6 +187,15 @@ def sample_blf(ctx: Context, n: int | None = None, *, k_range=(0.05, 2.0)) -> di
     ``min(n/4, 1500)`` points are pushed towards the boundary (``|eta1| -> k_c``
     geometrically, down to ``1e-9 k_c`` away) and as many towards ``z1 = 0``
     (``|z1|`` log-uniform in ``[1e-10, 1e-2] k_c``); the rest is uniform.
+
+    Parameters
+    ----------
+    ctx : Context
+        Sample count and seeded generator.
+    n : int, optional
+        Number of draws (default ``ctx.samples``); points outside the domain are dropped.
+    k_range : tuple of float, optional
+        Range of ``k_c``.
 
     Returns
     -------
@@ -186,6 +239,21 @@ def compare(a: np.ndarray, b: np.ndarray, samples: Mapping[str, np.ndarray], *, 
     """Elementwise mismatch; relative error is ``|a - b| / max(|b|, scale)``.
 
     Non-finite values of ``a`` where ``b`` is finite count as infinite error.
+
+    Parameters
+    ----------
+    a : array_like
+        Printed values.
+    b : array_like
+        Reference values (non-finite entries are skipped).
+    samples : mapping
+        The sample arrays (the worst point is reported from them).
+    scale : array_like, optional
+        Floor of the denominator of the relative error.
+
+    Returns
+    -------
+    Comparison
     """
     a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
     err = np.abs(a - b)
@@ -205,7 +273,27 @@ def compare(a: np.ndarray, b: np.ndarray, samples: Mapping[str, np.ndarray], *, 
 
 def result_from_compare(c: Comparison, method: str, *, rtol: float = 1e-8, corrected: str | None = None,
                         note: str = "", fail_note: str = "") -> Result:
-    """``pass`` if ``c.max_rel <= rtol``, else ``fail`` with the worst point as counterexample."""
+    """``pass`` if ``c.max_rel <= rtol``, else ``fail`` with the worst point as counterexample.
+
+    Parameters
+    ----------
+    c : Comparison
+        Outcome of :func:`compare` or :func:`inequality`.
+    method : str
+        How it was checked.
+    rtol : float, optional
+        Largest relative error that passes.
+    corrected : str, optional
+        Corrected formula, reported on failure.
+    note : str, optional
+        Note of the result.
+    fail_note : str, optional
+        Note on failure (default ``note``).
+
+    Returns
+    -------
+    Result
+    """
     ok = c.max_rel <= rtol and c.finite
     return Result("pass" if ok else "fail", method, c.max_abs, c.max_rel,
                   None if ok else c.worst, None, None if ok else corrected,
@@ -218,6 +306,21 @@ def inequality(lhs: np.ndarray, rhs: np.ndarray, samples: Mapping[str, np.ndarra
 
     ``max_rel`` is the worst violation relative to ``|lhs| + |rhs|``; it is
     ``<= rtol`` when the inequality holds up to rounding.
+
+    Parameters
+    ----------
+    lhs, rhs : array_like
+        The two sides, per sample.
+    samples : mapping
+        The sample arrays (the worst point is reported from them).
+    rtol : float, optional
+        Unused here; the caller compares ``max_rel`` with it (kept for a uniform signature).
+    atol : float, optional
+        Added to the scale ``|lhs| + |rhs|``.
+
+    Returns
+    -------
+    Comparison
     """
     lhs, rhs = np.broadcast_arrays(np.asarray(lhs, float), np.asarray(rhs, float))
     viol = lhs - rhs
@@ -232,7 +335,20 @@ def inequality(lhs: np.ndarray, rhs: np.ndarray, samples: Mapping[str, np.ndarra
 
 
 def symbolic_zero(expr, *, simplify: bool = True) -> bool | None:
-    """``True`` if ``expr`` simplifies to 0 (``False`` if it simplifies to a non-zero number, else ``None``)."""
+    """Whether ``expr`` is identically zero, by expansion and then ``sympy.simplify``.
+
+    Parameters
+    ----------
+    expr : sympy.Expr or sympy.Matrix
+        The expression.
+    simplify : bool, optional
+        Try ``sympy.simplify`` when expansion does not give 0.
+
+    Returns
+    -------
+    bool or None
+        ``True`` if it simplifies to 0, ``False`` if to a non-zero number, else ``None``.
+    """
     e = sp.expand(sp.sympify(expr))
     if e == 0:
         return True
@@ -250,7 +366,15 @@ def symbolic_zero(expr, *, simplify: bool = True) -> bool | None:
 def mutations(expr: sp.Expr) -> dict:
     """Planted errors of a transcribed formula: a flipped sign, a changed exponent, a factor of 2.
 
-    Returns a dict ``name -> mutated expression`` (only mutations that change ``expr``).
+    Parameters
+    ----------
+    expr : sympy.Expr
+        The transcription.
+
+    Returns
+    -------
+    dict
+        ``name -> mutated expression`` (only mutations that change ``expr``).
     """
     expr = sp.sympify(expr)
     out = {}
@@ -286,17 +410,37 @@ def _differs(a, b, tries: int = 8) -> bool:
 
 def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
         only: Sequence[str] | None = None, progress: Callable | None = None) -> list:
-    """Run claims; returns ``[(claim, result, seconds)]``.
+    """Run claims, each with a fresh seeded :class:`Context`.
+
+    A failing claim never raises; a check that raises is reported with status
+    ``unchecked``, method ``"error"`` and the exception text in the note, and
+    counted by :func:`count_errors`.
+
+    Parameters
+    ----------
+    claims : iterable of Claim
+        The catalogue (e.g. :func:`fxtsym.claims.all_claims`).
+    samples : int, optional
+        Samples per numeric check.
+    seed : int, optional
+        Seed of every claim's generator.
+    only : sequence of str, optional
+        Ids to run: an id, a label (``s3_111`` runs ``s3_111.rho``, ``s3_111.omega``) or a
+        prefix (``s3`` runs ``s3_*``).
+    progress : callable, optional
+        Called as ``progress(claim, result)`` after each claim.
+
+    Returns
+    -------
+    list of tuple
+        ``(claim, result, seconds)`` per claim run, in catalogue order.
 
     Raises
     ------
     UnknownClaimError
         If ``only`` names an id (or prefix) that matches no claim -- before running anything.
-
-
-    A failing claim never raises; a check that raises is reported with status
-    ``unchecked``, method ``"error"`` and the exception text in the note, and
-    counted by :func:`count_errors`.
+    ValueError
+        If ``samples`` or ``seed`` is invalid (see :class:`Context`).
     """
     claims = list(claims)
     Context(samples, seed)  # validates the arguments before any work
@@ -324,7 +468,17 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
 
 
 def count_errors(results) -> int:
-    """Number of checks that raised instead of completing."""
+    """Number of checks that raised instead of completing.
+
+    Parameters
+    ----------
+    results : list of tuple
+        Output of :func:`run`.
+
+    Returns
+    -------
+    int
+    """
     return sum(1 for _, r, _ in results if r.status == "unchecked" and r.method == ERROR_METHOD)
 
 
@@ -345,7 +499,21 @@ def _cell(s: str) -> str:
 
 
 def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float) -> None:
-    """Write ``reports/derivations.md``: one row per claim."""
+    """Write the Markdown report (``reports/derivations.md``): one row per claim.
+
+    Parameters
+    ----------
+    results : list of tuple
+        Output of :func:`run`.
+    path : path-like
+        Where to write (atomically: a temporary file, then ``os.replace``).
+    samples : int
+        Samples per numeric check (printed in the header).
+    seed : int
+        Seed (printed in the header).
+    wall : float
+        Wall time of the run [s].
+    """
     counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in STATUSES}
     lines = [
         "# Claims of the paper, checked",
@@ -371,9 +539,21 @@ def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float)
         lines.append("| " + " | ".join(_cell(x) for x in (
             f"`{c.id}`", c.section, f"`{' '.join(c.latex.split())}`", f"**{r.status}**", r.method,
             _fmt(r.max_abs_error), _fmt(r.max_rel_error), _fmt(r.counterexample), cond, r.note)) + " |")
+    _write_atomic(path, "\n".join(lines) + "\n")
+
+
+def _write_atomic(path, text: str) -> None:
+    # a reader (or an interrupted run) never sees a half-written report
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def _jsonable(x):
@@ -385,14 +565,20 @@ def _jsonable(x):
 
 
 def write_json(results, path: Path) -> None:
-    """Write ``{"claims": [{"id", "status", "method", "max_abs_error", ...}]}``."""
+    """Write ``{"claims": [{"id", "status", "method", "max_abs_error", ...}]}``.
+
+    Parameters
+    ----------
+    results : list of tuple
+        Output of :func:`run`.
+    path : path-like
+        Where to write (atomically: a temporary file, then ``os.replace``).
+    """
     rows = []
     for c, r, dt in results:
         d = {k: v for k, v in asdict(r).items()}
         rows.append(_jsonable({"id": c.id, **d, "seconds": round(dt, 4)}))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"claims": rows}, indent=2) + "\n")
+    _write_atomic(path, json.dumps({"claims": rows}, indent=2) + "\n")
 
 
 def evaluate(expr, args: Sequence[sp.Symbol], samples: Mapping[str, np.ndarray], *,
@@ -403,7 +589,23 @@ def evaluate(expr, args: Sequence[sp.Symbol], samples: Mapping[str, np.ndarray],
     removable singularity or a cancelling logarithm would make float64 the
     error source instead of the formula.
 
-    ``args`` are symbols whose names are keys of ``samples``.
+    Parameters
+    ----------
+    expr : sympy.Expr
+        The expression.
+    args : sequence of sympy.Symbol
+        Its arguments; their names are keys of ``samples``.
+    samples : mapping
+        Arrays of samples.
+    precise : numpy.ndarray of bool, optional
+        Points re-evaluated with mpmath.
+    dps : int, optional
+        mpmath digits.
+
+    Returns
+    -------
+    numpy.ndarray
+        Values per sample (NaN where mpmath gives a complex or no value).
     """
     import mpmath
 
@@ -426,7 +628,23 @@ def evaluate(expr, args: Sequence[sp.Symbol], samples: Mapping[str, np.ndarray],
 
 def ill_conditioned(samples: Mapping[str, np.ndarray], *, z_rel: float = 1e-3, gap_rel: float = 1e-4,
                     limit: int = 8000) -> np.ndarray:
-    """Mask of TVIBLF samples near ``z1 = 0`` or the boundary (at most ``limit`` points; the rest is excluded by the caller)."""
+    """Mask of TVIBLF samples near ``z1 = 0`` or the boundary.
+
+    Parameters
+    ----------
+    samples : mapping
+        TVIBLF samples (:func:`sample_blf`).
+    z_rel : float, optional
+        ``|z1| < z_rel k_c`` counts as near ``z1 = 0``.
+    gap_rel : float, optional
+        ``k_c - |eta1| < gap_rel k_c`` counts as near the boundary.
+    limit : int, optional
+        At most this many points are marked (the rest is excluded by the caller).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+    """
     z, k, eta = samples["z1"], samples["k_c"], samples["eta1"]
     m = (np.abs(z) < z_rel * k) | (k - np.abs(eta) < gap_rel * k)
     idx = np.flatnonzero(m)

@@ -1,4 +1,4 @@
-"""Shared test helpers: the paper's LaTeX source and matrix-entry planted errors."""
+"""Shared test helpers: the paper's LaTeX source, the claims of one section, matrix-entry planted errors."""
 from __future__ import annotations
 
 import os
@@ -6,7 +6,16 @@ from pathlib import Path
 
 import sympy as sp
 
+from fxtsym.claims import all_claims
 from fxtsym.verify import mutations
+
+#: the claim modules of each section of the paper (``fxtsym.claims.<topic>``)
+SECTION_TOPICS = {
+    "II": ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "barrier_lemma", "inequality_lemmas"),
+    "III": ("tviblf", "backstepping_v1", "backstepping_v2", "model_based_theorem", "nn_adaptation", "nn_theorem",
+            "tmax"),
+    "IV": ("two_link_arm", "table1", "constraints", "human_force", "table2"),
+}
 
 
 def _find_paper() -> Path:
@@ -40,3 +49,9 @@ def entry_mutations(mat, entries) -> dict:
             m[i, j] = e
             out[f"{kind}@{i}{j}"] = m
     return out
+
+
+def section_claims(section: str) -> dict:
+    """``id -> Claim`` of the claims whose check lives in a topic module of ``section`` (II, III, IV)."""
+    mods = {f"fxtsym.claims.{m}" for m in SECTION_TOPICS[section]}
+    return {c.id: c for c in all_claims() if c.check.__module__ in mods}

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 
 import casadi as ca
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 import sympy as sp
 
 from fxtsym import admittance as adm
-from fxtsym.config import Admittance, paper_scenario
+from fxtsym.config import Admittance, ConfigError, paper_scenario
 
 
 def _printed_fe(t, a):
@@ -108,3 +109,48 @@ def test_eq10_admittance_acceleration_solves_the_model():
                + np.array(A.kk) * (xa[:2] - xd))
         np.testing.assert_allclose(lhs, fe, atol=1e-12)
         np.testing.assert_allclose(dxa, np.concatenate([xa[2:], ddxr]))
+
+
+def test_xd_pose_orientation_comes_from_trajectory_table():
+    """m = 3: ``phi_d = phi_offset + phi_amp sin(phi_freq t)`` of ``[trajectory]`` unless overridden."""
+    sc = paper_scenario()
+    traj = dataclasses.replace(sc.trajectory, phi_offset=0.3, phi_amp=0.1, phi_freq=0.5)
+    t = np.array([0.0, 1.0, 7.5])
+    phi = adm.desired(t, traj, m=3)[:, 2]
+    np.testing.assert_allclose(phi, 0.3 + 0.1 * np.sin(0.5 * t), rtol=0, atol=1e-15)
+    ts = ca.SX.sym("t")
+    f = ca.Function("xd", [ts], list(adm.desired_sx(ts, traj, 3)))
+    _, dxd, ddxd = (np.asarray(v).ravel() for v in f(1.0))
+    assert dxd[2] == pytest.approx(0.1 * 0.5 * math.cos(0.5), rel=1e-14)
+    assert ddxd[2] == pytest.approx(-0.1 * 0.25 * math.sin(0.5), rel=1e-14)
+    override = adm.OrientationRef(offset=-0.2, amp=0.0, freq=0.0)
+    np.testing.assert_allclose(adm.desired(t, traj, m=3, orientation=override)[:, 2], -0.2, atol=0)
+    # the same orientation flows through (eq10): x_r = x_d before the force starts
+    with pytest.raises(ConfigError, match=r"\[admittance\] km has 2 entries, the task has m = 3"):
+        adm.admittance_function(dataclasses.replace(sc, trajectory=traj), m=3)
+    a3 = Admittance(km=(20.0,) * 3, kb=(20.0,) * 3, kk=(100.0,) * 3, a=(1.0, 2.0, 0.0))
+    # (eq10) reads only these two tables; a full 3-link Scenario would also need [plant], [gains], ...
+    sc3 = types.SimpleNamespace(trajectory=traj, admittance=a3)
+    grid, xr, _ = adm.reference_trajectory(sc3, 2.0, 1e-2, m=3)
+    np.testing.assert_allclose(xr[:, 2], 0.3 + 0.1 * np.sin(0.5 * grid), rtol=0, atol=1e-9)
+
+
+def test_orientation_ref_is_the_config_class():
+    from fxtsym import config
+
+    assert adm.OrientationRef is config.OrientationRef
+
+
+def test_bad_task_dimension_and_grid_are_refused():
+    sc = paper_scenario()
+    with pytest.raises(ConfigError, match="dimension m must be 2"):
+        adm.desired(0.0, sc.trajectory, m=4)
+    with pytest.raises(ValueError, match="dt must be finite and > 0"):
+        adm.reference_trajectory(sc, 1.0, 0.0)
+    with pytest.raises(ValueError, match="t_final must be finite and >= 0"):
+        adm.reference_trajectory(sc, float("nan"), 0.01)
+    with pytest.raises(ValueError, match="substeps must be an integer >= 1"):
+        adm.reference_trajectory(sc, 1.0, 0.01, substeps=0)
+    grid, xr, dxr = adm.reference_trajectory(sc, 0.0, 0.01)
+    assert grid.shape == (1,) and xr.shape == dxr.shape == (1, 2)
+    np.testing.assert_allclose(xr[0], adm.desired(0.0, sc.trajectory)[0], atol=0)

@@ -169,3 +169,103 @@ def test_integrand_with_foreign_symbols_raises():
 def test_domain_errors_name_the_parameter(xr, k, z, match):
     with pytest.raises(blf.BLFDomainError, match=match):
         blf.check_domain(xr, k, z)
+
+
+# --- asymmetric bounds k_l < eta1 < k_u (beyond the paper) -------------------------------------------------
+
+ASYM = ["V", "dV_dz1", "dV_dxr", "dV_dkl", "dV_dku", "gain", "rho", "omega_l", "omega_u"]
+
+
+@pytest.fixture(scope="module")
+def Fa():
+    return blf.tviblf_asym_function()
+
+
+def test_asymmetric_integrand_is_the_paper_s_at_symmetric_bounds():
+    f = blf.asymmetric_integrand().subs({blf.K_L: -blf.K_C, blf.K_U: blf.K_C})
+    assert sp.simplify(f - blf.paper_integrand()) == 0
+
+
+def _asym_vs_sym_points(rng, n):
+    """(z1, x_r, k) with z1 from 1e-14 (k - |x_r|) to the bound (k - |eta1| >= 1e-3 k) and exactly 0."""
+    for i in range(n):
+        k = rng.uniform(0.05, 3.0)
+        xr = rng.uniform(-0.99, 0.99) * k
+        if i % 3 == 0:
+            z = 10.0 ** rng.uniform(-14, -1) * (k - abs(xr)) * rng.choice([-1, 1])
+        elif i % 3 == 1:
+            z = rng.choice([-1, 1]) * k * (1 - 10.0 ** rng.uniform(-3, -1)) - xr
+        else:
+            z = rng.uniform(-0.999, 0.999) * k - xr
+        yield (0.0 if i % 50 == 0 else z), xr, k
+
+
+def test_asymmetric_core_at_symmetric_bounds_equals_symmetric_core(F, Fa):
+    """k_l = -k, k_u = k: V, g, rho, dV/dx_r as the paper's; dV/dk_u - dV/dk_l = dV/dk_c and
+    omega_u - omega_l = omega - z1 g/k (the chain rule k_l = -k_c, k_u = k_c), to 1e-12 relative
+    (dV/dk_c and omega relative to their natural scales V/k, |z1| g/k, since both vanish as x_r -> 0)."""
+    worst = {}
+    for z, xr, k in _asym_vs_sym_points(np.random.default_rng(21), 1500):
+        s = dict(zip(OUT, (float(v) for v in F(z, xr, k))))
+        a = dict(zip(ASYM, (float(v) for v in Fa(z, xr, -k, k))))
+        pairs = {"V": (a["V"], s["V"], 0), "gain": (a["gain"], s["gain"], 0), "rho": (a["rho"], s["rho"], 0),
+                 "dV_dz1": (a["dV_dz1"], s["dV_dz1"], 0), "dV_dxr": (a["dV_dxr"], s["dV_dxr"], 0),
+                 "dV_dkc": (a["dV_dku"] - a["dV_dkl"], s["dV_dkc"], abs(s["V"]) / k),
+                 "omega": (a["omega_u"] - a["omega_l"], s["omega"] - z * s["gain"] / k, abs(z) * s["gain"] / k)}
+        for n, (x, y, scale) in pairs.items():
+            den = max(abs(y), scale)
+            err = abs(x - y) / den if den > 0 else abs(x - y)
+            worst[n] = max(worst.get(n, 0.0), err)
+    assert max(worst.values()) < 1e-12, worst
+
+
+def mp_asym(z, xr, kl, ku, dps=40):
+    """V and its partials by mpmath quadrature of the default asymmetric integrand and its partials."""
+    f = blf.asymmetric_integrand()
+    syms = (blf.DELTA, blf.X_R, blf.K_L, blf.K_U)
+    fs = {n: sp.lambdify(syms, e, "mpmath") for n, e in
+          [("V", f), ("dV_dxr", sp.diff(f, blf.X_R)), ("dV_dkl", sp.diff(f, blf.K_L)), ("dV_dku", sp.diff(f, blf.K_U))]}
+    with mp.workdps(dps):
+        return {n: mp.quad(lambda s: fn(s, mp.mpf(xr), mp.mpf(kl), mp.mpf(ku)), [0, mp.mpf(z)]) for n, fn in fs.items()}
+
+
+@pytest.mark.parametrize("z,xr,kl,ku", [(0.3, 0.1, -0.2, 0.5), (-0.25, 0.05, -0.21, 0.9), (1e-7, 0.4, 0.3, 0.45),
+                                       (0.6, -1.0, -1.2, -0.3), (-0.003, 0.0, -0.004, 2.0)])
+def test_asymmetric_core_matches_quadrature(Fa, z, xr, kl, ku):
+    """V, V_xr, V_kl, V_ku of the CasADi core against 40-digit quadrature of the integrand's partials
+    (Leibniz), including a bound 1e-3 away and a very narrow, off-centre safe set."""
+    out = dict(zip(ASYM, (float(v) for v in Fa(z, xr, kl, ku))))
+    ref = mp_asym(z, xr, kl, ku)
+    for n, v in ref.items():
+        assert out[n] == pytest.approx(float(v), rel=1e-11), n
+    assert out["omega_l"] == pytest.approx(float(ref["dV_dkl"]) / z, rel=1e-11)
+    assert out["rho"] == pytest.approx(out["gain"] - float(ref["dV_dxr"]) / z, rel=1e-11)
+
+
+def test_asymmetric_limits_at_z1_zero_exactly_are_finite(Fa):
+    """z1 = 0 exactly: V = V_x = 0, rho = g(0) = c^2/((k_u - x_r)(x_r - k_l)), omega_l = omega_u = 0,
+    and CasADi's Jacobian there (through both if_else branches) is finite."""
+    for xr, kl, ku in [(0.0, -0.5, 0.5), (0.3, 0.2, 1.0), (-0.99, -1.0, 3.0), (0.1, -0.38, 0.58)]:
+        out = dict(zip(ASYM, (float(v) for v in Fa(0.0, xr, kl, ku))))
+        assert out["V"] == 0 and out["dV_dxr"] == 0 and out["dV_dkl"] == 0 and out["dV_dku"] == 0
+        assert out["omega_l"] == 0 and out["omega_u"] == 0
+        assert out["rho"] == pytest.approx(((ku - kl) / 2) ** 2 / ((ku - xr) * (xr - kl)), rel=1e-15)
+    z, x, lo, up = (ca.SX.sym(s) for s in ("z", "x", "lo", "up"))
+    out = blf.tviblf_asym_sx(z, x, lo, up)
+    J = ca.Function("J", [z, x, lo, up], [ca.jacobian(ca.vertcat(*[out[n] for n in ASYM]), ca.vertcat(z, x, lo, up))])
+    assert np.all(np.isfinite(np.array(J(0.0, 0.1, -0.3, 0.7))))
+
+
+def test_asymmetric_lhopital_limits_equal_sympy_limit():
+    d = blf.derive_asymmetric_default()
+    for mine, expr in [(d.rho_limit, d.rho), (d.omega_l_limit, d.omega_l), (d.omega_u_limit, d.omega_u)]:
+        assert sp.simplify(mine - sp.limit(expr, blf.Z1, 0)) == 0
+    c2 = ((blf.K_U - blf.K_L) / 2) ** 2
+    assert sp.simplify(d.rho_limit - c2 / ((blf.K_U - blf.X_R) * (blf.X_R - blf.K_L))) == 0
+
+
+@pytest.mark.parametrize("xr,kl,ku,z,match", [(0.1, 0.5, 0.5, None, "k_l"), (0.6, 0.0, 0.5, None, "k_l < x_r < k_u"),
+                                              (0.1, -0.2, 0.5, 0.45, "eta1")])
+def test_asymmetric_domain_errors_name_the_parameter(xr, kl, ku, z, match):
+    with pytest.raises(blf.BLFDomainError, match=match):
+        blf.check_asymmetric_domain(xr, kl, ku, z)

@@ -1,7 +1,9 @@
-"""Generated C of the six controllers (``fxtsym export-c``) against the in-memory CasADi Functions.
+"""Generated C of the registered controllers (``fxtsym export-c``) against the in-memory CasADi Functions.
 
-The C is compiled once per session (module fixture) with gcc and the strict
-flags; every test needing a compiler skips with a clear message without one.
+The C is compiled once per session (module fixture) with the strict flags and
+no warning switched off; every test needing a compiler skips with a clear
+message without one. The templates ship inside the package and are read with
+``importlib.resources`` (checked from a zip import, where no source tree exists).
 """
 from __future__ import annotations
 
@@ -17,19 +19,16 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fxtsym import codegen, config, controllers
+from fxtsym import codegen, config, registry
 
-NAMES = controllers.CONTROLLERS
+NAMES = registry.CONTROLLERS
+ROOT = Path(__file__).resolve().parents[1]
 STATUS = codegen.STATUS
 DP = ctypes.POINTER(ctypes.c_double)
 
 
 def _have_cc() -> bool:
-    try:
-        codegen.find_compiler()
-    except codegen.CompilerNotFoundError:
-        return False
-    return True
+    return codegen.compiler_available()
 
 
 needs_cc = pytest.mark.skipif(not _have_cc(), reason="no C compiler found (cc/gcc/clang, $CC): C tests skipped")
@@ -105,26 +104,34 @@ def built(tmp_path_factory):
 
 
 def valid_states(code: codegen.ControllerCode, N: int, seed: int, margin: float = 0.97) -> dict:
-    """``N`` random states strictly inside the safe set: ``|x_i|, |x_r_i| < margin k_c_i(t)``, ``sin q2 != 0``."""
+    """``N`` random states strictly inside the guard set ``lower < x, x_r < upper`` (shrunk by ``margin``
+    about its middle; for (kc): ``|x_i|, |x_r_i| < margin k_c_i(t)``)."""
     rng = np.random.default_rng(seed)
     M = 4 * N
     t = rng.uniform(0, 60, M)
     q = np.vstack([rng.uniform(-np.pi, np.pi, M), rng.choice([-1, 1], M) * rng.uniform(0.15, np.pi - 0.15, M)])
     zeros = lambda k: np.zeros((k, M))  # noqa: E731
-    out = code.tau.map(M)(t[None, :], q, zeros(code.n), zeros(code.n), zeros(code.n_xa), zeros(code.n_W))
-    x, kc = np.asarray(out[1]), np.asarray(out[3])
-    ok = np.all(np.abs(x) < margin * kc, axis=0)
+    out = code.tau.map(M)(t[None, :], q, zeros(code.n), zeros(code.m), zeros(code.n_xa), zeros(code.n_W))
+    x, lo, hi = np.asarray(out[1]), np.asarray(out[3]), np.asarray(out[4])
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    ok = np.all(np.abs(x - mid) < margin * half, axis=0)
     idx = np.flatnonzero(ok)[:N]
     assert idx.size == N, "sampler found too few valid states"
-    t, q, kc = t[idx], q[:, idx], kc[:, idx]
-    xr = rng.uniform(-margin, margin, (code.n, N)) * kc
-    xa = np.vstack([xr, rng.normal(0, 0.2, (code.n, N))])
-    return {"t": t[None, :], "q": q, "dq": rng.normal(0, 0.5, (code.n, N)), "fe": rng.normal(0, 2, (code.n, N)),
+    t, q, mid, half = t[idx], q[:, idx], mid[:, idx], half[:, idx]
+    xr = mid + rng.uniform(-margin, margin, (code.m, N)) * half
+    xa = np.vstack([xr, rng.normal(0, 0.2, (code.m, N))])
+    return {"t": t[None, :], "q": q, "dq": rng.normal(0, 0.5, (code.n, N)), "fe": rng.normal(0, 2, (code.m, N)),
             "xa": xa, "W": rng.normal(0, 0.5, (code.n_W, N))}
 
 
+def _guard_set(code: codegen.ControllerCode, t: float, q) -> tuple:
+    """``(lower, upper)`` the C checks at ``(t, q)`` (the guard outputs of ``<prefix>_tau``)."""
+    out = code.tau(t, q, np.zeros(code.n), np.zeros(code.m), np.zeros(code.n_xa), np.zeros(code.n_W))
+    return np.asarray(out[3]).ravel(), np.asarray(out[4]).ravel()
+
+
 def special_states(code: codegen.ControllerCode) -> dict:
-    """z1 = 0 exactly, z2 ~ 0 (dq = J^-1 alpha), W = 0, and x approaching the bound (1 - 10^-k) k_c."""
+    """z1 = 0 exactly, z2 ~ 0 (dq = J^-1 alpha), W = 0, and x approaching the bound (1 - 10^-k) upper."""
     f = code.step
     cols = []
     base_t, base_q = 7.3, np.array([0.9, 2.2])
@@ -138,11 +145,10 @@ def special_states(code: codegen.ControllerCode) -> dict:
         dq_z2 = np.linalg.solve(J, np.asarray(o["alpha"]).ravel())  # z2 = J dq - alpha ~ 0
         for dq in (np.zeros(code.n), dq_z2):
             cols.append((base_t, base_q, dq, np.zeros(code.n), xa, np.zeros(code.n_W)))
-    # approaching the bound on axis 2 (x2 -> k_c2) with x_r at the origin
-    kc = np.asarray(f(t=base_t, q=base_q, dq=np.zeros(code.n), fe=np.zeros(code.n), xa=np.zeros(code.n_xa),
-                      W=np.zeros(code.n_W))["k_c"]).ravel()
+    # approaching the upper edge of the guard set on axis 2 (x2 -> upper_2) with x_r at the origin
+    hi = _guard_set(code, base_t, base_q)[1]
     for k in range(2, 9):
-        target = np.array([0.02, (1 - 10.0 ** -k) * kc[1]])
+        target = np.array([0.02, (1 - 10.0 ** -k) * hi[1]])
         q = np.array([1.2, 1.0])
         for _ in range(60):
             xq, J = (np.asarray(v) for v in code.kinematics(q))
@@ -197,27 +203,65 @@ def test_export_c_deterministic_across_processes_and_hash_seeds(tmp_path):
         assert p.read_bytes() == (outs[1] / p.name).read_bytes(), p.name
 
 
+def _strict_compile(cc: list, src: str, cwd: Path, out: Path, *extra) -> subprocess.CompletedProcess:
+    return subprocess.run([*cc, *codegen.STRICT_CFLAGS, "-O2", *extra, "-c", src, "-o", str(out)], cwd=cwd,
+                          capture_output=True, text=True)
+
+
+def test_strict_flags_switch_no_warning_off():
+    """The one set of flags is the strict one; neither the driver nor the shipped build files turn a
+    warning off (no -Wno-*, no -w, no diagnostic pragma in the templates)."""
+    assert codegen.STRICT_CFLAGS == ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+    for name in codegen.template_names():
+        text = codegen.template_text(name)
+        assert "-Wno-" not in text and "diagnostic ignored" not in text, name
+        assert not any(tok == "-w" for tok in text.split()), name
+
+
 @needs_cc
-def test_generated_c_compiles_with_strict_gcc_flags(built, tmp_path):
-    """Wrapper, main.c and harnesses build with -std=c99 -Wall -Wextra -Werror -pedantic; the CasADi file
-    additionally needs only -Wno-unused-parameter (checked: no other warning without it)."""
+def test_generated_c_compiles_with_strict_flags_and_no_suppression(built, tmp_path):
+    """Every file of an export (CasADi's generated code included) builds with
+    -std=c99 -Wall -Wextra -Werror -pedantic and nothing else; the check can fail: CasADi's raw output,
+    without the (void) marks of mark_unused_parameters, is rejected for -Wunused-parameter."""
     res, lib = built["fxt-nn"]
     assert lib.is_file()
     d = res.out_dir
-    codegen.compile_objects(d, ["main.c", "bench_step.c", "bench_scenario.c", f"{res.prefix}_plant_casadi.c"],
-                            pic=False)
+    sources = sorted(p.name for p in d.glob("*.c"))
+    assert f"{res.prefix}_casadi.c" in sources and f"{res.prefix}_plant_casadi.c" in sources
     cc = codegen.find_compiler()
-    r = subprocess.run([*cc, *codegen.STRICT_CFLAGS[:2], "-Wall", "-Wextra", "-pedantic", "-O2", "-c",
-                        f"{res.prefix}_casadi.c", "-o", str(tmp_path / "x.o")], cwd=d, capture_output=True, text=True)
-    assert r.returncode == 0
-    kinds = {line.rsplit("[", 1)[-1].rstrip("]") for line in r.stderr.splitlines() if "warning:" in line}
-    assert kinds <= {"-Wunused-parameter"}, kinds
+    for src in sources:
+        r = _strict_compile(cc, src, d, tmp_path / (src + ".o"))
+        assert r.returncode == 0 and "warning" not in r.stderr, (src, r.stderr)
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    gen = ca.CodeGenerator("raw_casadi.c", {"with_header": True, "casadi_real": "double",
+                                            "casadi_int": "long long int"})
+    for f in res.code.functions():
+        gen.add(f)
+    gen.generate(str(raw) + os.sep)
+    r = _strict_compile(cc, "raw_casadi.c", raw, raw / "raw.o")
+    assert r.returncode != 0 and "unused-parameter" in r.stderr
+    marked = codegen.mark_unused_parameters((raw / "raw_casadi.c").read_text())
+    (raw / "marked_casadi.c").write_text(marked)
+    r = _strict_compile(cc, "marked_casadi.c", raw, raw / "marked.o")
+    assert r.returncode == 0, r.stderr
+
+
+def test_mark_unused_parameters_touches_only_definitions():
+    src = ("static int f(const double** arg, double* w, int mem) {\n  return 0;\n}\n"
+           "int g(void) {\n  return 1;\n}\n"
+           "int h(int a);\n"
+           "  if (x) {\n"
+           "static const long long s0[3] = {1, 2, 3};\n")
+    out = codegen.mark_unused_parameters(src).splitlines()
+    assert out[1] == "  (void)arg; (void)w; (void)mem;"
+    assert out[2:] == src.splitlines()[1:]  # g(void), the prototype, statements and data untouched
 
 
 @pytest.mark.skipif(shutil.which("clang") is None, reason="clang not installed: clang build skipped")
 def test_generated_c_compiles_with_strict_clang_flags(built):
     res, _ = built["fxt-nn"]
-    codegen.compile_objects(res.out_dir, [f"{res.prefix}_casadi.c", f"{res.prefix}.c", "main.c"], cc="clang")
+    codegen.compile_objects(res.out_dir, sorted(p.name for p in res.out_dir.glob("*.c")), cc="clang")
 
 
 @needs_cc
@@ -233,6 +277,179 @@ def test_generated_c_has_no_mutable_static_data_and_no_heap(built):
             assert not mutable, (nm, obj, mutable)
             undefined = {s[-1] for s in syms if s[-2] == "U"}
             assert not undefined & {"malloc", "calloc", "realloc", "free"}, (nm, obj, undefined)
+
+
+# ----------------------------------------------------------------------------- templates, registry, JIT
+
+def _package_dir() -> Path:
+    return Path(codegen.__file__).resolve().parents[1]
+
+
+def test_templates_are_found_through_importlib_resources_from_a_zip(tmp_path):
+    """The templates are package data read with importlib.resources: importing fxtsym from a zip file
+    (no source tree, no file paths) still lists and renders every template, byte-identical."""
+    import zipfile
+
+    pkg = _package_dir()
+    zpath = tmp_path / "fxtsym_only.zip"
+    with zipfile.ZipFile(zpath, "w") as z:
+        for f in sorted(pkg.rglob("*")):
+            if f.is_file() and "__pycache__" not in f.parts:
+                z.write(f, Path("fxtsym") / f.relative_to(pkg))
+    script = (
+        "import sys, json, re\n"
+        "sys.meta_path = [f for f in sys.meta_path if '__editable__' not in repr(f)]\n"
+        f"sys.path.insert(0, {str(zpath)!r})\n"
+        "from fxtsym.codegen import _render as r\n"
+        f"assert r.__file__.startswith({str(zpath)!r}), r.__file__\n"
+        "out = {}\n"
+        "for nm in r.template_names():\n"
+        "    text = r.template_text(nm)\n"
+        "    keys = set(re.findall(r'{{([A-Za-z_][A-Za-z0-9_]*)}}', text))\n"
+        "    out[nm] = r.render_template(nm, {k: '<' + k + '>' for k in keys})\n"
+        "print(json.dumps(out))\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    r = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    import json
+    import re
+
+    got = json.loads(r.stdout.splitlines()[-1])
+    on_disk = sorted(p.name for p in (pkg / "codegen" / "templates").glob("*.in"))
+    assert sorted(got) == on_disk == codegen.template_names()
+    for nm, text in got.items():
+        src = (pkg / "codegen" / "templates" / nm).read_text()
+        keys = set(re.findall(r"{{([A-Za-z_][A-Za-z0-9_]*)}}", src))
+        assert text == codegen.render(src, {k: f"<{k}>" for k in keys}), nm
+
+
+def test_every_template_is_listed_as_package_data():
+    """Each template the C target renders is shipped: it matches the package-data globs of pyproject.toml."""
+    import tomllib
+
+    pyproject = ROOT / "pyproject.toml"
+    if not pyproject.is_file():
+        pytest.skip("pyproject.toml not beside the tests (installed test run)")
+    globs = tomllib.loads(pyproject.read_text())["tool"]["setuptools"]["package-data"]["fxtsym"]
+    pkg = _package_dir()
+    shipped = {p.relative_to(pkg).as_posix() for g in globs for p in pkg.glob(g)}
+    used = set(codegen.C_TEMPLATES) | set(codegen.BENCH_TEMPLATES)
+    assert used <= set(codegen.template_names())
+    missing = sorted(nm for nm in codegen.template_names() if f"codegen/templates/{nm}" not in shipped)
+    assert not missing, f"templates not matched by package-data globs {globs}: {missing}"
+
+
+def test_render_template_refuses_missing_values_and_unknown_templates():
+    with pytest.raises(KeyError, match="placeholder {{prefix}} has no value"):
+        codegen.render_template("Makefile.in", {"title": "T", "name": "n"})
+    with pytest.raises(codegen.ExportError, match="not found in package data"):
+        codegen.render_template("nope.c.in", {})
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_header_title_and_description_come_from_the_registry(name):
+    """No second list of titles: the C header's title and description are the registry entry's."""
+    s = registry.spec(name)
+    from fxtsym.codegen import _c_code
+
+    assert _c_code._title(name) == (s.title, s.description)
+    assert _c_code._title("not-registered") == ("not-registered", "")
+
+
+def test_header_names_registry_title(tmp_path):
+    res = codegen.export_c("iblf-nn", None, tmp_path / "h")
+    header = (tmp_path / "h" / f"{res.prefix}.h").read_text()
+    s = registry.spec("iblf-nn")
+    assert f"exported {s.title} controller (iblf-nn)" in header and s.description in header
+
+
+@needs_cc
+def test_jit_compiles_once_per_source_and_flags_and_equals_function(tmp_path, monkeypatch):
+    """The one compiler driver's JIT: the loaded library equals the Function; a second call reuses the
+    cached library (same file, not rewritten); other flags give another library; no compiler -> None."""
+    monkeypatch.setenv("FXTSYM_CACHE_DIR", str(tmp_path / "cache"))
+    x, y = ca.SX.sym("x", 3), ca.SX.sym("y")
+    f = ca.Function("fxtsym_jit_probe", [x, y], [ca.sin(x) * y + ca.exp(-x ** 2), ca.sumsqr(x) / y],
+                    ["x", "y"], ["a", "b"])
+    j = codegen.jit(f)
+    assert j is not None and list(j.name_out()) == ["a", "b"]
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        xv, yv = rng.normal(size=3), rng.uniform(0.5, 2)
+        for got, want in zip(j(xv, yv), f(xv, yv)):
+            assert max_rel(got, want) <= 1e-15
+    libs = sorted((tmp_path / "cache").glob("*.so"))
+    assert len(libs) == 1
+    stamp = libs[0].stat().st_mtime_ns
+    assert codegen.jit(f) is not None
+    assert sorted((tmp_path / "cache").glob("*.so")) == libs and libs[0].stat().st_mtime_ns == stamp
+    assert codegen.jit(f, flags=("-O1",)) is not None
+    assert len(list((tmp_path / "cache").glob("*.so"))) == 2
+    assert not list((tmp_path / "cache").glob(".*.tmp"))
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    monkeypatch.delenv("CC", raising=False)
+    assert not codegen.compiler_available()
+    assert codegen.jit(f, flags=("-O3",)) is None
+
+
+def test_export_default_out_dir_is_relative_to_the_working_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = codegen.export_c("iblf", None)
+    assert res.out_dir == Path("codegen") / "build" / "iblf"
+    assert sorted(p.name for p in (tmp_path / "codegen" / "build" / "iblf").iterdir()) == \
+        codegen.planned_files("iblf")
+
+
+def test_export_write_failure_leaves_no_partial_file(tmp_path, monkeypatch):
+    """Files are replaced atomically: a write that fails mid-export leaves the old file intact and no
+    temporary file behind, and is reported as ExportError."""
+    from fxtsym.codegen import _export
+
+    out = tmp_path / "o"
+    codegen.export_c("iblf", None, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    (out / "main.c").write_text("mine\n")
+    real = _export.atomic_path
+
+    def failing(path, *a, **k):
+        if Path(path).name == "main.c":
+            raise OSError(28, "No space left on device")
+        return real(path, *a, **k)
+
+    monkeypatch.setattr(_export, "atomic_path", failing)
+    with pytest.raises(codegen.ExportError, match="cannot write.*No space left"):
+        codegen.export_c("iblf", None, out, force=True)
+    assert (out / "main.c").read_text() == "mine\n"
+    assert sorted(p.name for p in out.iterdir()) == sorted(before)  # no .tmp left
+
+
+@needs_cc
+def test_guard_uses_lower_and_upper_separately(tmp_path):
+    """lower < x_r < upper with lower and upper distinct edges: raising only the lower edge of the safety
+    set (a planted step whose ``lower`` output is -k_c + 0.1) makes a state with x_r between the two
+    lower edges E_OUTSIDE in C and in the twin; a check of |x_r| < upper (or < k_c) would accept it."""
+    from fxtsym.controllers import build_controller
+
+    ctl = build_controller("tviblf", config.paper_scenario())
+    if "lower" not in ctl.step.name_out():
+        pytest.skip("controller step has no lower/upper outputs yet")
+    mx = [ca.MX.sym(ctl.step.name_in(i), ctl.step.sparsity_in(i)) for i in range(ctl.step.n_in())]
+    outs = dict(zip(ctl.step.name_out(), ctl.step.call(mx)))
+    outs["lower"] = outs["lower"] + 0.1
+    planted = ca.Function("planted", mx, [outs[k] for k in ctl.step.name_out()], list(ctl.step.name_in()),
+                          list(ctl.step.name_out()))
+    res = codegen.export_c("tviblf", None, tmp_path / "asym", controller=ctl, step=planted)
+    lib = codegen.compile_shared(res.out_dir, res.prefix, opt="-O0")
+    c = CLib(lib, res.code)
+    nom = _nominal(res.code)
+    lo, hi = _guard_set(res.code, nom[0], nom[1])
+    assert np.allclose(lo, -hi + 0.1, rtol=0, atol=1e-15)
+    args = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
+    args[4][1] = lo[1] - 0.05  # inside (-upper, upper), below the raised lower edge
+    assert abs(args[4][1]) < hi[1]
+    assert c.step(*args)[0] == codegen.reference_step(res.code, *args)[0] == STATUS["E_OUTSIDE"]
+    assert c.step(*nom)[0] == codegen.reference_step(res.code, *nom)[0] == STATUS["OK"]
 
 
 # ----------------------------------------------------------------------------- outputs equal the Function
@@ -344,11 +561,17 @@ def test_c_step_status_codes_and_defined_outputs(built, name):
     out_r = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
     out_r[4][0] = 0.7
     expect(out_r, STATUS["E_OUTSIDE"])
-    # |x_r| exactly at the bound is outside (|x_r| < k_c is required)
-    kc = np.asarray(code.step(*nom)[code.step.index_out("k_c")]).ravel()
-    at = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
-    at[4][1] = kc[1]
-    expect(at, STATUS["E_OUTSIDE"])
+    # x_r exactly on either edge is outside (lower < x_r < upper is required)
+    lo, hi = _guard_set(code, nom[0], nom[1])
+    assert np.array_equal(lo, -hi)  # the paper's symmetric (kc): lower = -|k_c|, upper = |k_c|
+    for edge in (lo[1], hi[1]):
+        at = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
+        at[4][1] = edge
+        expect(at, STATUS["E_OUTSIDE"])
+    inside = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
+    inside[4][1] = np.nextafter(hi[1], 0.0)  # one ulp inside passes the guard (the law may then overflow)
+    s_in, _ = c.step(*inside)
+    assert s_in == codegen.reference_step(code, *inside)[0] and s_in != STATUS["E_OUTSIDE"]
     # singular Jacobian: q2 = pi puts the tip at the origin (inside the set), det J = l1 l2 sin(pi) ~ 1e-17
     sing = list(nom)
     sing[1] = np.array([0.4, np.pi])

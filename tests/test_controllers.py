@@ -9,8 +9,10 @@ import pytest
 
 from fxtsym import blf
 from fxtsym.config import ConfigError, from_dict, paper_scenario
-from fxtsym.controllers import (CONTROLLERS, ControllerOptions, build_controller, design_bound, task_model,
-                                validate)
+from fxtsym.config import ControllerSettings
+from fxtsym.controllers import build_controller, design_bound, validate
+from fxtsym.registry import CONTROLLERS
+from fxtsym.task import task_model
 from fxtsym.plant import export_plant_model
 
 DESIGN_IN = ("eta1", "eta2", "x_r", "dx_r", "ddx_r", "k_c", "dk_c", "ddk_c")
@@ -52,7 +54,7 @@ def _alpha_fd(design, p, h=1e-6):
     ("fxt", {}, 1e-4), ("fxt", {}, 0.0), ("fxt", {"alpha_exponent": "printed"}, 1e-4),
     ("fxt", {"omega": "printed"}, 1e-4), ("tviblf", {}, 1e-4), ("fxt-nn", {"theta": "per_axis"}, 1e-4)])
 def test_s3_9_alpha_dot_matches_central_differences(name, readings, eps):
-    c = build_controller(name, _scenario(**readings), ControllerOptions(eps=eps))
+    c = build_controller(name, _scenario(**readings), ControllerSettings(eps=eps))
     rng = np.random.default_rng(11)
     for p in _design_points(rng, tiny=True):
         ad = np.asarray(c.design(**p)["dalpha"]).ravel()
@@ -75,7 +77,7 @@ def test_s3_9_alpha_dot_dropping_a_term_is_caught():
 def _v1dot_and_s3_10(exponent):
     """V1dot by AD of the core's V along eta1' = z2 + alpha, and (s3_10)'s right-hand side."""
     sc = _scenario(alpha_exponent=exponent)
-    c = build_controller("fxt", sc, ControllerOptions(eps=0.0))
+    c = build_controller("fxt", sc, ControllerSettings(eps=0.0))
     s = {k: ca.SX.sym(k, 2) for k in DESIGN_IN}
     z2 = ca.SX.sym("z2", 2)
     alpha = c.design(*[s[k] for k in DESIGN_IN])[0]
@@ -121,7 +123,7 @@ def test_s3_15_closed_loop_V2dot_with_known_model(name):
     Checks (eq1), (eq4), Property 2 of the Cartesian model and the assembly of (s3_14) together.
     """
     sc = _scenario(model_based_known="all")
-    c = build_controller(name, sc, ControllerOptions(eps=0.0))
+    c = build_controller(name, sc, ControllerSettings(eps=0.0))
     st = c.step
     sy = {k: ca.SX.sym(k, st.size1_in(k)) for k in st.name_in()}
     o = st(**sy)
@@ -150,7 +152,7 @@ def test_s3_14_and_s3_32_assembly_matches_numpy():
     g = sc.gains
     rng = np.random.default_rng(8)
     for name in CONTROLLERS:
-        c = build_controller(name, sc, ControllerOptions(eps=0.0))
+        c = build_controller(name, sc, ControllerSettings(eps=0.0))
         p = _step_point(c, rng)
         o = {k: np.asarray(v).ravel() for k, v in c.step(**p).items()}
         T = {k: np.asarray(v) for k, v in tm(q=p["q"], dq=p["dq"]).items()}
@@ -173,7 +175,7 @@ def test_s3_14_and_s3_32_assembly_matches_numpy():
 
 def test_remark4_tviblf_is_fxt_without_fixed_time_terms():
     sc = paper_scenario()
-    fxt = build_controller("fxt", sc, ControllerOptions(eps=0.0))
+    fxt = build_controller("fxt", sc, ControllerSettings(eps=0.0))
     tv = build_controller("tviblf", sc)
     g = sc.gains
     th1, th2 = fxt.theta
@@ -260,7 +262,7 @@ def test_blf_order8_core_matches_default_core():
         v = ca.vertcat(o["V"], o["rho"], o["omega"])
         return ca.Function("f", [zs, xs, ks], [v, ca.jacobian(v, ca.vertcat(zs, xs, ks))]).map(N)
 
-    opts = ControllerOptions()
+    opts = ControllerSettings()
     a = [np.asarray(v) for v in fn(opts.blf_order, opts.blf_tau)(z, xr, k)]
     b = [np.asarray(v) for v in fn(16, 0.05)(z, xr, k)]
     for x, y in zip(a, b):
@@ -271,21 +273,22 @@ def test_bad_input_is_refused_with_the_parameter_named():
     sc = paper_scenario()
     with pytest.raises(ConfigError, match="controller must be one of"):
         build_controller("fxt-tv", sc)
-    with pytest.raises(ConfigError, match="readings.alpha_exponent"):
+    with pytest.raises(ConfigError, match=r"\[readings\] alpha_exponent"):
         build_controller("fxt", _scenario(alpha_exponent="p+1"))
-    with pytest.raises(ConfigError, match="options.eps"):
-        build_controller("fxt", sc, ControllerOptions(eps=-1.0))
-    with pytest.raises(ConfigError, match="options.reg_scope"):
-        build_controller("fxt", sc, ControllerOptions(reg_scope="u"))
+    with pytest.raises(ConfigError, match=r"\[controller\] eps"):
+        build_controller("fxt", sc, ControllerSettings(eps=-1.0))
+    with pytest.raises(ConfigError, match=r"\[controller\] reg_scope"):
+        build_controller("fxt", sc, ControllerSettings(reg_scope="u"))
+    with pytest.raises(ConfigError, match=r"\[controller\] iblf_bound has 3 entries"):
+        build_controller("iblf", sc, ControllerSettings(iblf_bound=(0.3, 0.3, 0.3)))
     with pytest.raises(ConfigError, match=r"k1 - I/2"):
         from_dict({"gains": {"k1": [0.4, 22.0]}})
     with pytest.raises(ConfigError, match="p_c must be > 1"):
         from_dict({"gains": {"p_c": 1.0}})
     with pytest.raises(ConfigError, match="q_c must be in"):
         from_dict({"gains": {"q_c": 1.2}})
-    bad = from_dict({"admittance": {"km": [20.0, 20.0, 20.0]}})
-    with pytest.raises(ConfigError, match="admittance.km has 3 entries"):
-        build_controller("fxt", bad)
-    bad = from_dict({"constraints": {"amp": [0.1, 0.6]}})
-    problems = validate("fxt", bad)
-    assert any("|offset[1]|" in p for p in problems)
+    with pytest.raises(ConfigError, match=r"\[admittance\] km has 3 entries"):
+        from_dict({"admittance": {"km": [20.0, 20.0, 20.0]}})
+    with pytest.raises(ConfigError, match=r"\|offset\[1\]\|"):
+        from_dict({"constraints": {"amp": [0.1, 0.6]}})
+    assert validate("fxt", sc) == [] and validate("nope", sc) != []

@@ -465,10 +465,10 @@ def test_cross_check_casadi_first_sample_table1_start(name):
 def test_cross_check_casadi_sim_readings_and_options(name, readings, options):
     """The non-default readings / regularisation options map to the same law on both sides."""
     sim = _casadi_sim()
-    from fxtsym.controllers import ControllerOptions
     sc = R.start_on_reference()
     sc = replace(sc, readings=replace(sc.readings, **readings), sim=replace(sc.sim, t_final=1.0))
-    theirs = _as_dict(sim.simulate(sc, name, integrator="rk", control="zoh", options=ControllerOptions(**options)))
+    theirs = _as_dict(sim.simulate(replace(sc, controller=replace(sc.controller, **options)),
+                                   name, integrator="rk", control="zoh"))
     over = {"sig_eps_scope": options.get("reg_scope", "alpha"), "sig_eps": options.get("eps", 1e-4)}
     ours = R.simulate_reference(name, 1.0, sc.sim.dt, "zoh", params=R.reference_params(sc, **over))
     bad = {k: v for k, v in R.first_divergence(ours, theirs, _keys(theirs), rtol=CROSS_RTOL).items() if v}

@@ -80,3 +80,15 @@ def test_s3_22_drive_term_and_sigma_law():
     np.testing.assert_allclose(np.asarray(f(w, s, z)).ravel(), np.concatenate([s * z[0], s * z[1]]) - 0.1 * w)
     with pytest.raises(ValueError, match="law"):
         rbfnn.adaptive_law(W, S, z2, law="fixed", k4=1, k5=1, p_c=3, q_c=0.5)
+
+
+def test_rbfnn_bad_shapes_and_width_are_refused():
+    W, S = ca.SX.sym("W", 5), ca.SX.sym("S", 3)
+    with pytest.raises(ValueError, match="expected n\\*l = 2\\*3"):
+        rbfnn.nn_output(W, S, 2)
+    with pytest.raises(ValueError, match="width must be finite and > 0"):
+        rbfnn.rbf_features(ca.SX.sym("Z", 2), [0.0, 1.0], 0.0)
+    with pytest.raises(ValueError, match="at least one node"):
+        rbfnn.rbf_features(ca.SX.sym("Z", 2), [], 1.0)
+    with pytest.raises(ValueError, match="exponent r must be > 0"):
+        rbfnn.signed_power(ca.SX.sym("z"), 0.0)

@@ -7,16 +7,17 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derivations import sec2
+from fxtsym import plant
+from fxtsym.claims import SEP, _helpers, admittance, arm_model, fixed_time_lemma, inequality_lemmas
 from fxtsym.verify import Context, mutations
-from conftest import PAPER, entry_mutations, norm
+from conftest import PAPER, section_claims, entry_mutations, norm
 
 SMALL = 2000
 
 
 @pytest.fixture(scope="module")
 def claims():
-    return {c.id: c for c in sec2.claims()}
+    return {c.id: c for c in section_claims("II").values()}
 
 
 def run(claims, cid, printed=None, *, samples=SMALL, seed=0):
@@ -32,7 +33,7 @@ def run(claims, cid, printed=None, *, samples=SMALL, seed=0):
 @pytest.mark.skipif(not PAPER.is_file(), reason="paper source not available")
 def test_sec2_latex_is_verbatim_from_the_tex(claims):
     tex = norm(PAPER.read_text())
-    missing = [(c.id, frag[:60]) for c in claims.values() for frag in c.latex.split(sec2.SEP)
+    missing = [(c.id, frag[:60]) for c in claims.values() for frag in c.latex.split(SEP)
                if norm(frag) not in tex]
     assert not missing
 
@@ -99,12 +100,12 @@ def test_eq10_closed_form_solves_the_ode_independently():
     t = np.linspace(0.5, 59.5, 4001)
     t = t[np.min(np.abs(t[:, None] - np.array([20, 21, 30, 31])[None, :]), axis=1) > 1e-3]
     h = 1e-5
-    e, de = sec2.admittance_error(t, 2.0)
-    dd = (sec2.admittance_error(t + h, 2.0)[1] - sec2.admittance_error(t - h, 2.0)[1]) / (2 * h)
-    res = 20 * dd + 20 * de + 100 * e - sec2.fe_value(t, 2.0)
+    e, de = admittance.admittance_error(t, 2.0)
+    dd = (admittance.admittance_error(t + h, 2.0)[1] - admittance.admittance_error(t - h, 2.0)[1]) / (2 * h)
+    res = 20 * dd + 20 * de + 100 * e - admittance.fe_value(t, 2.0)
     assert np.max(np.abs(res)) < 1e-5
     # plateau offset 2a/k_k reached before the release
-    assert abs(sec2.admittance_error(np.array([29.9]), 2.0)[0][0] - 0.04) < 1e-4
+    assert abs(admittance.admittance_error(np.array([29.9]), 2.0)[0][0] - 0.04) < 1e-4
 
 
 def test_lemma1_entry_time_matches_the_sigma_zero_closed_form():
@@ -112,7 +113,7 @@ def test_lemma1_entry_time_matches_the_sigma_zero_closed_form():
     a, b, p, q = 2.0, 0.5, 3.0, 0.5
     s = {"alpha": np.array([a]), "beta": np.array([b]), "p_c": np.array([p]), "q_c": np.array([q]),
          "sigma": np.array([1e-300]), "v": np.array([0.5])}
-    T = sec2.entry_time(np.array([1e-200]), s)[0]
+    T = fixed_time_lemma.entry_time(np.array([1e-200]), s)[0]
     m = (1 - q) / (p - q)
     ref = math.gamma(m) * math.gamma(1 - m) / ((p - q) * a**m * b ** (1 - m))
     assert T == pytest.approx(ref, rel=1e-6)
@@ -120,7 +121,7 @@ def test_lemma1_entry_time_matches_the_sigma_zero_closed_form():
 
 def test_lemma3_is_tight_as_q_tends_to_one():
     # n1 -> 1/4, n2 -> 0 as q -> 1, and max_r (1 - r) r = 1/4: the inequality becomes an equality
-    n1, n2 = sec2.lemma3_n(1 - 1e-9)
+    n1, n2 = inequality_lemmas.lemma3_n(1 - 1e-9)
     assert n1 == pytest.approx(0.25, abs=1e-8) and n2 == pytest.approx(0, abs=1e-8)
 
 
@@ -129,7 +130,7 @@ def test_lemma5_fails_for_exponent_below_one():
     a, eps, p = 1.0, 1e-4, 0.5
     b = a - eps
     assert b * (a - b) ** p > a ** (p + 1) - b ** (p + 1)
-    r = sec2.check_lemma5(sec2.printed_lemma5(), Context(SMALL, 0))
+    r = inequality_lemmas.check_lemma5(inequality_lemmas.printed_lemma5(), Context(SMALL, 0))
     assert "(0, 1), b >= 0: violated" in r.note
 
 
@@ -142,14 +143,14 @@ def test_lemma8_counterexample_is_a_real_violation(claims):
 
 
 def test_rpow_is_the_real_odd_root():
-    assert sec2.rpow(-8.0, 1 / 3, 3) == pytest.approx(-2.0)
-    assert sec2.rpow(-8.0, 2 / 3, 3) == pytest.approx(4.0)
-    assert sec2.rpow(-2.0, 200 / 101, 101) == pytest.approx(2.0 ** (200 / 101))
+    assert _helpers.rpow(-8.0, 1 / 3, 3) == pytest.approx(-2.0)
+    assert _helpers.rpow(-8.0, 2 / 3, 3) == pytest.approx(4.0)
+    assert _helpers.rpow(-2.0, 200 / 101, 101) == pytest.approx(2.0 ** (200 / 101))
 
 
 def test_prop2_fails_for_a_non_christoffel_factorisation(claims):
     # C12 = -h qdot2 (h = m2 l1 l2 s2) reproduces C qdot but breaks skewness in both spaces
-    s = sec2.plant.planar_arm_sympy(2)
+    s = plant.planar_arm_sympy(2)
     q2, dq1, dq2 = s["q"][1], s["dq"][0], s["dq"][1]
     h = s["m"][1] * s["l"][0] * s["l"][1] * sp.sin(q2)
     C_alt = sp.Matrix([[-2 * h * dq2, -h * dq2], [h * dq1, 0]])
@@ -157,15 +158,15 @@ def test_prop2_fails_for_a_non_christoffel_factorisation(claims):
     assert run(claims, "prop2.joint", C_alt).status == "fail"
     # Cartesian: Cx from (eq4) with the generic C replaced by C_alt's numbers
     ctx = Context(SMALL, 0)
-    smp = sec2.arm_samples(ctx)
+    smp = _helpers.arm_samples(ctx)
     args = [*s["q"], *s["dq"], *s["m"], *s["l"]]
-    Ca = sec2.eval_matrix_args(C_alt, args, [smp[k] for k in ("q1", "q2", "dq1", "dq2", "m1", "m2", "l1", "l2")])
+    Ca = _helpers.eval_matrix_args(C_alt, args, [smp[k] for k in ("q1", "q2", "dq1", "dq2", "m1", "m2", "l1", "l2")])
     for i in range(2):
         for j in range(2):
             smp[f"C{i + 1}{j + 1}"] = Ca[:, i, j]
-    cp = sec2.cartesian_printed()
-    S = sec2.eval_matrix(cp["Mxdot"], smp) - 2 * sec2.eval_matrix(cp["Cx"], smp)
-    assert np.max(np.abs(sec2.skew_residual(S))) > 1e-2
+    cp = arm_model.cartesian_printed()
+    S = _helpers.eval_matrix(cp["Mxdot"], smp) - 2 * _helpers.eval_matrix(cp["Cx"], smp)
+    assert np.max(np.abs(_helpers.skew_residual(S))) > 1e-2
 
 
 # ------------------------------------------------------------------------------------------ planted errors
@@ -199,7 +200,7 @@ def test_rbfnn1_catches_planted_errors(claims):
 def test_eq10_catches_planted_errors_and_keeps_equivalent_equations(claims):
     p = claims["eq10"].printed
     assert run(claims, "eq10", mutations(p)["sign"], samples=500).status == "fail"
-    assert run(claims, "eq10", p.xreplace({sec2.KK: 2 * sec2.KK}), samples=500).status == "fail"
+    assert run(claims, "eq10", p.xreplace({admittance.KK: 2 * admittance.KK}), samples=500).status == "fail"
     # 2 * (eq10) = 0 is the same equation
     assert run(claims, "eq10", mutations(p)["factor2"], samples=500).status == "pass"
 
@@ -247,5 +248,5 @@ def test_lemma1_catches_planted_errors(claims):
 
 def test_lemma6_catches_negative_forcing(claims):
     p = claims["Lemma6"].printed
-    assert run(claims, "Lemma6", p.xreplace({sec2.S6: -sec2.S6}), samples=500).status == "fail"
+    assert run(claims, "Lemma6", p.xreplace({inequality_lemmas.S6: -inequality_lemmas.S6}), samples=500).status == "fail"
     assert run(claims, "Lemma6", 2 * p, samples=500).status == "pass"  # a time rescaling keeps x >= 0

@@ -1,4 +1,4 @@
-"""Section III claims catalogue (derivations.sec3): expected statuses against independent facts,
+"""Section III claims catalogue (fxtsym.claims, Section III topics): expected statuses against independent facts,
 planted errors that must be caught, and stability over seeds.
 
 Independent facts are computed here without the catalogue's own reference path: Gauss-Legendre
@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derivations import sec3
+from fxtsym.claims import _helpers, _symbols, backstepping_v1, backstepping_v2, nn_adaptation, nn_theorem, tmax, tviblf
+from fxtsym.printed import printed_omega
 from fxtsym import blf, plant, verify
-from conftest import PAPER
+from conftest import PAPER, section_claims
 
 SMALL = 4000
-CLAIMS = {c.id: c for c in sec3.claims()}
+CLAIMS = {c.id: c for c in section_claims("III").values()}
 
 #: printed is the BLF integrand itself (a definition): any mutation is another valid BLF integrand
 DEFINITIONS = {"s3_2.posdef", "s3_2.closed_form", "s3_4.leibniz", "s3_6.leibniz"}
@@ -112,7 +113,7 @@ def test_sec3_correct_formulas_pass_over_seeds(cid):
 # ----------------------------------------------------------------------------- BLF: (s3_5)-(s3_112)
 
 def _quad_blf(n=300, seed=3):
-    s = sec3._quad_samples(verify.Context(n * 3, seed), n)
+    s = tviblf._quad_samples(verify.Context(n * 3, seed), n)
     f = sp.lambdify((blf.DELTA, blf.X_R, blf.K_C), blf.paper_integrand(), "numpy")
     return s, f
 
@@ -127,10 +128,10 @@ def test_s3_7_omega_fails_and_corrected_matches_quadrature():
     s, _ = _quad_blf()
     dfk = sp.lambdify((blf.DELTA, blf.X_R, blf.K_C), sp.diff(blf.paper_integrand(), blf.K_C), "numpy")
     z, xr, k = s["z1"], s["x_r"], s["k_c"]
-    dV_dk = sec3.gauss_legendre_integral(dfk, z, xr, k)                       # Leibniz, by quadrature
+    dV_dk = _helpers.gauss_legendre_integral(dfk, z, xr, k)                       # Leibniz, by quadrature
     omega_q = dV_dk / z + z * k / (k**2 - (z + xr) ** 2)                      # (s3_6) solved for omega
-    corr = verify.evaluate(sec3.corrected_omega(), sec3.ARGS, s)
-    printed = verify.evaluate(sec3.printed_omega(), sec3.ARGS, s)
+    corr = verify.evaluate(tviblf.corrected_omega(), _symbols.ARGS, s)
+    printed = verify.evaluate(printed_omega(), _symbols.ARGS, s)
     big = np.abs(z) > 1e-2 * k
     assert np.max(np.abs(corr - omega_q)[big] / (1 + np.abs(omega_q[big]))) < 1e-8
     assert np.max(np.abs(printed - omega_q)[big]) > 1e-2
@@ -143,22 +144,22 @@ def test_s3_8_matches_finite_difference_of_quadrature_in_time():
     h = 1e-6
 
     def V(t):  # V1 along z1dot = z2 + alpha - x_rdot, x_r(t), k_c(t)
-        return sec3.gauss_legendre_integral(f, s["z1"] + t * (z2 + al - dxr), s["x_r"] + t * dxr, s["k_c"] + t * dk)
+        return _helpers.gauss_legendre_integral(f, s["z1"] + t * (z2 + al - dxr), s["x_r"] + t * dxr, s["k_c"] + t * dk)
 
     fd = (V(h) - V(-h)) / (2 * h)
     d = blf.derive_paper()
     vals = dict(s, z2=z2, alpha=al, dx_r=dxr, dk_c=dk)
-    vals["rho"] = verify.evaluate(d.rho, sec3.ARGS, s)
-    vals["omega"] = verify.evaluate(d.omega, sec3.ARGS, s)
-    printed = sec3._ev(sec3.printed_s3_8(), vals)
+    vals["rho"] = verify.evaluate(d.rho, _symbols.ARGS, s)
+    vals["omega"] = verify.evaluate(d.omega, _symbols.ARGS, s)
+    printed = _helpers._ev(backstepping_v1.printed_s3_8(), vals)
     assert result("s3_8").status == "pass"
     np.testing.assert_allclose(printed, fd, rtol=1e-5, atol=1e-7)
 
 
 def test_s3_9_printed_exponent_fails_and_p_minus_1_passes():
     ctx = verify.Context(SMALL, 0)
-    assert sec3.check_s3_9(sec3.printed_s3_9(), ctx).status == "fail"
-    assert sec3.check_s3_9(sec3.corrected_s3_9(), verify.Context(SMALL, 0)).status == "pass"
+    assert backstepping_v1.check_s3_9(backstepping_v1.printed_s3_9(), ctx).status == "fail"
+    assert backstepping_v1.check_s3_9(backstepping_v1.corrected_s3_9(), verify.Context(SMALL, 0)).status == "pass"
     # independent: the theta1 term of (s3_9) times z1 k^2/(k^2-eta^2) vs (s3_10)'s, in NumPy
     z, k, eta, p = 0.3, 0.9, 0.5, 3.0
     D = k**2 - eta**2
@@ -175,13 +176,13 @@ def test_s3_10_fails_and_holds_as_inequality_iff_bound_gap_below_one():
              "alpha": np.array([0.0]), "dx_r": np.array([0.0]), "dk_c": np.array([0.0]), "rho": np.array([1.0]),
              "omega": np.array([1.0]), "p": np.array([3.0]), "q": np.array([0.5]), "theta1": np.array([1.0]),
              "theta2": np.array([1.0]), "kappa1": np.array([1.0])}
-        true = sec3._ev(sec3._v1dot(sec3.printed_s3_9()), s)[0]
-        assert (true <= sec3._ev(sec3.printed_s3_10(), s)[0]) == holds
+        true = _helpers._ev(backstepping_v1._v1dot(backstepping_v1.printed_s3_9()), s)[0]
+        assert (true <= _helpers._ev(backstepping_v1.printed_s3_10(), s)[0]) == holds
 
 
 def test_s3_112_lemma2_bound_holds_by_quadrature():
     s, f = _quad_blf(2000)
-    V = sec3.gauss_legendre_integral(f, s["z1"], s["x_r"], s["k_c"])
+    V = _helpers.gauss_legendre_integral(f, s["z1"], s["x_r"], s["k_c"])
     X = s["z1"] ** 2 * s["k_c"] ** 2 / (s["k_c"] ** 2 - s["eta1"] ** 2)
     assert np.all(V <= X)
     assert result("s3_112").status == "pass"
@@ -193,8 +194,8 @@ def test_s3_11_lambda1_is_lemma4_sharp_constant():
     for n, p in ((2, 3.0), (4, 1.7)):
         res = minimize(lambda x: np.sum(np.abs(x) ** p) / np.sum(np.abs(x)) ** p, np.linspace(1, 3, n))
         assert res.fun == pytest.approx(n ** (1 - p), rel=1e-6)
-    lam1 = sec3.PRINTED_S3_1111["lambda1"]
-    check = sec3.check_s3_1111("lambda1")
+    lam1 = backstepping_v1.PRINTED_S3_1111["lambda1"]
+    check = backstepping_v1.check_s3_1111("lambda1")
     assert check(lam1 * 1.001, verify.Context(SMALL, 0)).status == "fail"        # above the constant: violated
     weaker = check(lam1 * 0.999, verify.Context(SMALL, 0))
     assert weaker.status == "fail" and "not the bound" in weaker.note          # below: valid but not sharp
@@ -240,12 +241,12 @@ def test_s3_13_v2dot_matches_finite_difference_along_the_arm():
 
         h = 1e-5
         fd = (V2(h, 4) - V2(-h, 4)) / (2 * h)
-        f = sec3._plant_functions()
+        f = backstepping_v2._plant_functions()
         Q, DQ, Z2, DA = (x.reshape(2, 1) for x in (q0, dq0, z20, da))
-        Gx, Fx, MDA, CA, _, _ = sec3._call(f["terms"], Q, DQ, Z2, DA)
+        Gx, Fx, MDA, CA, _, _ = backstepping_v2._call(f["terms"], Q, DQ, Z2, DA)
         vals = [{"z2": z20[i], "u": u[i], "f_e": fe[i], "Gx": Gx[i, 0], "Fx": Fx[i, 0], "Mx_dalpha": MDA[i, 0],
                  "Cx_alpha": CA[i, 0]} for i in range(2)]
-        printed = sum(float(sec3.printed_s3_13().subs({sp.Symbol(k, real=True): v for k, v in a.items()}))
+        printed = sum(float(backstepping_v2.printed_s3_13().subs({sp.Symbol(k, real=True): v for k, v in a.items()}))
                       for a in vals)
         assert printed == pytest.approx(fd, rel=1e-6, abs=1e-7)
 
@@ -264,8 +265,8 @@ def test_s3_13_skew_needs_christoffel_c_printed_c_breaks_property2():
 
 
 def test_s3_14_mutated_controller_breaks_s3_15_line1():
-    no_F = sec3.printed_s3_14() - sec3.FX
-    assert sec3.check_s3_14(no_F, verify.Context(SMALL, 0)).status == "fail"
+    no_F = backstepping_v2.printed_s3_14() - _symbols.FX
+    assert backstepping_v2.check_s3_14(no_F, verify.Context(SMALL, 0)).status == "fail"
 
 
 def test_s3_16_conditional_joint_mass_matrix_counterexample():
@@ -273,8 +274,8 @@ def test_s3_16_conditional_joint_mass_matrix_counterexample():
     assert r.status == "conditional" and "M_x" in r.condition
     # independently at the counterexample's q: some z2 has z2^T Mx z2 > lambda_max(M(q)) |z2|^2
     q = np.array([[r.counterexample["q1"]], [r.counterexample["q2"]]])
-    f = sec3._plant_functions()
-    _, _, _, _, mx, mj = sec3._call(f["terms"], q, np.zeros((2, 1)), np.ones((2, 1)), np.zeros((2, 1)))
+    f = backstepping_v2._plant_functions()
+    _, _, _, _, mx, mj = backstepping_v2._call(f["terms"], q, np.zeros((2, 1)), np.ones((2, 1)), np.zeros((2, 1)))
     assert np.linalg.eigvalsh(mx.reshape(2, 2)).max() > np.linalg.eigvalsh(mj.reshape(2, 2)).max()
     for cid in ("s3_17.lambda3", "s3_17.lambda4"):
         assert result(cid).status == "conditional"
@@ -299,18 +300,18 @@ def test_s3_24_v3dot_matches_finite_difference():
         h = 1e-6
         fd = (0.5 * (w - wh - h * wh_dot) ** 2 - 0.5 * (w - wh + h * wh_dot) ** 2) / (2 * h)
         vals = {"w": w, "w_hat": wh, "s": s_, "z2": z2, "k4": k4, "k5": k5, "p": p, "q": q}
-        got = sec3._ev(sec3.printed_s3_24(), {k: np.array([v]) for k, v in vals.items()})[0]
+        got = _helpers._ev(nn_adaptation.printed_s3_24(), {k: np.array([v]) for k, v in vals.items()})[0]
         assert got == pytest.approx(fd, rel=1e-7, abs=1e-9)
 
 
 def test_s3_25_holds_above_threshold_only_with_n1_n2_of_q():
-    qs = sec3.lemma3_threshold()
-    assert 0.52 < qs < 0.53 and sec3.Q_PAPER > qs
+    qs = nn_adaptation.lemma3_threshold()
+    assert 0.52 < qs < 0.53 and _symbols.Q_PAPER > qs
     W, t = 1.0, np.linspace(1e-4, 0.2, 4001)
 
     def worst(q, arg):
         lhs = (W - t) * t ** (2 * q - 1)
-        rhs = sec3.lemma3_n1(arg) * W ** (2 * q) - sec3.lemma3_n2(arg) * np.abs(W - t) ** (2 * q)
+        rhs = _helpers.lemma3_n1(arg) * W ** (2 * q) - _helpers.lemma3_n2(arg) * np.abs(W - t) ** (2 * q)
         return np.max(lhs - rhs)
 
     assert worst(0.51, 0.51) > 0          # as printed (n1, n2 of q_c), below the threshold: violated
@@ -334,13 +335,13 @@ def test_s3_26_needs_same_sign_and_lemma6_does_not_give_it():
 
 def test_s3_32_undefined_z_fails_and_z2_passes():
     assert result("s3_32").status == "fail"
-    assert sec3.check_s3_32(sec3.printed_s3_32(sec3.Z2), verify.Context(SMALL, 0)).status == "pass"
+    assert nn_theorem.check_s3_32(nn_theorem.printed_s3_32(_symbols.Z2), verify.Context(SMALL, 0)).status == "pass"
 
 
 def test_s3_33_sign_of_eps_fails_and_plus_passes():
     r = result("s3_33")
     assert r.status == "fail" and r.counterexample["z2teps"] > 0
-    assert sec3.check_s3_33(sec3.printed_s3_33(+1), verify.Context(SMALL, 0)).status == "pass"
+    assert nn_theorem.check_s3_33(nn_theorem.printed_s3_33(+1), verify.Context(SMALL, 0)).status == "pass"
 
 
 def test_s3_37_drops_sigma_and_eps_bar():
@@ -351,19 +352,19 @@ def test_s3_37_drops_sigma_and_eps_bar():
     s = {k: np.array([0.0]) for k in ("V1", "V2", "V3", "cross", "z2tWtS", "z2tz2", "z2tk1z2")}
     s.update({f"lambda{i}": np.array([1.0]) for i in range(1, 7)}, p=np.array([3.0]), q=np.array([0.5]),
              sigma=np.array([0.2]), ebar2=np.array([0.4]))
-    lhs = sec3._ev(sec3.printed_s3_11() + sec3.printed_s3_36() + sec3.printed_s3_30(), s)[0]
-    assert lhs == pytest.approx(0.4) and sec3._ev(sec3.printed_s3_37_line1(), s)[0] == 0
+    lhs = _helpers._ev(backstepping_v1.printed_s3_11() + nn_theorem.printed_s3_36() + nn_adaptation.printed_s3_30(), s)[0]
+    assert lhs == pytest.approx(0.4) and _helpers._ev(nn_theorem.printed_s3_37_line1(), s)[0] == 0
 
 
 def test_sec3_tmax_reach_time_matches_gamma_and_ode_integration():
     from scipy.integrate import solve_ivp
 
     a, b, p, q = np.array([0.7, 2.0]), np.array([1.5, 0.05]), np.array([3.0, 1.5]), np.array([99 / 101, 0.4])
-    t, _ = sec3.reach_time(a, b, p, q, np.zeros(2), np.ones(2))
-    np.testing.assert_allclose(t, sec3.tmax_gamma(a, b, p, q), rtol=1e-6)
+    t, _ = tmax.reach_time(a, b, p, q, np.zeros(2), np.ones(2))
+    np.testing.assert_allclose(t, tmax.tmax_gamma(a, b, p, q), rtol=1e-6)
     # with sigma > 0: integrate the comparison ODE in time from a large V0 to the residual level
     a1, b1, p1, q1, sig, v = 0.5, 0.8, 2.5, 0.6, 0.3, 0.5
-    t_q, vres = sec3.reach_time(a1, b1, p1, q1, sig, v)
+    t_q, vres = tmax.reach_time(a1, b1, p1, q1, sig, v)
     V0 = 1e8
     hit = lambda _t, y: y[0] - vres[0]  # noqa: E731
     hit.terminal = True

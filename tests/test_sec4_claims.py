@@ -7,16 +7,17 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derivations import sec2, sec4
+from fxtsym import plant
+from fxtsym.claims import SEP, _symbols, admittance, constraints, human_force, table1, two_link_arm
 from fxtsym.verify import Context, mutations
-from conftest import PAPER, entry_mutations, norm
+from conftest import PAPER, section_claims, entry_mutations, norm
 
 SMALL = 2000
 
 
 @pytest.fixture(scope="module")
 def claims():
-    return {c.id: c for c in sec4.claims()}
+    return {c.id: c for c in section_claims("IV").values()}
 
 
 def run(claims, cid, printed=None, *, samples=SMALL, seed=0):
@@ -30,16 +31,16 @@ def run(claims, cid, printed=None, *, samples=SMALL, seed=0):
 @pytest.mark.skipif(not PAPER.is_file(), reason="paper source not available")
 def test_sec4_latex_is_verbatim_from_the_tex(claims):
     tex = norm(PAPER.read_text())
-    missing = [(c.id, frag[:60]) for c in claims.values() for frag in c.latex.split(sec2.SEP)
+    missing = [(c.id, frag[:60]) for c in claims.values() for frag in c.latex.split(SEP)
                if norm(frag) not in tex]
     assert not missing
 
 
 def test_printed_model_matches_the_tex_source():
     # the printed C12 has no qdot factor, the printed tau_1 has -m2 l1 l2 s2 qdot2^2: both as in the .tex
-    P = sec4.plant.paper_two_link_printed()
-    q2, dq2 = sec4.Q[1], sec4.DQ[1]
-    m2, l1, l2 = sec4.MS[1], sec4.LS[0], sec4.LS[1]
+    P = plant.paper_two_link_printed()
+    q2, dq2 = two_link_arm.Q[1], two_link_arm.DQ[1]
+    m2, l1, l2 = two_link_arm.MS[1], two_link_arm.LS[0], two_link_arm.LS[1]
     assert sp.simplify(P["C"][0, 1] + m2 * l1 * l2 * sp.sin(q2)) == 0
     assert sp.expand(P["tau"][0]).coeff(dq2**2) == -m2 * l1 * l2 * sp.sin(q2)
 
@@ -88,27 +89,27 @@ def test_sec4_C_mismatch_is_the_missing_qdot2_factor(claims):
 
 
 def test_sec4_C_corrected_forms_reproduce_tau(claims):
-    assert run(claims, "sec4.C", sec4.christoffel_C()).status == "pass"
+    assert run(claims, "sec4.C", two_link_arm.christoffel_C()).status == "pass"
     alt = sp.Matrix(claims["sec4.C"].printed).copy()
-    alt[0, 1] *= sec4.DQ[1]
+    alt[0, 1] *= two_link_arm.DQ[1]
     assert run(claims, "sec4.C", alt).status == "pass"
 
 
 def test_sec4_prop2_holds_for_christoffel_only(claims):
-    assert run(claims, "sec4.prop2", sec4.christoffel_C(), samples=500).status == "pass"
+    assert run(claims, "sec4.prop2", two_link_arm.christoffel_C(), samples=500).status == "pass"
     alt = sp.Matrix(claims["sec4.C"].printed).copy()
-    alt[0, 1] *= sec4.DQ[1]
+    alt[0, 1] *= two_link_arm.DQ[1]
     assert run(claims, "sec4.prop2", alt, samples=500).status == "fail"
 
 
 def test_christoffel_C_matches_the_plant_model():
-    s = sec4.plant.planar_arm_sympy(2)
-    assert sp.simplify(sec4.christoffel_C() - s["C"]) == sp.zeros(2, 2)
+    s = plant.planar_arm_sympy(2)
+    assert sp.simplify(two_link_arm.christoffel_C() - s["C"]) == sp.zeros(2, 2)
 
 
 def test_table1_x0_is_the_forward_kinematics(claims):
     r = run(claims, "table1.x0")
-    q1, q2 = sec4.Q0_PRINTED
+    q1, q2 = table1.Q0_PRINTED
     fk = [0.3 * math.cos(q1) + 0.3 * math.cos(q1 + q2), 0.3 * math.sin(q1) + 0.3 * math.sin(q1 + q2)]
     assert r.counterexample["FK_q0"] == pytest.approx(fk, abs=1e-12)
     assert fk == pytest.approx([0.0, 0.3], abs=1e-5)
@@ -127,13 +128,13 @@ def test_kc_feasible_passes_with_the_absolute_value(claims):
 
 
 def test_xd_inside_fails_with_tight_bounds(claims):
-    t = sec4.T
+    t = _symbols.T
     assert run(claims, "xd.inside", (0.15 + 0 * t, 0.48 + 0 * t)).status == "fail"  # |x_d1| reaches 0.18
 
 
 def test_kc_even_catches_an_odd_power_of_k(claims):
     p = claims["kc.even"].printed
-    bad = p.xreplace({sec4.KR**2: sec4.KR**3}) if p.has(sec4.KR**2) else None
+    bad = p.xreplace({constraints.KR**2: constraints.KR**3}) if p.has(constraints.KR**2) else None
     assert bad is not None and bad != p
     assert run(claims, "kc.even", bad, samples=500).status == "fail"
     # verify.mutations' factor-2 error (2 * expr) keeps the parity: still the |k| law
@@ -145,15 +146,15 @@ def test_literal_law_omega_is_odd_in_k():
     k = rng.uniform(0.3, 1, 50)
     xr = rng.uniform(-0.5, 0.5, 50) * k
     z = rng.uniform(-0.3, 0.3, 50) * k
-    V1, r1, o1 = sec4.blf_by_definition(z, xr, k)
-    V2, r2, o2 = sec4.blf_by_definition(z, xr, -k)
+    V1, r1, o1 = constraints.blf_by_definition(z, xr, k)
+    V2, r2, o2 = constraints.blf_by_definition(z, xr, -k)
     assert np.allclose(V1, V2, rtol=1e-12) and np.allclose(r1, r2, rtol=1e-12) and np.allclose(o1, -o2, rtol=1e-10)
 
 
 def test_fe_continuity_catches_a_flipped_piece(claims):
     p = claims["fe.continuity"].printed
     args = list(p.args)
-    args[1] = (sec4.A_FE * (1 + sp.cos(sp.pi * sec4.T)), args[1][1])
+    args[1] = (human_force.A_FE * (1 + sp.cos(sp.pi * _symbols.T)), args[1][1])
     assert run(claims, "fe.continuity", sp.Piecewise(*args)).status == "fail"
     assert run(claims, "fe.continuity", mutations(p)["factor2"]).status == "pass"  # scaling keeps continuity
 
@@ -163,11 +164,11 @@ def test_eq10_coincide_values_match_an_independent_integration():
 
     # e = x_r - x_d: 20 e'' + 20 e' + 100 e = f_e, e(0) = e'(0) = 0 (axis 2, a = 2), LSODA
     def rhs(t, y):
-        return [y[1], (sec2.fe_value(t, 2.0) - 20 * y[1] - 100 * y[0]) / 20]
+        return [y[1], (admittance.fe_value(t, 2.0) - 20 * y[1] - 100 * y[0]) / 20]
 
     r = solve_ivp(rhs, (0, 40), [0, 0], method="LSODA", rtol=1e-10, atol=1e-13, t_eval=[35, 40],
                   max_step=0.01)
-    e, _ = sec2.admittance_error(np.array([35.0, 40.0]), 2.0)
+    e, _ = admittance.admittance_error(np.array([35.0, 40.0]), 2.0)
     assert np.allclose(r.y[0], e, atol=1e-9)
     assert abs(e[0]) > 1e-3  # not coincident 4 s after the force is removed
 

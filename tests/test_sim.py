@@ -3,13 +3,17 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from fxtsym import sim
 from fxtsym.cli import main
-from fxtsym.config import ConfigError, from_dict, paper_scenario
+from fxtsym.config import ConfigError, from_dict, load, paper_scenario
+
+#: the example scenario files (run by the tests: each must be accepted by every command)
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _scenario(**readings):
@@ -110,9 +114,9 @@ def test_nan_stops_with_time_and_state():
 
 
 def test_three_link_arm_runs_and_stays_inside():
-    sc, opts = sim.three_link_scenario(), sim.three_link_options()
+    sc = load(EXAMPLES / "three_link.toml")
     for name in ("fxt", "tviblf-nn"):
-        r = sim.simulate(sc, name, options=opts, t_final=4.0)
+        r = sim.simulate(sc, name, t_final=4.0)
         assert r.x.shape == (4001, 3) and r.W.shape[1] == (24 if name.endswith("nn") else 0)
         s = r.summary(t0=2.0)
         assert s["min_margin"] > 0 and not s["left_constraints"]
@@ -134,7 +138,8 @@ def test_result_roundtrip_and_summary(tmp_path):
     s = r.summary(t0=0.25)
     e = r.x - r.x_r
     np.testing.assert_allclose(s["rmse"], np.sqrt(np.mean(e**2, axis=0)))
-    assert s["min_margin"] == pytest.approx(np.min(r.k_c - np.abs(r.x)))
+    assert s["min_margin"] == pytest.approx(np.min(r.k_c - np.abs(r.x)))  # symmetric (kc): k_c - |x|
+    np.testing.assert_array_equal(r.lower, -r.upper)
     assert s["max_abs_u"] == pytest.approx(np.abs(r.u).max())
     assert "x - x_r" in s["rmse_error"]
 

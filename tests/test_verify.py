@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derivations import all_claims, sec3
+from fxtsym.claims import all_claims, tviblf
 from fxtsym import verify
 from fxtsym.cli import main
 
@@ -38,7 +38,7 @@ def test_s3_7_omega_fails_and_corrected_form_passes():
     c = next(c for c in all_claims() if c.id == "s3_7")
     r = c.run(verify.Context(4000, 0))
     assert r.status == "fail" and r.corrected
-    fixed = c.run(verify.Context(4000, 0), printed=sec3.corrected_omega())
+    fixed = c.run(verify.Context(4000, 0), printed=tviblf.corrected_omega())
     assert fixed.status == "pass"
 
 

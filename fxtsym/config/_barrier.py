@@ -2,8 +2,11 @@
 
 ``integrand`` is a SymPy expression in the paper's symbols ``delta`` (the integration variable),
 ``x_r`` and ``k_c`` (symmetric bounds) or ``k_l``, ``k_u`` (asymmetric bounds); empty means the
-paper's ``delta k_c^2/(k_c^2 - (delta + x_r)^2)`` (or its asymmetric generalisation). The symbolic
-core checks it is a barrier (:func:`fxtsym.blf.barrier_problems`) before any use.
+paper's ``delta k_c^2/(k_c^2 - (delta + x_r)^2)`` (or its asymmetric generalisation
+:func:`fxtsym.blf.asymmetric_integrand`, ``delta ((k_u - k_l)/2)^2/((k_u - eta)(eta - k_l))``). Which
+symbols are allowed depends on ``[constraints]``, so whether the text is a barrier (parses in them,
+vanishes like delta, positive definite, closes, unbounded at the bounds) is checked across tables
+by :func:`fxtsym.config.check` through :func:`fxtsym.blf.barrier_problems`, before any use.
 """
 from __future__ import annotations
 
@@ -30,7 +33,7 @@ class Barrier:
         return not self.integrand.strip()
 
     def problems(self) -> list:
-        """Syntax problems of ``integrand`` (whether it is a barrier is checked by the core).
+        """Type problems of ``integrand`` (parsing and whether it is a barrier: :func:`fxtsym.blf.barrier_problems`).
 
         Returns
         -------

@@ -95,7 +95,7 @@ def _count(out: list, where: str, value, want: int, what: str) -> None:
 
 @lru_cache(maxsize=64)
 def _asymmetric_gap(lower: tuple, upper: tuple, t_final: float, dt: float) -> list:
-    """``min_t (k_u - k_l)`` per axis on the control grid (and where), as problems if ``<= 0``."""
+    """The first sample per axis at which ``k_u - k_l <= 0`` on the control grid, as problems."""
     import sympy as sp
 
     from fxtsym.config._constraints import parse_time_expression
@@ -109,9 +109,9 @@ def _asymmetric_gap(lower: tuple, upper: tuple, t_final: float, dt: float) -> li
         if bad.any():
             out.append(f"[constraints] lower[{i}]/upper[{i}] not finite at t = {grid[np.argmax(bad)]:g} s")
             continue
-        gap = ku - kl
-        k = int(np.argmin(gap))
-        if gap[k] <= 0:
+        crossed = np.flatnonzero(ku - kl <= 0)
+        if crossed.size:
+            k = int(crossed[0])  # the first sample at which the constraint set is empty
             out.append(f"[constraints] lower[{i}] = {kl[k]:.6g} >= upper[{i}] = {ku[k]:.6g} at t = {grid[k]:g} s: "
                        "k_l < k_u must hold at every time of the run")
     return out
@@ -156,6 +156,9 @@ def check(s: Scenario) -> list:
         out.append("[readings] theta='per_axis' is a reading of Table I's 2 x 2 pairs (m = 2 axes only)")
     if s.readings.kc_sign == "literal" and c.asymmetric:
         out.append("[readings] kc_sign='literal' is a reading of the symmetric (kc); asymmetric bounds have none")
+    if s.readings.omega == "printed" and (c.asymmetric or not s.barrier.is_paper):
+        out.append("[readings] omega='printed' is (s3_7) of the paper's symmetric barrier; with asymmetric "
+                   "bounds or a user [barrier] only 'derived' exists")
     kb = s.controller.iblf_bound
     if kb != "min" and not s.controller.problems():
         _count(out, "[controller] iblf_bound", tuple(kb), m, axes)

@@ -1,0 +1,32 @@
+"""Symbolic core of the (time-varying) integral barrier Lyapunov function (s3_2)-(s3_7), (s3_111).
+
+From an integrand ``f = delta g(delta + x_r)`` of an integral BLF, SymPy *derives* (never
+hand-typed) ``V = int_0^{z1} f d delta`` in closed form, its partials, the design terms of the
+stabilising function (s3_9) and their ``z1 -> 0`` limits (Remark 1); CasADi SX evaluations of all
+of them are finite, smooth and accurate for every ``z1`` in the domain, ``z1 = 0`` included.
+
+* symmetric bounds ``|eta1| < k_c(t)`` (the paper): :func:`derive`, :func:`derive_paper`,
+  :func:`tviblf_sx` (``rho``, ``omega`` of (s3_4)-(s3_7));
+* asymmetric bounds ``k_l(t) < eta1 < k_u(t)`` (beyond the paper): :func:`derive_asymmetric`,
+  :func:`derive_asymmetric_default`, :func:`tviblf_asym_sx` (``rho``, ``omega_l``, ``omega_u``);
+  the symmetric law is its special case ``k_l = -k_c``, ``k_u = k_c``;
+* a user barrier given as text (``[barrier] integrand``): :func:`barrier_problems` runs the
+  core's checks (closes, vanishes like delta, positive definite, unbounded at the bounds) before
+  any use, :func:`barrier_derivation` returns the derivation the laws use.
+"""
+from fxtsym.blf._asymmetric import (K_L, K_U, AsymmetricDerivation, asymmetric_integrand, asymmetric_points,
+                                    check_asymmetric_domain, derive_asymmetric, derive_asymmetric_default)
+from fxtsym.blf._casadi import (ASYM_OUTPUTS, sympy_to_casadi, tviblf_asym_function, tviblf_asym_sx,
+                                tviblf_function, tviblf_sx)
+from fxtsym.blf._checks import (SAMPLES, BarrierCheck, BarrierError, barrier_derivation, barrier_problems,
+                                check_barrier, parse_barrier)
+from fxtsym.blf._derive import (DELTA, ETA1, K_C, X_R, Z1, BLFDerivation, BLFDomainError, BLFIntegrationError,
+                                check_domain, derive, derive_paper, paper_integrand)
+
+__all__ = ["DELTA", "Z1", "X_R", "K_C", "K_L", "K_U", "ETA1",
+           "BLFDerivation", "AsymmetricDerivation", "BLFIntegrationError", "BLFDomainError",
+           "paper_integrand", "asymmetric_integrand", "derive", "derive_paper", "derive_asymmetric",
+           "derive_asymmetric_default", "check_domain", "check_asymmetric_domain", "asymmetric_points",
+           "sympy_to_casadi", "tviblf_sx", "tviblf_function", "tviblf_asym_sx", "tviblf_asym_function",
+           "ASYM_OUTPUTS", "BarrierError", "BarrierCheck", "parse_barrier", "check_barrier", "barrier_problems",
+           "barrier_derivation", "SAMPLES"]

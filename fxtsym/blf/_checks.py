@@ -1,0 +1,314 @@
+"""A user barrier (``[barrier] integrand``) from text, checked by the core before any use.
+
+An IBLF integrand must (i) parse in the paper's symbols only (``delta, x_r, k_c``; asymmetric
+``delta, x_r, k_l, k_u``); (ii) vanish like ``delta`` at 0: ``f = delta g`` with ``g(0)`` finite
+and non-zero (``alpha`` divides by ``g``); (iii) be positive definite: ``g > 0`` on the domain
+(then ``V > 0`` for ``z1 != 0``), decided by SymPy on a positive parametrisation of the domain, else
+on a dense seeded sample, and the report says which; (iv) close: SymPy integrates it; (v) be a
+barrier: ``V -> +oo`` as ``eta1`` tends to each bound (a symbolic one-sided limit, else limits at
+seeded parameter values, again saying so).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import sympy as sp
+from sympy.codegen.cfunctions import log1p
+
+from fxtsym.blf._asymmetric import K_L, K_U, asymmetric_integrand, derive_asymmetric, derive_asymmetric_default
+from fxtsym.blf._derive import DELTA, K_C, X_R, Z1, BLFIntegrationError, derive, derive_paper, paper_integrand
+
+__all__ = ["BarrierError", "BarrierCheck", "parse_barrier", "check_barrier", "barrier_problems",
+           "barrier_derivation", "SAMPLES"]
+
+#: points of the seeded sample used where SymPy cannot decide the sign of g
+SAMPLES = 4000
+_KEY = "[barrier] integrand"
+_P, _Q, _R, _S, _W = sp.symbols("p q r s w", positive=True)
+_L = sp.Symbol("L", real=True)
+_EPS = sp.Symbol("epsilon", positive=True)
+
+
+class BarrierError(ValueError):
+    """A user barrier failed the core's checks.
+
+    Parameters
+    ----------
+    problems : iterable of str
+        One message per failed check, each starting ``[barrier] integrand``.
+    """
+
+    def __init__(self, problems):
+        self.problems = list(problems)
+        super().__init__("\n".join(self.problems))
+
+
+@dataclass(frozen=True)
+class BarrierCheck:
+    """Outcome of :func:`check_barrier`.
+
+    Attributes
+    ----------
+    text : str
+        The integrand's text.
+    asymmetric : bool
+        Whether it was read in the asymmetric symbols.
+    integrand : sympy.Expr or None
+        The parsed integrand (``None`` if it did not parse).
+    problems : tuple of str
+        One message per failed check (empty: a barrier).
+    notes : tuple of str
+        How each passed condition was established (symbolically, or on a seeded sample).
+    """
+
+    text: str
+    asymmetric: bool
+    integrand: object
+    problems: tuple
+    notes: tuple
+
+
+def _symbols(asymmetric: bool) -> dict:
+    names = ("delta", "x_r", "k_l", "k_u") if asymmetric else ("delta", "x_r", "k_c")
+    table = {"delta": DELTA, "x_r": X_R, "k_c": K_C, "k_l": K_L, "k_u": K_U}
+    return {n: table[n] for n in names}
+
+
+def parse_barrier(text: str, *, asymmetric: bool) -> sp.Expr:
+    """The integrand from its text, in the core's symbols; ``""`` is the default integrand.
+
+    Parameters
+    ----------
+    text : str
+        SymPy expression in ``delta, x_r, k_c`` (or ``delta, x_r, k_l, k_u`` if ``asymmetric``).
+    asymmetric : bool
+        Which symbols are allowed.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    BarrierError
+        If the text does not parse or has any other symbol.
+    """
+    if not text.strip():
+        return asymmetric_integrand() if asymmetric else paper_integrand()
+    from sympy.parsing.sympy_parser import parse_expr, standard_transformations
+
+    syms = _symbols(asymmetric)
+    names = ", ".join(syms)
+    try:
+        expr = parse_expr(text, local_dict=dict(syms), transformations=standard_transformations)
+    except Exception as exc:  # the parser raises SyntaxError, TokenError, TypeError, ...
+        raise BarrierError([f"{_KEY} {text!r} is not a SymPy expression in {names}: {exc}"]) from None
+    if not isinstance(expr, sp.Expr):
+        raise BarrierError([f"{_KEY} {text!r} is not an expression in {names}"])
+    extra = sorted(str(s) for s in expr.free_symbols - set(syms.values()))
+    if extra:
+        raise BarrierError([f"{_KEY} has symbols {extra} besides {names} (the paper's symbols"
+                            f"{'; asymmetric bounds' if asymmetric else ''})"])
+    return expr
+
+
+def _domain(asymmetric: bool):
+    """Positive parametrisation of the domain, its text, the bounds' ends and a numeric sampler."""
+    if asymmetric:
+        sub = {K_L: _L, K_U: _L + _W}
+        eta, xr = _L + _W * _P / (_P + _Q), _L + _W * _R / (_R + _S)
+        ends = (("k_u", K_U - X_R - _EPS), ("k_l", K_L - X_R + _EPS))
+        return sub, eta, xr, "k_l < x_r, eta1 < k_u", ends
+    eta, xr = K_C * (_P - _Q) / (_P + _Q), K_C * (_R - _S) / (_R + _S)
+    return {}, eta, xr, "|x_r|, |eta1| < k_c", (("k_c", K_C - X_R - _EPS), ("-k_c", -K_C - X_R + _EPS))
+
+
+def _sample(asymmetric: bool, n: int, seed: int = 11) -> dict:
+    rng = np.random.default_rng(seed)
+
+    def unit(size):  # fractions of the domain in (0, 1), half of them within 1e-6..1e-1 of an end
+        u = rng.uniform(0, 1, size)
+        edge = 10.0 ** rng.uniform(-6, -1, size)
+        pick = rng.uniform(0, 1, size) < 0.5
+        return np.where(pick, np.where(rng.uniform(0, 1, size) < 0.5, edge, 1 - edge), u)
+
+    a, b = unit(n), unit(n)
+    if asymmetric:
+        lo = rng.uniform(-3, 3, n)
+        w = 10.0 ** rng.uniform(-1.3, 0.7, n)
+        xr, eta = lo + w * a, lo + w * b
+        return {DELTA: eta - xr, X_R: xr, K_L: lo, K_U: lo + w}
+    k = 10.0 ** rng.uniform(-1.3, 0.7, n)
+    xr, eta = k * (2 * a - 1), k * (2 * b - 1)
+    return {DELTA: eta - xr, X_R: xr, K_C: k}
+
+
+def _positive(g: sp.Expr, asymmetric: bool) -> tuple:
+    """``(problem or None, note)`` for ``g > 0`` on the domain."""
+    sub, eta, xr, dom, _ = _domain(asymmetric)
+    try:
+        gp = sp.factor(sp.cancel(sp.together(g.subs(sub).subs(DELTA, eta - xr).subs(X_R, xr))))
+        if gp.is_positive:
+            return None, "g > 0 on the domain: symbolically"
+    except Exception:  # noqa: BLE001 -- SymPy's simplifiers may fail on exotic input: fall back to sampling
+        pass
+    pts = _sample(asymmetric, SAMPLES)
+    syms = list(pts)
+    with np.errstate(all="ignore"):
+        val = np.broadcast_to(np.asarray(sp.lambdify(syms, g, "numpy")(*pts.values()), dtype=complex),
+                              (SAMPLES,))
+    bad = ~(np.isfinite(val) & (np.abs(val.imag) <= 1e-12 * np.abs(val)) & (val.real > 0))
+    if bad.any():
+        i = int(np.argmax(bad))
+        at = ", ".join(f"{s}={pts[s][i]:.6g}" for s in syms)
+        v = val[i].real if abs(val[i].imag) <= 1e-12 * abs(val[i]) else val[i]
+        return (f"{_KEY} is not positive definite: g = f/delta must be > 0 on the domain {dom}, but g = {v:.6g} "
+                f"at {at} (found on {SAMPLES} seeded samples)"), ""
+    return None, f"g > 0 on the domain: on {SAMPLES} seeded samples (SymPy could not decide the sign)"
+
+
+def _unbounded(V: sp.Expr, asymmetric: bool) -> tuple:
+    """``(problem or None, note)`` for ``V -> +oo`` as eta1 -> each bound."""
+    sub, _, xr, _, ends = _domain(asymmetric)
+    Vl = V.replace(log1p, lambda a: sp.log(1 + a))
+    bad, how = [], "symbolic one-sided limits"
+    for name, z in ends:
+        try:
+            lim = sp.limit(Vl.subs(Z1, z).subs(sub).subs(X_R, xr), _EPS, 0, "+")
+            decided = lim in (sp.oo, -sp.oo) or (lim.is_finite and not lim.has(sp.Limit))
+        except Exception:  # noqa: BLE001 -- undecidable symbolically: fall back to sampled parameters
+            decided = False
+        if not decided:
+            lim, how = _sampled_limit(Vl, z, asymmetric), "one-sided limits at seeded parameter values"
+        if lim == sp.oo:
+            continue
+        if lim == -sp.oo:
+            bad.append(f"V -> -oo as eta1 -> {name} (must -> +oo)")
+            continue
+        shown = lim
+        try:
+            shown = sp.factor(sp.simplify(Vl.subs(Z1, z.subs(_EPS, 0))))
+        except Exception:  # noqa: BLE001 -- display only
+            pass
+        bad.append(f"V stays bounded (V -> {shown}) as eta1 -> {name}")
+    if bad:
+        return f"{_KEY} is not a barrier: " + "; ".join(bad), ""
+    return None, f"V -> +oo at both bounds: {how}"
+
+
+def _sampled_limit(Vl: sp.Expr, z: sp.Expr, asymmetric: bool):
+    """The limit at three seeded rational parameter points: +-oo if all agree, else the first finite value."""
+    rng = np.random.default_rng(5)
+    vals = []
+    for _ in range(3):
+        if asymmetric:
+            lo = sp.Rational(int(rng.integers(-300, 300)), 100)
+            w = sp.Rational(int(rng.integers(20, 300)), 100)
+            pt = {K_L: lo, K_U: lo + w, X_R: lo + w * sp.Rational(int(rng.integers(5, 95)), 100)}
+        else:
+            k = sp.Rational(int(rng.integers(20, 300)), 100)
+            pt = {K_C: k, X_R: k * sp.Rational(int(rng.integers(-95, 95)), 100)}
+        vals.append(sp.limit(Vl.subs(Z1, z).subs(pt), _EPS, 0, "+"))
+    for v in vals:
+        if v not in (sp.oo, -sp.oo):
+            return sp.Float(v, 6)
+    return -sp.oo if -sp.oo in vals else sp.oo
+
+
+@lru_cache(maxsize=64)
+def check_barrier(text: str, *, asymmetric: bool) -> BarrierCheck:
+    """Run the core's checks (module docstring) on an integrand given as text; cached on the text.
+
+    Parameters
+    ----------
+    text : str
+        ``[barrier] integrand``; ``""`` is the default (paper's, or :func:`asymmetric_integrand`),
+        accepted without re-checking.
+    asymmetric : bool
+        Read in ``delta, x_r, k_l, k_u`` (bounds ``k_l < eta1 < k_u``) instead of ``delta, x_r, k_c``.
+
+    Returns
+    -------
+    BarrierCheck
+        With one message per failed check and a note per passed one.
+    """
+    try:
+        f = parse_barrier(text, asymmetric=asymmetric)
+    except BarrierError as exc:
+        return BarrierCheck(text, asymmetric, None, tuple(exc.problems), ())
+    if not text.strip():
+        return BarrierCheck(text, asymmetric, f, (), ("the default integrand",))
+    problems, notes = [], []
+    g = sp.cancel(f / DELTA)
+    g0 = g.subs(DELTA, 0)
+    if g0.has(sp.nan):
+        g0 = sp.limit(g, DELTA, 0)
+    g0 = sp.simplify(g0)
+    if g0.has(sp.zoo, sp.oo, -sp.oo, sp.nan) or g0 == 0:
+        problems.append(f"{_KEY} does not vanish like delta at delta = 0: f/delta -> {g0} "
+                        "(need f = delta g with g(0) finite and > 0)")
+        if g0 != 0:
+            return BarrierCheck(text, asymmetric, f, tuple(problems), ())
+    problem, note = _positive(g, asymmetric)
+    problems.append(problem) if problem else notes.append(note)
+    try:
+        d = (derive_asymmetric if asymmetric else derive)(f, order=2, limits=False)
+    except (BLFIntegrationError, NotImplementedError) as exc:
+        problems.append(f"{_KEY} does not close: {exc}")
+        return BarrierCheck(text, asymmetric, f, tuple(problems), tuple(notes))
+    problem, note = _unbounded(d.V, asymmetric)
+    problems.append(problem) if problem else notes.append(note)
+    return BarrierCheck(text, asymmetric, f, tuple(problems), tuple(notes))
+
+
+def barrier_problems(text: str, *, asymmetric: bool) -> list:
+    """Every failed check of a user barrier (what :func:`fxtsym.config.check` reports).
+
+    Parameters
+    ----------
+    text : str
+        ``[barrier] integrand`` as SymPy text; ``""`` = the default (no problems).
+    asymmetric : bool
+        Whether the scenario's bounds are asymmetric (symbols ``k_l, k_u`` instead of ``k_c``).
+
+    Returns
+    -------
+    list of str
+        One message per failed condition, each starting ``[barrier] integrand``.
+    """
+    return list(check_barrier(text, asymmetric=asymmetric).problems)
+
+
+@lru_cache(maxsize=32)
+def barrier_derivation(text: str, *, asymmetric: bool, order: int = 16, limits=True):
+    """The derivation the laws use for a barrier given as text (checked first).
+
+    Parameters
+    ----------
+    text : str
+        ``[barrier] integrand``; ``""`` = the paper's (s3_2) or, for asymmetric bounds,
+        :func:`fxtsym.blf.asymmetric_integrand`.
+    asymmetric : bool
+        Asymmetric bounds ``k_l < eta1 < k_u``.
+    order : int
+        Taylor terms of the near-zero branch.
+    limits : bool or "sympy"
+        How the ``z1 -> 0`` limits are taken (see :func:`fxtsym.blf.derive`).
+
+    Returns
+    -------
+    BLFDerivation or AsymmetricDerivation
+
+    Raises
+    ------
+    BarrierError
+        If the text fails any check of :func:`check_barrier`.
+    """
+    if not text.strip():
+        return derive_asymmetric_default(order, limits) if asymmetric else derive_paper(order, limits)
+    chk = check_barrier(text, asymmetric=asymmetric)
+    if chk.problems:
+        raise BarrierError(chk.problems)
+    return (derive_asymmetric if asymmetric else derive)(chk.integrand, order=order, limits=limits)

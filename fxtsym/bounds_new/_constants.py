@@ -1,0 +1,254 @@
+"""Constants of the stability proofs of Section III and Lemma 1, for ``m`` task-space axes.
+
+``lambda_1 .. lambda_6`` (s3_1111), (s3_17), (s3_31); ``n_1, n_2`` (Lemma 3); ``v_1, v_2`` (s3_19);
+``alpha, beta`` (s3_38); ``sigma`` (s3_28); the residual set and ``T_max`` of (Lemma1); the least upper
+bound ``T*`` of the settling time of ``dV/dt <= -alpha V^p - beta V^q``.
+
+The paper treats the gains as scalars; Table I gives them per axis, so ``lambda_1 = m^(1-p) min_i theta1_i``,
+``lambda_min(k_2) = min_i k2_i`` (diagonal gains) and so on, with ``m = gains.n`` axes.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fxtsym.config import ConfigError, Gains
+
+__all__ = ["lemma3_constants", "lemma3_exponent_of", "lambdas", "alpha_beta", "model_based_v", "sigma_bound",
+           "tmax_classical", "tmax_tight", "residual_set", "v_for_residual"]
+
+
+def lemma3_constants(q: float) -> tuple:
+    """``(n_1, n_2)`` of Lemma 3 for the exponent ``q``.
+
+    Parameters
+    ----------
+    q : float
+        The exponent, ``0 < q < 1`` (a ratio of odd integers in the lemma).
+
+    Returns
+    -------
+    tuple of float
+        ``(n_1, n_2)``.
+    """
+    n1 = (1 / (1 + q)) * (1 - 2 ** (q - 1) + q / (1 + q) + 2 ** q * (1 - q * q) / (1 + q))
+    n2 = (2 ** q - 1) / (1 + q) * (1 - 2 ** (q * (q - 1)))
+    return n1, n2
+
+
+def lemma3_exponent_of(q: float, reading: str) -> float:
+    """The exponent at which Lemma 3 is applied.
+
+    Parameters
+    ----------
+    q : float
+        ``q_c``.
+    reading : {"applied", "printed"}
+        ``"applied"``: ``2 q_c - 1``, how (s3_25) uses the lemma; ``"printed"``: ``q_c``.
+
+    Returns
+    -------
+    float
+    """
+    return 2 * q - 1 if reading == "applied" else q
+
+
+def lambdas(gains: Gains, nodes: int, lam_max_mx: float, *, lemma3_exponent: str = "applied") -> dict:
+    """``lambda_1..lambda_6`` of (s3_1111), (s3_17), (s3_31) for ``m = gains.n`` axes.
+
+    Parameters
+    ----------
+    gains : fxtsym.config.Gains
+        Per-axis gains (diagonal matrices as their diagonals).
+    nodes : int
+        RBF nodes ``l`` per axis.
+    lam_max_mx : float
+        Upper bound of ``lambda_max(M_x)`` on the workspace; ``inf`` (unbounded) gives
+        ``lambda_3 = lambda_4 = 0``.
+    lemma3_exponent : {"applied", "printed"}
+        See :func:`lemma3_exponent_of`.
+
+    Returns
+    -------
+    dict
+        Keys ``"1" .. "6"``.
+    """
+    p, q, m, l = gains.p_c, gains.q_c, gains.n, nodes
+    _, n2 = lemma3_constants(lemma3_exponent_of(q, lemma3_exponent))
+    unb = not math.isfinite(lam_max_mx)
+    return {
+        "1": min(gains.theta1) * m ** (1 - p),
+        "2": min(gains.theta2),
+        "3": 0.0 if unb else min(gains.k2) * m ** (1 - p) / lam_max_mx ** p,
+        "4": 0.0 if unb else min(gains.k3) / lam_max_mx ** q,
+        "5": 2 ** p * gains.k4 * l ** (1 - p) * m ** (1 - p),
+        "6": 2 ** q * gains.k5 * n2,
+    }
+
+
+def alpha_beta(lam: dict, p: float) -> tuple:
+    """``(alpha, beta)`` of (s3_38).
+
+    Parameters
+    ----------
+    lam : dict
+        :func:`lambdas`.
+    p : float
+        ``p_c``.
+
+    Returns
+    -------
+    tuple of float
+        ``(3^(1-p) min(l1, l3, l5), min(l2, l4, l6))``.
+    """
+    return 3 ** (1 - p) * min(lam["1"], lam["3"], lam["5"]), min(lam["2"], lam["4"], lam["6"])
+
+
+def model_based_v(lam: dict, p: float) -> tuple:
+    """``(v_1, v_2)`` of (s3_19) (Theorem 1, no NN).
+
+    Parameters
+    ----------
+    lam : dict
+        :func:`lambdas`.
+    p : float
+        ``p_c``.
+
+    Returns
+    -------
+    tuple of float
+        ``(2^(1-p) min(l1, l3), min(l2, l4))``.
+    """
+    return 2 ** (1 - p) * min(lam["1"], lam["3"]), min(lam["2"], lam["4"])
+
+
+def sigma_bound(gains: Gains, nodes: int, W_bar: float, eps_bar, *, lemma3_exponent: str = "applied") -> tuple:
+    """``sigma`` of (s3_28) at its worst case ``|w_ij| = W_bar``, and ``sigma + 1/2 ||eps_bar||^2``.
+
+    Parameters
+    ----------
+    gains : fxtsym.config.Gains
+    nodes : int
+        RBF nodes ``l`` per axis.
+    W_bar : float
+        Assumed bound of the ideal weights.
+    eps_bar : sequence of float
+        Assumption 1's bounds, one per axis.
+    lemma3_exponent : {"applied", "printed"}
+        See :func:`lemma3_exponent_of`.
+
+    Returns
+    -------
+    tuple of float
+        ``(sigma, sigma_total)``; (s3_37) needs ``sigma_total``, the paper drops ``1/2 ||eps_bar||^2``.
+    """
+    p, q, m = gains.p_c, gains.q_c, gains.n
+    n1, _ = lemma3_constants(lemma3_exponent_of(q, lemma3_exponent))
+    sig = m * nodes * (gains.k4 * W_bar ** (2 * p) + gains.k5 * n1 * W_bar ** (2 * q))
+    e = np.asarray(eps_bar, dtype=float)
+    return sig, sig + 0.5 * float(e @ e)
+
+
+def tmax_classical(alpha: float, beta: float, p: float, q: float, v: float = 1.0) -> float:
+    """Settling-time bound of (Lemma1).
+
+    Parameters
+    ----------
+    alpha, beta : float
+        The rates of ``dV/dt <= -alpha V^p - beta V^q + sigma``.
+    p, q : float
+        ``p > 1 > q > 0``.
+    v : float
+        Lemma 1's ``v`` in ``(0, 1]``.
+
+    Returns
+    -------
+    float
+        ``1/(alpha v (p - 1)) + 1/(beta v (1 - q))``; ``inf`` if ``alpha`` or ``beta`` is 0.
+    """
+    if alpha <= 0 or beta <= 0:
+        return math.inf
+    return 1 / (alpha * v * (p - 1)) + 1 / (beta * v * (1 - q))
+
+
+def tmax_tight(alpha: float, beta: float, p: float, q: float) -> float:
+    """Least upper bound of the settling time of ``dV/dt = -alpha V^p - beta V^q`` over all ``V(0)``.
+
+    Substituting ``V = (beta/alpha)^(1/(p-q)) u`` in ``int_0^inf dV/(alpha V^p + beta V^q)`` and using
+    ``int_0^inf u^(s-1)/(1 + u^k) du = Gamma(s/k) Gamma(1 - s/k)/k`` gives the settling time from
+    ``V(0) = inf``, which by comparison bounds every ``V`` with ``dV/dt <= ...``.
+
+    Parameters
+    ----------
+    alpha, beta : float
+        The rates.
+    p, q : float
+        ``p > 1 > q > 0``.
+
+    Returns
+    -------
+    float
+        ``Gamma(m) Gamma(1 - m) / ((p - q) alpha^m beta^(1 - m))``, ``m = (1 - q)/(p - q)``; ``inf`` if a
+        rate is 0.
+    """
+    if alpha <= 0 or beta <= 0:
+        return math.inf
+    m = (1 - q) / (p - q)
+    return math.gamma(m) * math.gamma(1 - m) / ((p - q) * alpha ** m * beta ** (1 - m))
+
+
+def residual_set(alpha: float, beta: float, p: float, q: float, sigma: float, v: float) -> float:
+    """Level ``Omega`` of Lemma 1's residual set ``V <= Omega``.
+
+    Parameters
+    ----------
+    alpha, beta, p, q : float
+        As in :func:`tmax_classical`.
+    sigma : float
+        The constant of ``dV/dt <= ... + sigma``.
+    v : float
+        Lemma 1's ``v``.
+
+    Returns
+    -------
+    float
+        ``min{(sigma/(alpha (1-v)))^(1/p), (sigma/(beta (1-v)))^(1/q)}``; 0 if ``sigma = 0``; ``inf`` if
+        ``v = 1`` and ``sigma > 0``.
+    """
+    if sigma <= 0:
+        return 0.0
+    if v >= 1 or alpha <= 0 or beta <= 0:
+        return math.inf
+    return min((sigma / (alpha * (1 - v))) ** (1 / p), (sigma / (beta * (1 - v))) ** (1 / q))
+
+
+def v_for_residual(alpha: float, beta: float, p: float, q: float, sigma: float, level: float) -> float:
+    """Largest ``v`` (hence smallest ``T_max``) whose residual set is ``V <= level``.
+
+    ``Omega(v) <= level`` iff ``1 - v >= min(sigma/(alpha level^p), sigma/(beta level^q))``.
+
+    Parameters
+    ----------
+    alpha, beta, p, q, sigma : float
+        As in :func:`residual_set`.
+    level : float
+        The wanted level (``[bounds] residual_max``).
+
+    Returns
+    -------
+    float
+        ``v`` in ``(0, 1]``.
+
+    Raises
+    ------
+    ConfigError
+        If the level needs ``v <= 0``.
+    """
+    if sigma <= 0:
+        return 1.0
+    v = 1 - sigma / max(alpha * level ** p, beta * level ** q)
+    if not v > 0:
+        raise ConfigError([f"[bounds] residual_max = {level} is unreachable: it needs v = {v:.4g} <= 0 "
+                           f"(sigma = {sigma:.4g}, alpha = {alpha:.4g}, beta = {beta:.4g})"])
+    return v

@@ -1,0 +1,53 @@
+"""The paper's claims: every checkable formula, one module per topic, each registered by ``@claim``.
+
+A claim is one decorated check function beside its printed transcription::
+
+    @claim("s3_5", section="III", summary="rho of (s3_4)", printed=printed_rho,
+           latex=r"\\rho _i=\\frac{k_{c_i}}{2z_{1_i}}\\ln ...")
+    def check_s3_5(printed, ctx):
+        ...
+
+Ids are the paper's ``\\label`` names (``s3_7``), ``label.part`` where a label
+holds several formulas (``s3_111.rho``), or documented ids (``sec4.M``,
+``table1.x0``) for unlabelled formulas. The topic modules, in the paper's order:
+
+* Section II: :mod:`.arm_model` (eq1)-(eq4), Properties 1-2; :mod:`.admittance` (eq10);
+  :mod:`.rbf` (RBFNN1); :mod:`.state_form` (eq5); :mod:`.fixed_time_lemma` (Lemma 1);
+  :mod:`.barrier_lemma` (Lemma 2); :mod:`.inequality_lemmas` (Lemmas 3-8).
+* Section III: :mod:`.tviblf` (s3_2)-(s3_7); :mod:`.backstepping_v1` (s3_8)-(s3_11) and
+  Remark 1; :mod:`.backstepping_v2` (s3_13)-(s3_17); :mod:`.model_based_theorem` (s3_18),
+  (s3_19); :mod:`.nn_adaptation` (s3_20)-(s3_31); :mod:`.nn_theorem` (s3_32)-(s3_38);
+  :mod:`.tmax` (Theorem 2's T_max).
+* Section IV and the tables: :mod:`.two_link_arm`; :mod:`.table1`; :mod:`.constraints` (kc);
+  :mod:`.human_force` (fe); :mod:`.table2`.
+
+Nothing in :mod:`fxtsym` imports this package except the verifier's CLI: the printed
+forms that the control laws also run live in :mod:`fxtsym.printed`.
+"""
+from __future__ import annotations
+
+import importlib
+
+from fxtsym.claims._registry import REGISTRY, SEP, DuplicateClaimError, claim
+
+__all__ = ["all_claims", "claim", "DuplicateClaimError", "SEP", "TOPICS"]
+
+#: the topic modules in the paper's order (registration order within each is definition order)
+TOPICS = ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "barrier_lemma",
+          "inequality_lemmas", "tviblf", "backstepping_v1", "backstepping_v2", "model_based_theorem",
+          "nn_adaptation", "nn_theorem", "tmax", "two_link_arm", "table1", "constraints", "human_force",
+          "table2")
+
+for _topic in TOPICS:
+    importlib.import_module(f"{__name__}.{_topic}")
+
+
+def all_claims() -> list:
+    """Every claim of the paper, in the paper's order.
+
+    Returns
+    -------
+    list of fxtsym.verify.Claim
+        A fresh catalogue (printed objects rebuilt on each call).
+    """
+    return REGISTRY.claims()

@@ -1,0 +1,432 @@
+"""Claims of the first backstepping step: V1dot (s3_8)-(s3_11), the stabilising function (s3_9)
+and Remark 1's limits of rho and omega at z1 = 0 (s3_111).
+
+Checked by substitution (SymPy, where the identity closes) and by seeded, vectorised
+sampling; inequality claims must hold on every sample and be attained where the cited
+lemma is an equality (see :func:`fxtsym.claims._helpers._ineq_result`).
+"""
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from fxtsym.claims._helpers import _axis_samples, _concat, _deriv, _equal_result, _ev, _first_failure, _ineq_result, _lemma4_groups, _sampled_equal, _signed, _sym_zero, _terms_scale, sig
+from fxtsym.claims._registry import claim
+from fxtsym.claims._symbols import ALPHA, ARGS, CROSS, DEN, DKC, DXR, GAIN, K, KAP1, L1, L2, N, OMEGA, P, Q, RHO, TH1, TH2, V1, V1I, XR, Z, Z2
+from fxtsym.printed import printed_omega
+from fxtsym.verify import Context, Result, compare, evaluate, ill_conditioned, inequality, sample_blf, symbolic_zero
+
+
+def corrected_s3_9():
+    """(s3_9) with the exponents p_c-1, q_c-1 that make (s3_10) hold exactly.
+
+    Returns
+    -------
+    sympy.Expr
+        The corrected form.
+    """
+    return printed_s3_9(P - 1, Q - 1)
+
+
+def corrected_s3_10():
+    """What (s3_9) *as printed* gives in (s3_8): the theta terms carry an extra 1/(k^2-eta^2)^2.
+
+    Returns
+    -------
+    sympy.Expr
+        The corrected form.
+    """
+    X = Z**2 * K**2 / DEN
+    return Z * Z2 * K**2 / DEN - KAP1 * Z**2 * K**2 / DEN - (TH1 * X**P + TH2 * X**Q) / DEN**2
+
+
+PRINTED_S3_1111 = {"lambda1": TH1 * N ** (1 - P), "lambda2": TH2}
+
+
+def _v1dot(alpha):
+    """(s3_3) with z1dot = z2 + alpha - x_rdot and the decompositions (s3_4), (s3_6) (rho, omega as there defined)."""
+    return GAIN * Z * (Z2 + alpha - DXR) + Z * (GAIN - RHO) * DXR + Z * (-Z * K / DEN + OMEGA) * DKC
+
+
+def _blf_numeric(s: dict) -> dict:
+    """Float64 closed forms (SymPy-derived) of rho, omega, dV/dx_r, dV/dk_c, V on well-conditioned samples."""
+    d = _deriv()
+    return {name: evaluate(getattr(d, name), ARGS, s) for name in ("rho", "omega", "dV_dxr", "dV_dkc", "V")}
+
+
+def _check_s3_11_with(s11, lam1, lam2, ctx: Context) -> Result:
+    """(s3_11) with the given lambdas."""
+    groups = []
+    for g in _lemma4_groups(ctx, None, ctx.samples):
+        m, Vi = g["m"], g["V"]
+        th1, th2 = g["a"][0], g["b"][0]  # theta is one constant for all axes
+        per = Vi.shape[1]
+        cross = np.where(g["kind"] == 0, _signed(ctx.rng, -3, 3, per), 0.0)
+        lhs = cross - th1 * (Vi ** g["p"]).sum(0) - th2 * (Vi ** g["q"]).sum(0)  # (s3_112) summed over i
+        groups.append({"cross": cross, "V1": Vi.sum(0), "n": np.full(per, float(m)), "theta1": th1,
+                       "theta2": th2, "p": g["p"], "q": g["q"], "_lhs": lhs, "_tight": g["kind"] > 0})
+    s = _concat(groups)
+    lhs, tight = s.pop("_lhs"), s.pop("_tight") > 0
+    rhs = _ev(s11.subs({L1: lam1, L2: lam2}), s)
+    return _ineq_result(lhs, rhs, s, method="(s3_112) summed over n = 1..6 axes <= (s3_11) with (s3_1111)",
+                        tight=tight, tight_desc="Lemma 4's equality cases: equal V1_i (p_c), one V1_i (q_c)")
+
+
+def check_s3_1111(which: str):
+    """(s3_1111): (s3_11) with this lambda holds and is attained where Lemma 4 is an equality.
+
+    Parameters
+    ----------
+    which : str
+        ``'lambda1'`` or ``'lambda2'``.
+
+    Returns
+    -------
+    callable
+        The check ``(printed, ctx) -> Result`` of that constant.
+    """
+    def check(printed, ctx: Context) -> Result:
+        lam = dict(PRINTED_S3_1111, **{which: printed})
+        return _check_s3_11_with(printed_s3_11(), lam["lambda1"], lam["lambda2"], ctx)
+    return check
+
+
+def printed_s3_8():
+    """(s3_8), the i-th summand, rho_i/omega_i as symbols.
+
+    Returns
+    -------
+    sympy.Expr
+        The formula as printed (uncorrected).
+    """
+    return (Z * Z2 * K**2 / DEN + ALPHA * Z * K**2 / DEN + (-Z**2 * K * DKC) / DEN
+            - Z * RHO * DXR * DEN / DEN + Z * OMEGA * DKC * DEN / DEN)
+
+
+@claim("s3_8", section="III", summary="V1dot after substituting (s3_4)-(s3_7)",
+       printed=printed_s3_8,
+       latex=r"\dot{V}_1=&\sum_{i=1}^n{\frac{z_{1_i}z_{2_i}k_{c_i}^{2}}{k_{c_i}^{2}-\eta _{1_i}^2}}+\sum_{i=1}^n{\frac{\alpha _iz_{1_i}k_{c_i}^{2}}{k_{c_i}^{2}-{\eta_{1_i}}^2}}+\sum_{i=1}^n{\frac{-z_{1_i}^{2}k_{c_i}\dot{k}_{c_i}}{k_{c_i}^{2}-\eta _{1_i}^2}}\\ &-\sum_{i=1}^n{\frac{z_{1_i}\rho _i\dot{x}_{r_i}\left( k_{c_i}^{2}-\eta _{1_i}^2 \right)}{k_{c_i}^{2}-\eta _{1_i}^2}}+\sum_{i=1}^n{\frac{z_{1_i}\omega _i\dot{k}_{c_i}\left( k_{c_i}^{2}-\eta _{1_i}^2 \right)}{k_{c_i}^{2}-\eta _{1_i}^2}}")
+def check_s3_8(printed, ctx: Context) -> Result:
+    """(s3_8) against the chain rule of (s3_3) with the SymPy-derived dV/dx_r and dV/dk_c.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    d = _deriv()
+    ref = GAIN * Z * (Z2 + ALPHA - DXR) + d.dV_dxr * DXR + d.dV_dkc * DKC
+    method = ("(s3_3) with z1dot = z2 + alpha - x_rdot and SymPy dV/dx_r, dV/dk_c; "
+              "rho, omega as defined by (s3_4), (s3_6)")
+    note = "holds with omega as defined by (s3_6), not with the printed (s3_7) (see s3_7)"
+    if _sym_zero(printed.subs({RHO: d.rho, OMEGA: d.omega}) - ref):
+        return Result("pass", f"symbolic: {method}", 0.0, 0.0, note=note)
+    s = _axis_samples(ctx)
+    keep = ~ill_conditioned(s, limit=10**9)  # float64 closed forms are the error source there, not the formula
+    s = {k: v[keep] for k, v in s.items()}
+    bn = _blf_numeric(s)
+    a = _ev(printed, dict(s, rho=bn["rho"], omega=bn["omega"]))
+    t1 = _ev(GAIN * Z * (Z2 + ALPHA - DXR), s)
+    b = t1 + bn["dV_dxr"] * s["dx_r"] + bn["dV_dkc"] * s["dk_c"]
+    scale = np.abs(t1) + np.abs(bn["dV_dxr"] * s["dx_r"]) + np.abs(bn["dV_dkc"] * s["dk_c"])
+    return _equal_result(a, b, s, method=f"sampled (symbolic identity did not close): {method}; "
+                                         f"{a.size} well-conditioned samples", scale=scale, note=note)
+
+
+def printed_s3_9(p_exp=P + 1, q_exp=Q + 1):
+    """(s3_9) alpha_i as printed (denominator exponents p_c+1, q_c+1); other exponents give its corrections.
+
+    Parameters
+    ----------
+    p_exp : sympy.Expr, optional
+        Exponent of the p_c denominator (printed: ``p_c + 1``).
+    q_exp : sympy.Expr, optional
+        Exponent of the q_c denominator (printed: ``q_c + 1``).
+
+    Returns
+    -------
+    sympy.Expr
+        ``alpha_i``.
+    """
+    return (DEN * DXR * RHO / K**2 - DEN * DKC * OMEGA / K**2 + Z * DKC / K
+            - TH1 * sig(Z, 2 * P - 1) * K ** (2 * P - 2) / DEN**p_exp
+            - TH2 * sig(Z, 2 * Q - 1) * K ** (2 * Q - 2) / DEN**q_exp - KAP1 * Z)
+
+
+@claim("s3_9", section="III", summary="alpha: with (s3_8) it gives (s3_10)",
+       printed=printed_s3_9,
+       latex=r"\alpha _i=&\frac{\left( k_{c_i}^{2}-\eta _{1_i}^2 \right) \dot{x}_{r_i}\rho _i}{k_{c_i}^{2}}-\frac{\left( k_{c_i}^{2}-\eta _{1_i}^2 \right) \dot{k}_{c_i}\omega _i}{k_{c_i}^{2}}+\frac{z_{1_i}\dot{k}_{c_i}}{k_{c_i}}\\ &-\theta _1\frac{z_{1_i}^{2p_c-1}k_{c_i}^{2p_c-2}}{\left( k_{c_i}^{2}-\eta _{1_i}^2 \right) ^{p_c+1}}-\theta _2\frac{z_{1_i}^{2q_c-1}k_{c_i}^{2q_c-2}}{\left( k_{c_i}^{2}-\eta _{1_i}^2 \right) ^{{q_c}+1}}-\kappa_{1_i}z_{1_i}")
+def check_s3_9(printed, ctx: Context) -> Result:
+    """(s3_9) substituted into (s3_8) must give (s3_10).
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    s = _axis_samples(ctx)
+    target = _ev(printed_s3_10(), s)
+    method = "(s3_9) into (s3_8) [rho, omega arbitrary: their terms cancel] vs printed (s3_10)"
+
+    def run(alpha):
+        e = _v1dot(alpha)
+        return _equal_result(_ev(e, s), target, s, method=f"{method}; {target.size} samples",
+                             scale=_terms_scale(e, s))
+
+    res = run(printed)
+    if res.status == "fail":
+        ok = run(corrected_s3_9())
+        res.corrected = (r"\alpha_i=\dots-\theta_1\frac{z_{1_i}^{2p_c-1}k_{c_i}^{2p_c-2}}{(k_{c_i}^2-\eta_{1_i}^2)^{p_c-1}}"
+                         r"-\theta_2\frac{z_{1_i}^{2q_c-1}k_{c_i}^{2q_c-2}}{(k_{c_i}^2-\eta_{1_i}^2)^{q_c-1}}-\kappa_{1_i}z_{1_i}")
+        res.note = (f"with (s3_9) as printed, (s3_8) gets -theta1 z1^{{2p}} k^{{2p}}/(k^2-eta^2)^{{p+2}}: "
+                    f"(s3_10)'s terms "
+                    f"divided by (k^2-eta^2)^2; exponents p_c-1, q_c-1 re-checked: {ok.status} "
+                    f"(max rel err {ok.max_rel_error:.2g})")
+    return res
+
+
+def printed_s3_10():
+    """(s3_10), the i-th summand.
+
+    Returns
+    -------
+    sympy.Expr
+        The formula as printed (uncorrected).
+    """
+    X = Z**2 * K**2 / DEN
+    return Z * Z2 * K**2 / DEN - KAP1 * Z**2 * K**2 / DEN - TH1 * X**P - TH2 * X**Q
+
+
+@claim("s3_10", section="III", summary="V1dot with alpha of (s3_9)",
+       printed=printed_s3_10,
+       latex=r"\dot{V}_1=&\sum_{i=1}^n{\frac{z_{1_i}z_{2_i}k_{c_i}^{2}}{k_{c_i}^{2}-{\eta _{1_i}}^2}}-\sum_{i=1}^n{\frac{\kappa_{1_i}z_{1_i}^{2}k_{c_i}^{2}}{k_{c_i}^{2}-\eta _{1_i}^{2}}}\\ &-\theta_1\sum_{i=1}^n{\left( \frac{z_{1_i}^{2}k_{c_i}^{2}}{k_{c_i}^{2}-{\eta _{1_i}}^2} \right) ^{p_c}} -\theta_2\sum_{i=1}^n{\left( \frac{z_{1_i}^{2}k_{c_i}^{2}}{k_{c_i}^{2}-{\eta _{1_i}}^2} \right) ^{q_c}}")
+def check_s3_10(printed, ctx: Context) -> Result:
+    """(s3_10) against (s3_8) with the printed (s3_9); the inequality reading is checked separately.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    s = _axis_samples(ctx)
+    ref_e = _v1dot(printed_s3_9())
+    ref, scale = _ev(ref_e, s), _terms_scale(ref_e, s)
+    method = f"(s3_8) with the printed (s3_9) (rho, omega cancel) vs (s3_10); {ref.size} samples"
+    a = _ev(printed, s)
+    res = _equal_result(a, ref, s, method=method, scale=scale)
+    if res.status != "fail":
+        return res
+    corr = _equal_result(_ev(corrected_s3_10(), s), ref, s, method=method, scale=scale)
+    alt_e = _v1dot(corrected_s3_9())
+    alt = _equal_result(a, _ev(alt_e, s), s, method=method, scale=_terms_scale(alt_e, s))
+    small = (s["k_c"] ** 2 - s["eta1"] ** 2) <= 1.0
+    sub = {k: v[small] for k, v in s.items()}
+    in_small = _ineq_result(ref[small], a[small], sub, method="")
+    sup = {k: v[~small] for k, v in s.items()}
+    in_large = _ineq_result(ref[~small], a[~small], sup, method="")
+    res.corrected = (r"\dot V_1=\dots-\theta_1\sum_i\frac{1}{(k_{c_i}^2-\eta_{1_i}^2)^2}"
+                     r"\Big(\frac{z_{1_i}^2k_{c_i}^2}{k_{c_i}^2-\eta_{1_i}^2}\Big)^{p_c}-\theta_2\sum_i\frac{1}{(k_{c_i}^2-\eta_{1_i}^2)^2}"
+                     r"\Big(\frac{z_{1_i}^2k_{c_i}^2}{k_{c_i}^2-\eta_{1_i}^2}\Big)^{q_c}"
+                     r" (with (s3_9) as printed); or keep (s3_10) and use exponents p_c-1, q_c-1 in (s3_9)")
+    res.note = (f"corrected form re-checked: {corr.status} (max rel err {corr.max_rel_error:.2g}); printed (s3_10) "
+                f"with (s3_9)'s exponents p_c-1, q_c-1: {alt.status} (max rel err {alt.max_rel_error:.2g}); "
+                f"read as an inequality V1dot <= (s3_10) it holds iff k_c^2-eta1^2 <= 1: "
+                f"{in_small.status} on the {int(small.sum())} samples with k^2-eta^2 <= 1, "
+                f"{in_large.status} on the {int((~small).sum())} with k^2-eta^2 > 1 "
+                f"(worst violation {in_large.max_rel_error:.2g} relative); Section IV's bounds k_c <= 0.58 satisfy it")
+    return res
+
+
+def printed_s3_112():
+    """(s3_112), the i-th summand (V1_i as the symbol ``V1i``).
+
+    Returns
+    -------
+    sympy.Expr
+        The formula as printed (uncorrected).
+    """
+    return Z * Z2 * K**2 / DEN - TH1 * V1I**P - TH2 * V1I**Q
+
+
+@claim("s3_112", section="III", summary="Lemma 2 applied to (s3_10)",
+       printed=printed_s3_112,
+       latex=r"\dot{V}_1\le \sum_{i=1}^n{\frac{z_{1_i}z_{2_i}k_{c_i}^{2}}{k_{c_i}^{2}-{\eta _{1_i}}^2}}-\theta _1\sum_{i=1}^n{\left( V_{1_i} \right) ^{p_c}}-\theta _2\sum_{i=1}^n{\left( V_{1_i} \right) ^{q_c}}")
+def check_s3_112(printed, ctx: Context) -> Result:
+    """(s3_112) from (s3_10) by Lemma 2 (V1_i <= k^2 z1^2/(k^2-eta^2)) and dropping the kappa1 term.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    s = _axis_samples(ctx)
+    V = np.maximum(evaluate(_deriv().V, ARGS, s), 0.0)
+    X = s["z1"] ** 2 * s["k_c"] ** 2 / (s["k_c"] ** 2 - s["eta1"] ** 2)
+    lhs = _ev(printed_s3_10(), s)  # V1dot with (s3_9) corrected so that (s3_10) is exact
+    valid = _ineq_result(lhs, _ev(printed, dict(s, V1i=V)), dict(s, V1i=V),
+                         method="(s3_10) <= (s3_112) with V1_i from the closed form of (s3_2)")
+    # the step's bound: Lemma 2 taken as an equality and kappa1 -> 0 must reproduce (s3_10)
+    s_eq = dict(s, V1i=X, kappa1=np.zeros_like(X))
+    same = _equal_result(_ev(printed, s_eq), _ev(printed_s3_10(), s_eq), s_eq,
+                         scale=_terms_scale(printed_s3_10(), s_eq),
+                         method="(s3_112) with V1_i := k^2 z1^2/(k^2-eta^2), kappa1 = 0 equals (s3_10)")
+    lemma2 = inequality(V, X, s)
+    printed_alpha = _ev(corrected_s3_10(), s)  # V1dot with (s3_9) as printed
+    rhs = _ev(printed, dict(s, V1i=V))
+    viol = printed_alpha - rhs > 1e-9 * (np.abs(printed_alpha) + np.abs(rhs))
+    big = (s["k_c"] ** 2 - s["eta1"] ** 2) > 1
+    note = (f"Lemma 2 holds on all samples (max V/bound {np.max(V / np.where(X > 0, X, np.inf)):.3g}; "
+            f"worst rel violation {lemma2.max_rel:.1g}); with (s3_9) as printed V1dot <= (s3_112) is violated on "
+            f"{int(viol.sum())} samples, all with k^2-eta^2 > 1: {bool(np.all(big[viol]))}")
+    return _first_failure([valid, same], method=valid.method, note=note)
+
+
+def printed_s3_11():
+    """(s3_11) right-hand side (``cross`` = the sum of z1 z2 k^2/(k^2-eta^2) over the axes).
+
+    Returns
+    -------
+    sympy.Expr
+        The formula as printed (uncorrected).
+    """
+    return CROSS - L1 * V1**P - L2 * V1**Q
+
+
+@claim("s3_11", section="III", summary="Lemma 4 over the n axes",
+       printed=printed_s3_11,
+       latex=r"\dot{V}_1\le \sum_{i=1}^n{\frac{z_{1_i}z_{2_i}k_{c_i}^{2}}{k_{c_i}^{2}-{\eta _{1_i}^2}}}-\lambda _1V_{1}^{p_c}-\lambda _2V_{1}^{{q_c}}")
+def check_s3_11(printed, ctx: Context) -> Result:
+    """(s3_112) summed over the axes <= (s3_11) with (s3_1111)'s lambdas: valid and sharp (Lemma 4).
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    return _check_s3_11_with(printed, PRINTED_S3_1111["lambda1"], PRINTED_S3_1111["lambda2"], ctx)
+
+
+@claim("s3_1111.lambda1", section="III", summary="lambda1 of (s3_11)",
+       printed=PRINTED_S3_1111["lambda1"],
+       latex=r"\lambda _1&=\theta _1n^{1-p_c}")
+def check_s3_1111_lambda1(printed, ctx: Context) -> Result:
+    """Check (s3_1111.lambda1): lambda1 of (s3_11).
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    return check_s3_1111("lambda1")(printed, ctx)
+
+
+@claim("s3_1111.lambda2", section="III", summary="lambda2 of (s3_11)",
+       printed=PRINTED_S3_1111["lambda2"],
+       latex=r"\lambda _2&=\theta _2")
+def check_s3_1111_lambda2(printed, ctx: Context) -> Result:
+    """Check (s3_1111.lambda2): lambda2 of (s3_11).
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    return check_s3_1111("lambda2")(printed, ctx)
+
+
+@claim("s3_111.rho", section="III (Remark 1)", summary="limit of rho",
+       printed=K**2 / (K**2 - XR**2),
+       latex=r"\lim_{z_{1_i}\rightarrow 0} \rho _i&=\frac{k_{c_i}^{2}}{k_{c_i}^{2}-x_{r_i}^{2}}")
+def check_s3_111_rho(printed, ctx: Context) -> Result:
+    """None
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    lim = _deriv().rho_limit
+    if symbolic_zero(sp.simplify(printed - lim)):
+        return Result("pass", "symbolic: sympy.limit(rho, z1 -> 0) of the derived rho", 0.0, 0.0)
+    return _sampled_equal(printed + 0 * Z, lim + 0 * Z, ctx, method="sympy.limit vs printed",
+                          corrected=sp.latex(lim))
+
+
+@claim("s3_111.omega", section="III (Remark 1)", summary="limit of omega",
+       printed=(XR**2 - 3 * XR * K) / (K**2 - XR**2),
+       latex=r"\lim_{z_{1_i}\rightarrow 0} \omega _i&=\frac{x_{r_i}^{2}-3x_{r_i}k_{c_i}}{k_{c_i}^{2}-x_{r_i}^{2}}")
+def check_s3_111_omega(printed, ctx: Context) -> Result:
+    """None
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    lim = _deriv().omega_limit
+    of_printed = sp.simplify(sp.limit(printed_omega(), Z, 0))
+    note = ("equals the limit of the printed (s3_7) omega" if symbolic_zero(printed - of_printed)
+            else f"the printed (s3_7) omega tends to {of_printed}")
+    if symbolic_zero(sp.simplify(printed - lim)):
+        return Result("pass", "symbolic: sympy.limit(omega, z1 -> 0)", 0.0, 0.0, note=note)
+    s = sample_blf(ctx, 2000)
+    a = evaluate(printed, ARGS, s)
+    b = evaluate(lim + 0 * Z, ARGS, s)
+    c = compare(a, b, s, scale=1.0)
+    return Result("fail", "symbolic: sympy.limit(omega, z1 -> 0) of the omega defined by (s3_6); sampled mismatch",
+                  c.max_abs, c.max_rel, c.worst, corrected=f"lim omega_i = {sp.latex(lim)}",
+                  note=note + "; the true omega is O(z1)")

@@ -1,0 +1,537 @@
+"""Claims of Lemmas 3-8: the inequalities the stability proof uses.
+
+Each is checked by seeded dense sampling pushed towards its boundary / equality cases,
+and Lemma 3 also by an optimisation over the ratio ``W^/W``.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import sympy as sp
+
+from fxtsym.claims._helpers import ITOL, lambdify_real
+from fxtsym.claims._registry import claim
+from fxtsym.claims.fixed_time_lemma import PC, QC
+from fxtsym.verify import Context, Result, inequality, lambdify
+
+
+def odd_ratios(max_den: int) -> list:
+    """All reduced fractions ``a/b`` in (0, 1) with ``a, b`` odd and ``b <= max_den``.
+
+    Parameters
+    ----------
+    max_den : int
+        Largest denominator.
+
+    Returns
+    -------
+    list of fractions.Fraction
+    """
+    out = set()
+    for b in range(3, max_den + 1, 2):
+        for a in range(1, b, 2):
+            f = Fraction(a, b)
+            if f.numerator % 2 and f.denominator % 2:
+                out.add(f)
+    return sorted(out)
+
+
+W_, WH_, Q3 = sp.symbols("W Wh q_c", real=True)
+
+
+def lemma3_n(q):
+    """``n1, n2`` of Lemma 3 as printed.
+
+    Parameters
+    ----------
+    q : sympy.Expr or float
+        The exponent ``q_c``.
+
+    Returns
+    -------
+    tuple
+        ``(n1, n2)``.
+    """
+    n1 = (1 / (1 + q)) * (1 - 2 ** (q - 1) + q / (1 + q) + 2**q * (1 - q**2) / (1 + q))
+    n2 = (2**q - 1) / (1 + q) * (1 - 2 ** (q * (q - 1)))
+    return n1, n2
+
+
+def _lemma3_q():
+    qs = odd_ratios(101) + [Fraction(999, 1001), Fraction(9999, 10001), Fraction(1, 1001)]
+    return qs, np.array([float(x) for x in qs]), np.array([x.denominator for x in qs], float)
+
+
+def _fmt_dict(d):
+    return ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in d.items())
+
+
+N4 = sp.Symbol("n", positive=True, integer=True)
+X4 = sp.symbols("x1:11", nonnegative=True)
+
+
+def printed_lemma4():
+    """(Lemma4) for ``n <= 10`` (entries beyond ``n`` are zero): ``{'p': (lhs, rhs), 'q': (lhs, rhs)}``.
+
+    Returns
+    -------
+    dict
+        The formula as printed (uncorrected).
+    """
+    S = sum(X4)
+    return {"p": (N4 ** (1 - PC) * S**PC, sum(x**PC for x in X4)),
+            "q": (S**QC, sum(x**QC for x in X4))}
+
+
+def _lemma4_samples(ctx: Context, expo: str):
+    n, rng = ctx.samples, ctx.rng
+    k = rng.integers(1, 11, n)
+    x = 10 ** rng.uniform(-6, 3, (10, n))
+    x[rng.uniform(size=(10, n)) < 0.1] = 0.0
+    x[np.arange(10)[:, None] >= k[None, :]] = 0.0
+    eq = n // 5  # equality cases: all equal (first inequality), a single non-zero (second)
+    x[:, :eq] = np.where(np.arange(10)[:, None] < k[None, :eq], 10 ** rng.uniform(-3, 3, eq), 0.0)
+    x[:, eq:2 * eq] = 0.0
+    x[0, eq:2 * eq] = 10 ** rng.uniform(-3, 3, eq)
+    x[:, 2 * eq:2 * eq + eq // 2] *= np.where(np.arange(10)[:, None] == 0, 1.0, 1e-8)  # near single
+    p = np.concatenate([rng.uniform(1, 6, n - n // 10), 1 + 10 ** rng.uniform(-6, -2, n // 10)])
+    q = np.concatenate([rng.uniform(0, 1, n - n // 10), 1 - 10 ** rng.uniform(-6, -2, n // 20),
+                        10 ** rng.uniform(-6, -2, n // 10 - n // 20)])
+    return {"n": k.astype(float), "p_c": p, "q_c": q, **{f"x{i + 1}": x[i] for i in range(10)}}
+
+
+def _check_lemma4(expo: str):
+    def check(printed, ctx: Context) -> Result:
+        """(Lemma4) sampled: ``x_i >= 0`` (zeros, equal, single non-zero), ``n <= 10``."""
+        lhs, rhs = printed
+        s = _lemma4_samples(ctx, expo)
+        args = [N4, PC, QC, *X4]
+        vals = [s["n"], s["p_c"], s["q_c"], *[s[f"x{i + 1}"] for i in range(10)]]
+        with np.errstate(all="ignore"):
+            a = lambdify(args, lhs)(*vals)
+            b = lambdify(args, rhs)(*vals)
+        c = inequality(a, b, {k: s[k] for k in ("n", "p_c", "q_c", "x1", "x2")}, rtol=ITOL)
+        method = f"sampled {a.size} points (n in 1..10, x_i >= 0 incl. zeros and equality cases)"
+        eq_gap = np.min(np.abs(b - a) / (np.abs(a) + np.abs(b) + 1e-300))
+        ok = c.max_rel <= ITOL and c.finite
+        return Result("pass" if ok else "fail", method, None if ok else c.max_abs, c.max_rel,
+                      None if ok else c.worst,
+                      note=f"min relative gap {eq_gap:.1g} (equality attained: "
+                           + ("all x_i equal" if expo == "p" else "a single non-zero x_i") + ")")
+    return check
+
+
+A5, B5, P5 = sp.symbols("a b p_c", real=True)
+
+
+def _lemma5_eval(printed, a, b, p):
+    lhs, rhs = printed
+    with np.errstate(all="ignore"):
+        return lambdify([A5, B5, P5], lhs)(a, b, p), lambdify([A5, B5, P5], rhs)(a, b, p)
+
+
+X6, C61, C62, MU6, V6, S6 = sp.symbols("x c_1 c_2 mu v sigma", real=True)
+
+
+def _lemma6_params(rng, n):
+    mus = [Fraction(a, b) for a, b in ((3, 1), (5, 3), (7, 5), (9, 7), (5, 1), (7, 3), (11, 9), (3, 1))]
+    vs = [Fraction(a, b) for a, b in ((3, 5), (5, 7), (7, 9), (99, 101), (9, 11), (11, 13), (5, 9), (13, 15))]
+    im, iv = rng.integers(0, len(mus), n), rng.integers(0, len(vs), n)
+    mu = np.array([float(mus[i]) for i in im])
+    v = np.array([float(vs[i]) for i in iv])
+    den = np.array([mus[i].denominator * vs[j].denominator for i, j in zip(im, iv)], float)
+    return mu, v, den
+
+
+X7, Y7, E7, A7, B7 = sp.symbols("x y varepsilon a b", real=True)
+X8 = sp.Matrix(sp.symbols("x1:4", real=True))
+M8 = sp.Matrix(3, 3, lambda i, j: sp.Symbol(f"M{i + 1}{j + 1}", real=True))
+LMIN, LMAX = sp.symbols("lambda_min lambda_max", real=True)
+
+
+def _lemma8_eval(printed, M, x):
+    lo, mid, up = printed
+    lam = np.linalg.eigvals(M)
+    lam_r = np.where(np.abs(lam.imag) < 1e-12 * (1 + np.abs(lam.real)), lam.real, np.nan)
+    vals = {"lambda_min": np.nanmin(lam_r, axis=1), "lambda_max": np.nanmax(lam_r, axis=1)}
+    vals.update({f"x{i + 1}": x[:, i] for i in range(3)})
+    vals.update({f"M{i + 1}{j + 1}": M[:, i, j] for i in range(3) for j in range(3)})
+    args = [LMIN, LMAX, *X8, *M8]
+    av = [vals[str(a)] for a in args]
+    with np.errstate(all="ignore"):
+        return [lambdify(args, e)(*av) for e in (lo, mid, up)], vals
+
+
+def printed_lemma3():
+    """(Lemma3): ``(lhs, rhs)`` with ``W~ = W - W^``.
+
+    Returns
+    -------
+    tuple
+        The formula as printed (uncorrected).
+    """
+    wt = W_ - WH_
+    n1, n2 = lemma3_n(Q3)
+    return (wt * WH_**Q3, n1 * W_ ** (Q3 + 1) - n2 * wt ** (Q3 + 1))
+
+
+@claim("Lemma3", section="II-D (Lemma 3)", summary="W~ W^^q <= n1 W^(q+1) - n2 W~^(q+1)",
+       printed=printed_lemma3,
+       latex=(r"\tilde{W}\hat{W}^{{q_c}}\le n_1W^{{q_c} + 1}-n_2\tilde{W}^{{q_c} +1}", r"$n_1=\left( \frac{1}{1+{q_c}} \right) \left( 1-2^{{q_c} -1}+\frac{{q_c}}{1+{q_c}}+\frac{2^{{q_c}}\left( 1-{q_c} ^2 \right)}{1+{q_c}} \right)$ and $n_2=\frac{2^{{q_c}}-1}{1+{q_c}}\left( 1-2^{{q_c}\left( {q_c}-1 \right)} \right)$"))
+def check_lemma3(printed, ctx: Context) -> Result:
+    """(Lemma3) with real odd-root powers: random search plus maximisation over ``r = W^/W``.
+
+    ``q_c = a/b`` over all odd ratios with ``b <= 101`` plus ``999/1001``, ``9999/10001``, ``1/1001``;
+    ``W`` of both signs, ``|W|`` in ``[1e-3, 1e3]`` and ``W = 0``; the maximisation (grid of ``r``
+    in [-40, 40] then golden section) runs at ``W = +-1e-3, +-1, +-1e3`` for every ``q_c``.
+    The reported violation is ``(lhs - rhs)/(|W|^(q+1) + |W^|^(q+1))``.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    lhs_e, rhs_e = printed
+    qs, qv, qd = _lemma3_q()
+    rng = ctx.rng
+    n = ctx.samples
+    idx = rng.integers(0, len(qs), n)
+    q, den = qv[idx], qd[idx]
+    W = np.sign(rng.uniform(-1, 1, n)) * 10 ** rng.uniform(-3, 3, n)
+    W[: n // 50] = 0.0
+    r = np.concatenate([rng.uniform(-3, 3, n // 2), rng.normal(q / (1 + q), 0.05)[n // 2:]])
+    m = n // 10 - n // 50
+    r[n // 50: n // 10] = rng.choice([-1, 1], m) * 10 ** rng.uniform(0, 4, m)
+    Wh = np.where(W == 0, np.sign(rng.uniform(-1, 1, n)) * 10 ** rng.uniform(-3, 3, n), r * W)
+    fl = lambdify_real([W_, WH_, Q3], lhs_e)
+    fr = lambdify_real([W_, WH_, Q3], rhs_e)
+
+    def scaled(Wa, Wb, qq, dd):
+        sc = np.abs(Wa) ** (qq + 1) + np.abs(Wb) ** (qq + 1)
+        v = (fl(Wa, Wb, qq, den=dd) - fr(Wa, Wb, qq, den=dd)) / sc
+        return np.where(np.isfinite(v), v, np.inf)
+
+    viol = scaled(W, Wh, q, den)
+    i = int(np.argmax(viol))
+    best = {"violation": float(viol[i]), "W": float(W[i]), "W_hat": float(Wh[i]), "q_c": str(qs[idx[i]])}
+    grid = np.unique(np.concatenate([-np.geomspace(2, 40, 80), np.linspace(-2, 3, 301), np.geomspace(3, 40, 80)]))
+    gr = (np.sqrt(5) - 1) / 2
+    # optimisation over the ratio for the odd ratios with denominators <= 41 and the extremes
+    sel = np.flatnonzero((qd <= 41) | (qv > 0.98) | (qv < 0.02))
+    qs_o, qv, qd = [qs[i] for i in sel], qv[sel], qd[sel]
+    for Wv in (1.0, -1.0, 1e3, -1e3, 1e-3, -1e-3):
+        Q = qv[:, None] + 0 * grid[None, :]
+        D = qd[:, None] + 0 * grid[None, :]
+        R = 0 * qv[:, None] + grid[None, :]
+        V = scaled(np.full(R.shape, Wv), R * Wv, Q, D)
+        j = np.argmax(V, axis=1)
+        lo, hi = grid[np.maximum(j - 1, 0)], grid[np.minimum(j + 1, grid.size - 1)]
+        for _ in range(50):
+            a = hi - gr * (hi - lo)
+            b = lo + gr * (hi - lo)
+            fa = scaled(np.full(a.shape, Wv), a * Wv, qv, qd)
+            fb = scaled(np.full(b.shape, Wv), b * Wv, qv, qd)
+            hi, lo = np.where(fa > fb, b, hi), np.where(fa > fb, lo, a)
+        rb = 0.5 * (lo + hi)
+        vb = np.maximum(scaled(np.full(rb.shape, Wv), rb * Wv, qv, qd), V.max(axis=1))
+        k = int(np.argmax(vb))
+        if vb[k] > best["violation"]:
+            best = {"violation": float(vb[k]), "W": Wv, "W_hat": float(rb[k] * Wv), "q_c": str(qs_o[k])}
+    n1, n2 = lemma3_n(qv)
+    method = (f"random {n} samples over {len(qs)} odd ratios q_c + grid/golden-section maximisation over W^/W "
+              f"at W in {{+-1e-3, +-1, +-1e3}} for {len(qs_o)} of them (denominator <= 41, q_c near 0 and 1)")
+    note = (f"worst (closest to violation): {_fmt_dict(best)}; the margin -> 0 as q_c -> 1 (n1 -> 1/4, n2 -> 0, "
+            f"max_r (1-r) r = 1/4); n2 in [{n2.min():.3g}, {n2.max():.3g}] <= 1, which W = 0 needs")
+    if best["violation"] > ITOL:
+        return Result("fail", method, None, best["violation"], best, note=note)
+    return Result("pass", method, 0.0, max(best["violation"], 0.0), note=note)
+
+
+@claim("Lemma4.p", section="II-D (Lemma 4)", summary="power-mean, p > 1",
+       printed=lambda: printed_lemma4()["p"],
+       latex=r"n^{1-p_c}\left( \sum_{i=1}^n{x_i} \right) ^{p_c}&\le \sum_{i=1}^n{x_{i}^{p_c}}")
+def check_Lemma4_p(printed, ctx: Context) -> Result:
+    """Check (Lemma4.p): power-mean, p > 1.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    return _check_lemma4("p")(printed, ctx)
+
+
+@claim("Lemma4.q", section="II-D (Lemma 4)", summary="subadditivity, q < 1",
+       printed=lambda: printed_lemma4()["q"],
+       latex=r"\left( \sum_{i=1}^n{x_i} \right) ^{q_c}&\le \sum_{i=1}^n{{x_i}^{q_c}}")
+def check_Lemma4_q(printed, ctx: Context) -> Result:
+    """Check (Lemma4.q): subadditivity, q < 1.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    return _check_lemma4("q")(printed, ctx)
+
+
+def printed_lemma5():
+    """(Lemma5): ``(lhs, rhs)``.
+
+    Returns
+    -------
+    tuple
+        The formula as printed (uncorrected).
+    """
+    return (B5 * (A5 - B5) ** P5, A5 ** (P5 + 1) - B5 ** (P5 + 1))
+
+
+@claim("Lemma5", section="II-D (Lemma 5)", summary="b(a-b)^p <= a^(p+1) - b^(p+1)",
+       printed=printed_lemma5,
+       latex=r"b\left( a-b \right) ^{p_c}\le a^{p_c +1}-b^{p_c +1}")
+def check_lemma5(printed, ctx: Context) -> Result:
+    """(Lemma5) for odd ``p_c`` in 3..21, ``a > 0``, ``b < a``; also probes other ``p_c`` (note).
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    n, rng = ctx.samples, ctx.rng
+    a = 10 ** rng.uniform(-2, 2, n)
+    t = np.concatenate([rng.uniform(-5, 1, n // 2), 1 - 10 ** rng.uniform(-8, -1, n // 4),
+                        -(10 ** rng.uniform(0, 3, n - n // 2 - n // 4))])
+    t[:n // 20] = 10 ** rng.uniform(-8, -1, n // 20) * rng.choice([-1, 1], n // 20)
+    b = t * a
+    p = rng.choice(np.arange(3, 22, 2), n).astype(float)
+    lhs, rhs = _lemma5_eval(printed, a, b, p)
+    s = {"a": a, "b": b, "p_c": p}
+    c = inequality(lhs, rhs, s, rtol=ITOL)
+    # what "p_c odd" is for: probe even / real p_c (b >= 0 for non-integer p_c) and p_c < 1
+    extra = []
+    for label, pp, bb in (("even p_c 2..20", rng.choice(np.arange(2, 21, 2), n).astype(float), b),
+                          ("real p_c in [1, 6], b >= 0", rng.uniform(1, 6, n), np.abs(b) * (b < a) + 0 * b),
+                          ("real p_c in (0, 1), b >= 0", rng.uniform(0.05, 0.95, n), a * (1 - 10 ** rng.uniform(-6, -1, n)))):
+        bb = np.minimum(bb, a * (1 - 1e-12))
+        l2, r2 = _lemma5_eval(printed, a, bb, pp)
+        c2 = inequality(l2, r2, {"a": a, "b": bb, "p_c": pp}, rtol=ITOL)
+        extra.append(f"{label}: {'holds' if c2.max_rel <= ITOL else 'violated'}"
+                     + ("" if c2.max_rel <= ITOL else f" (e.g. {_fmt_dict(c2.worst)})"))
+    note = ("oddness of p_c is not needed for p_c >= 1 (with b < 0 the power b^(p_c+1) must be real); "
+            + "; ".join(extra))
+    ok = c.max_rel <= ITOL and c.finite
+    return Result("pass" if ok else "fail", f"sampled {n} points (b/a in (-1e3, 1), near 0 and near 1)",
+                  None if ok else c.max_abs, c.max_rel, None if ok else c.worst, note=note)
+
+
+def printed_lemma6():
+    """(Lemma6) right-hand side.
+
+    Returns
+    -------
+    sympy.Expr
+        The formula as printed (uncorrected).
+    """
+    return -C61 * X6 ** (2 * MU6 - 1) - C62 * X6 ** (2 * V6 - 1) + S6
+
+
+@claim("Lemma6", section="II-D (Lemma 6)", summary="positivity of x",
+       printed=printed_lemma6,
+       latex=(r"\dot{x}\left( t \right) =-c _1x^{2\mu -1}\left( t \right) -c _2x^{2v-1}\left( t \right) +\sigma \left( t \right)", r"If $x\left(t_0\right)\ge0$, $x\left(t\right)\ge0$ holds for $\forall t\ge t_0$."))
+def check_lemma6(printed, ctx: Context) -> Result:
+    """(Lemma6): at ``x = 0`` the field is ``sigma(t) > 0`` (sampled), and simulated trajectories stay ``>= 0``.
+
+    Odd-ratio exponents ``2 mu - 1``, ``2 v - 1`` make ``x^r`` real and sign preserving.
+    Field at 0: ``ctx.samples`` draws of ``mu`` (3, 5/3, 7/5, 9/7, 5, 7/3, 11/9), ``v``
+    (3/5, 5/7, 7/9, 99/101, 9/11, 11/13, 5/9, 13/15), ``c_i`` in [0.1, 5], ``sigma`` in [1e-3, 10].
+    Simulation: 2000 trajectories, classical RK4 (h = 1e-3, 3 s) from ``x0 in {0, 1e-9, U(0, 1.5)}``
+    with ``sigma(t) = s0 (1 + 0.9 sin(w t + phi))``, ``v >= 7/9`` so that the step resolves the
+    (non-Lipschitz) field near 0.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    n, rng = ctx.samples, ctx.rng
+    f = lambdify_real([X6, C61, C62, MU6, V6, S6], printed)
+    mu, v, den = _lemma6_params(rng, n)
+    c1, c2 = 10 ** rng.uniform(-1, 0.7, n), 10 ** rng.uniform(-1, 0.7, n)
+    sig = 10 ** rng.uniform(-3, 1, n)
+    f0 = f(np.zeros(n), c1, c2, mu, v, sig, den=den)
+    bad0 = ~(f0 > 0)
+    m = 2000
+    keep = np.flatnonzero(v >= 7 / 9 - 1e-12)[:m]
+    m = keep.size
+    mu_m, v_m, den_m, c1m, c2m = mu[keep], v[keep], den[keep], c1[keep], c2[keep]
+    s0 = 10 ** rng.uniform(-1, 0.3, m)
+    w, ph = rng.uniform(0.5, 5, m), rng.uniform(0, 2 * np.pi, m)
+    x = np.where(np.arange(m) % 3 == 0, 0.0, np.where(np.arange(m) % 3 == 1, 1e-9, rng.uniform(0, 1.5, m)))
+
+    def rhs(t, y):
+        return f(y, c1m, c2m, mu_m, v_m, s0 * (1 + 0.9 * np.sin(w * t + ph)), den=den_m)
+
+    h, xmin = 1e-3, np.inf
+    for k in range(3000):
+        t = k * h
+        k1 = rhs(t, x)
+        k2 = rhs(t + h / 2, x + h / 2 * k1)
+        k3 = rhs(t + h / 2, x + h / 2 * k2)
+        k4 = rhs(t + h, x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xmin = min(xmin, float(np.min(x)))  # over t > 0 (x0 = 0 for a third of them)
+    method = f"field at x = 0 on {n} samples + {m} RK4 trajectories (h = 1e-3) on [0, 3]"
+    note = ("the lemma's proof is the sign of the field at 0 (x^(2mu-1), x^(2v-1) vanish there since 2v - 1 > 0); "
+            "(s3_22)'s forcing S z2 is not positive, so Lemma 6 does not cover the NN weights")
+    if bad0.any():
+        i = int(np.argmax(bad0))
+        return Result("fail", method, float(-f0[i]), None, {"mu": mu[i], "v": v[i], "c_1": c1[i], "c_2": c2[i],
+                                                            "sigma": sig[i], "field_at_0": float(f0[i])}, note=note)
+    if not np.isfinite(xmin) or xmin < 0:
+        return Result("fail", method, -xmin, None, {"min_x": xmin}, note=note)
+    return Result("pass", method, 0.0, 0.0, note=note + f"; min x(t) over t in (0, 3] = {xmin:.3g}")
+
+
+def printed_lemma7():
+    """(Lemma7): ``(lhs, rhs)``.
+
+    Returns
+    -------
+    tuple
+        The formula as printed (uncorrected).
+    """
+    return (X7 * Y7, E7**A7 / A7 * sp.Abs(X7) ** A7 + 1 / (B7 * E7**B7) * sp.Abs(Y7) ** B7)
+
+
+@claim("Lemma7", section="II-D (Lemma 7)", summary="Young's inequality",
+       printed=printed_lemma7,
+       latex=r"xy\le \frac{\varepsilon ^a}{a}\left| x \right|^a+\frac{1}{b\varepsilon ^b}\left| y \right|^b")
+def check_lemma7(printed, ctx: Context) -> Result:
+    """(Lemma7): Young's inequality with ``b`` from ``(a-1)(b-1) = 1``; equality cases pushed.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    lhs, rhs = printed
+    n, rng = ctx.samples, ctx.rng
+    # a in [1.05, 21] keeps |y|^b, eps^b finite in float64 (b <= 21)
+    a = np.concatenate([rng.uniform(1.05, 10, n - n // 10), 10 ** rng.uniform(1, np.log10(21), n // 10)])
+    b = 1 + 1 / (a - 1)
+    eps = 10 ** rng.uniform(-1.5, 1.5, n)
+    x = rng.choice([-1, 1], n) * 10 ** rng.uniform(-3, 3, n)
+    y = rng.choice([-1, 1], n) * 10 ** rng.uniform(-3, 3, n)
+    k = n // 5  # equality: (eps |x|)^a = (|y|/eps)^b, sign(y) = sign(x)
+    y[:k] = np.sign(x[:k]) * eps[:k] * (eps[:k] * np.abs(x[:k])) ** (a[:k] / b[:k])
+    args = [X7, Y7, E7, A7, B7]
+    with np.errstate(all="ignore"):
+        L = lambdify(args, lhs)(x, y, eps, a, b)
+        R = lambdify(args, rhs)(x, y, eps, a, b)
+    s = {"x": x, "y": y, "varepsilon": eps, "a": a, "b": b}
+    c = inequality(L, R, s, rtol=1e-8)
+    cond = sp.simplify(sp.solve(sp.Eq((A7 - 1) * (B7 - 1), 1), B7)[0] - A7 / (A7 - 1)) == 0
+    ok = c.max_rel <= 1e-8 and c.finite and cond
+    return Result("pass" if ok else "fail", f"sampled {n} points ({k} at equality)", None if ok else c.max_abs,
+                  c.max_rel,
+                  None if ok else c.worst,
+                  note="(a-1)(b-1) = 1 <=> 1/a + 1/b = 1 (symbolic: " + ("yes" if cond else "no") + ")")
+
+
+def printed_lemma8():
+    """(Lemma8) for ``n = 3``: ``(lower, x^T M x, upper)``.
+
+    Returns
+    -------
+    tuple
+        The formula as printed (uncorrected).
+    """
+    nx = (X8.T * X8)[0, 0]
+    return (LMIN * nx, (X8.T * M8 * X8)[0, 0], LMAX * nx)
+
+
+@claim("Lemma8", section="II-D (Lemma 8)", summary="Rayleigh quotient bounds",
+       printed=printed_lemma8,
+       latex=(r"For $\forall x\in R$, the following inequality holds:", r"\lambda _{\min}\left( M \right) \left\| x \right\| ^2\le x^TMx\le \lambda _{\max}\left( M \right) \left\| x \right\| ^2"))
+def check_lemma8(printed, ctx: Context) -> Result:
+    """(Lemma8) (Rayleigh): holds for symmetric ``M`` and ``x in R^n`` (printed "x in R");
+    a non-symmetric ``M`` with real eigenvalues breaks it.
+
+    Parameters
+    ----------
+    printed : object
+        The claim's printed transcription, or a planted error in its place.
+    ctx : fxtsym.verify.Context
+        Sample count and seeded generator.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    n, rng = ctx.samples, ctx.rng
+    A = rng.normal(size=(n, 3, 3)) * 10 ** rng.uniform(-2, 2, (n, 1, 1))
+    M = 0.5 * (A + np.swapaxes(A, 1, 2))
+    x = rng.normal(size=(n, 3)) * 10 ** rng.uniform(-2, 2, (n, 1))
+    k = n // 5  # equality: x along an extreme eigenvector
+    w, U = np.linalg.eigh(M[:k])
+    pick = rng.integers(0, 2, k) * 2
+    x[:k] = U[np.arange(k), :, pick] * 10 ** rng.uniform(-2, 2, (k, 1))
+    (lo, mid, up), vals = _lemma8_eval(printed, M, x)
+    s = {"lambda_min": vals["lambda_min"], "lambda_max": vals["lambda_max"]}
+    c1 = inequality(lo, mid, s, rtol=1e-9)
+    c2 = inequality(mid, up, s, rtol=1e-9)
+    holds = c1.max_rel <= 1e-9 and c2.max_rel <= 1e-9 and c1.finite and c2.finite
+    # necessity of symmetry: upper-triangular M (real eigenvalues = diagonal), x = (1, 1, 1)
+    T = np.triu(rng.normal(size=(2000, 3, 3)))
+    xt = rng.normal(size=(2000, 3))
+    (lo2, mid2, up2), v2 = _lemma8_eval(printed, T, xt)
+    viol = np.maximum(mid2 - up2, lo2 - mid2) / (np.abs(mid2) + np.abs(up2) + np.abs(lo2))
+    j = int(np.nanargmax(viol))
+    cx = {"M": np.round(T[j], 3).tolist(), "x": np.round(xt[j], 3).tolist(), "xTMx": float(mid2[j]),
+          "bounds": [float(lo2[j]), float(up2[j])]}
+    method = f"sampled {n} symmetric 3x3 M ({k} with x on an extreme eigenvector) + 2000 upper-triangular M"
+    if not holds:
+        w_ = c1 if c1.max_rel > c2.max_rel else c2
+        return Result("fail", method, w_.max_abs, w_.max_rel, w_.worst)
+    return Result("conditional", method, None, max(c1.max_rel, c2.max_rel),
+                  counterexample=cx if viol[j] > 0 else None,
+                  condition="M real symmetric and x in R^n (printed: x in R, M unrestricted); both hold where the "
+                            "paper uses it (M_x, Property 1)",
+                  note=f"non-symmetric M with real eigenvalues violates it (worst rel {viol[j]:.3g})")

@@ -1,0 +1,258 @@
+"""The one C compiler driver of fxtsym: export builds and the simulator's JIT.
+
+:func:`find_compiler` picks the compiler (``--cc``, ``$CC``, then ``gcc``,
+``clang``, ``cc`` on PATH); :func:`compile_objects` / :func:`compile_shared`
+build an export directory with :data:`STRICT_CFLAGS` (the generated CasADi
+file too: see :func:`fxtsym.codegen.generate_casadi`, no warning is switched
+off); :func:`jit` code-generates a ``casadi.Function``, compiles it once per
+machine (cache keyed by the SHA-256 of the source and the flags) and loads it
+with ``casadi.external`` -- what :mod:`fxtsym.sim` uses for its compiled loop.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shlex
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+from fxtsym.codegen._errors import CompileError, CompilerNotFoundError
+
+__all__ = ["STRICT_CFLAGS", "CANDIDATES", "find_compiler", "compiler_available", "compile_objects",
+           "compile_shared", "build_example", "cache_dir", "jit"]
+
+#: flags every file of an export is compiled with, the CasADi-generated one included
+STRICT_CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+#: compilers tried on PATH, in order, when neither ``cc`` nor ``$CC`` is given
+CANDIDATES = ("gcc", "clang", "cc")
+
+
+def find_compiler(cc: str | None = None) -> list:
+    """The C compiler command as an argument list.
+
+    Parameters
+    ----------
+    cc : str, optional
+        Compiler command (e.g. from ``--cc``; may carry arguments, split like a shell).
+        Without it ``$CC`` if set; either must exist (no silent fallback). Else the
+        first of :data:`CANDIDATES` on PATH.
+
+    Returns
+    -------
+    list of str
+        ``argv`` prefix of the compiler.
+
+    Raises
+    ------
+    CompilerNotFoundError
+        Naming what was tried.
+    """
+    explicit = cc or os.environ.get("CC")
+    if explicit:
+        argv = shlex.split(explicit)
+        if argv and shutil.which(argv[0]):
+            return argv
+        src = "--cc" if cc else "$CC"
+        raise CompilerNotFoundError(f"C compiler {explicit!r} ({src}) not found on PATH")
+    for cand in CANDIDATES:
+        if shutil.which(cand):
+            return [cand]
+    raise CompilerNotFoundError(f"no C compiler found (tried {', '.join(CANDIDATES)} on PATH): "
+                                "install gcc or set CC")
+
+
+def compiler_available(cc: str | None = None) -> bool:
+    """Whether :func:`find_compiler` finds a compiler.
+
+    Parameters
+    ----------
+    cc : str, optional
+        As for :func:`find_compiler`.
+
+    Returns
+    -------
+    bool
+    """
+    try:
+        find_compiler(cc)
+    except CompilerNotFoundError:
+        return False
+    return True
+
+
+def _run(cmd: list, cwd: Path) -> None:
+    try:
+        r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=600)
+    except FileNotFoundError as exc:
+        raise CompilerNotFoundError(f"cannot run {cmd[0]!r}: {exc}") from None
+    if r.returncode != 0:
+        raise CompileError(f"command failed ({r.returncode}): {shlex.join(map(str, cmd))}\n{r.stdout}{r.stderr}")
+
+
+def compile_objects(out_dir, sources: list, *, cc: str | None = None, opt: str = "-O2", extra=(),
+                    pic: bool = True) -> list:
+    """Compile ``sources`` (file names in ``out_dir``) with :data:`STRICT_CFLAGS`.
+
+    Parameters
+    ----------
+    out_dir : path
+        Directory holding the sources; objects are written beside them.
+    sources : list of str
+        C file names.
+    cc : str, optional
+        Compiler (see :func:`find_compiler`).
+    opt : str
+        Optimisation flag.
+    extra : sequence of str
+        Further flags (appended).
+    pic : bool
+        Position-independent code (for a shared library).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The object files, in the order of ``sources``.
+
+    Raises
+    ------
+    CompilerNotFoundError
+        No compiler.
+    CompileError
+        A warning or error (warnings are errors).
+    """
+    argv = find_compiler(cc)
+    objs = []
+    for src in sources:
+        flags = [*STRICT_CFLAGS, opt, *extra] + (["-fPIC"] if pic else [])
+        obj = Path(out_dir) / (Path(src).stem + ".o")
+        _run([*argv, *flags, "-c", src, "-o", obj.name], Path(out_dir))
+        objs.append(obj)
+    return objs
+
+
+def compile_shared(out_dir, prefix: str, *, cc: str | None = None, opt: str = "-O2", extra=()) -> Path:
+    """Build ``lib<prefix>.so`` (generated functions + wrapper) in an export directory.
+
+    Parameters
+    ----------
+    out_dir : path
+        Directory written by :func:`fxtsym.codegen.export_c`.
+    prefix : str
+        C prefix of the export (:func:`fxtsym.codegen.prefix_of`).
+    cc, opt, extra
+        As for :func:`compile_objects`.
+
+    Returns
+    -------
+    pathlib.Path
+        The shared library.
+
+    Raises
+    ------
+    CompilerNotFoundError, CompileError
+        As :func:`compile_objects`.
+    """
+    out_dir = Path(out_dir)
+    objs = compile_objects(out_dir, [f"{prefix}_casadi.c", f"{prefix}.c"], cc=cc, opt=opt, extra=extra)
+    lib = out_dir / f"lib{prefix}.so"
+    _run([*find_compiler(cc), "-shared", "-o", lib.name, *[o.name for o in objs], "-lm"], out_dir)
+    return lib
+
+
+def build_example(out_dir, *, cc: str | None = None) -> Path:
+    """Run ``make`` with the shipped Makefile of an export directory.
+
+    Parameters
+    ----------
+    out_dir : path
+        Directory written by :func:`fxtsym.codegen.export_c`.
+    cc : str, optional
+        Compiler passed as ``CC=`` (see :func:`find_compiler`).
+
+    Returns
+    -------
+    pathlib.Path
+        The example program ``main``.
+
+    Raises
+    ------
+    CompilerNotFoundError
+        No compiler or no ``make``.
+    CompileError
+        The build failed.
+    """
+    out_dir = Path(out_dir)
+    make = shutil.which("make")
+    if make is None:
+        raise CompilerNotFoundError("'make' not found: install make to build with the shipped Makefile")
+    _run([make, "-s", "CC=" + shlex.join(find_compiler(cc))], out_dir)
+    return out_dir / "main"
+
+
+def cache_dir() -> Path:
+    """Where :func:`jit` keeps compiled libraries.
+
+    Returns
+    -------
+    pathlib.Path
+        ``$FXTSYM_CACHE_DIR`` if set, else ``<tmp>/fxtsym-jit-<uid>`` (per user: the
+        libraries are loaded into the process, another user's must not be).
+    """
+    d = os.environ.get("FXTSYM_CACHE_DIR")
+    uid = os.getuid() if hasattr(os, "getuid") else "user"
+    return Path(d) if d else Path(tempfile.gettempdir()) / f"fxtsym-jit-{uid}"
+
+
+def jit(fun: ca.Function, flags=("-O2",), *, cc: str | None = None) -> ca.Function | None:
+    """``fun`` code-generated to C, compiled to a shared library and loaded with ``casadi.external``.
+
+    The library is cached in :func:`cache_dir` under the SHA-256 of the generated
+    source and the flags, so each distinct Function is compiled once per machine;
+    a library is moved into place with ``os.replace`` (concurrent processes never
+    load a half-written file).
+
+    Parameters
+    ----------
+    fun : casadi.Function
+        Any code-generatable Function.
+    flags : sequence of str
+        Compiler flags (besides ``-shared -fPIC``); part of the cache key.
+    cc : str, optional
+        Compiler (see :func:`find_compiler`).
+
+    Returns
+    -------
+    casadi.Function or None
+        The compiled Function (same name, inputs and outputs), or ``None`` when there
+        is no compiler or the compilation failed (the caller keeps ``fun``).
+    """
+    try:
+        argv = find_compiler(cc)
+    except CompilerNotFoundError:
+        return None
+    cache = cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        cname = f"{fun.name()}.c"
+        gen = ca.CodeGenerator(cname, {"with_header": False})
+        gen.add(fun)
+        gen.generate(tmp + os.sep)
+        src = (Path(tmp) / cname).read_bytes()
+        key = hashlib.sha256(src + " ".join(flags).encode()).hexdigest()[:24]
+        lib = cache / f"{fun.name()}_{key}.so"
+        if not lib.exists():
+            part = cache / f".{lib.name}.{os.getpid()}.tmp"
+            cmd = [*argv, *flags, "-shared", "-fPIC", "-o", str(part), str(Path(tmp) / cname), "-lm"]
+            try:
+                proc = subprocess.run(cmd, capture_output=True, text=True)
+            except OSError:
+                return None
+            if proc.returncode != 0:
+                part.unlink(missing_ok=True)
+                return None
+            os.replace(part, lib)
+    return ca.external(fun.name(), str(lib))
