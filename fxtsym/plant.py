@@ -6,7 +6,10 @@ printed ``M`` and ``G`` -- and exported as CasADi SX expressions
 (acados-style :func:`export_plant_model`). The Coriolis matrix is built from
 Christoffel symbols, which is the choice that makes ``dM/dt - 2C`` skew
 symmetric (Property 2); the matrix *as printed* in Section IV is available as
-:func:`paper_two_link_printed` for the verifier.
+:func:`paper_two_link_printed` for the verifier. Beyond three links ``M`` is written in its
+reduced closed form instead of being simplified (:func:`planar_arm_sympy`), which keeps the
+derivation at about a second. The task maps (position, pose, the redundant arm's dynamically
+consistent (eq4)) are :mod:`fxtsym.task`'s.
 """
 from __future__ import annotations
 

@@ -18,7 +18,7 @@ Integrators
 ``"rk"``: CasADi's fixed-step ``integrator(..., "rk", ...)`` (classical RK4,
 ``n_sub`` steps per sample), expanded to SX, iterated by ``mapaccum`` and, when
 a C compiler is available, code-generated and compiled once (cached by the hash
-of the generated source; see :func:`compiled`). ``"cvodes"``: SUNDIALS CVODES
+of the generated source; see :func:`fxtsym.codegen.jit`). ``"cvodes"``: SUNDIALS CVODES
 (BDF, ``abstol``/``reltol``), one integrator call per sample (restarted at
 each sample: exact for ZOH, whose right-hand side jumps there), iterated by
 ``mapaccum`` over chunks of samples so that a solver failure is located to
@@ -33,13 +33,8 @@ reported (``SimResult.summary()["left_constraints"]``), never hidden.
 from __future__ import annotations
 
 import csv
-import hashlib
 import json
 import math
-import os
-import shutil
-import subprocess
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -48,13 +43,14 @@ import casadi as ca
 import numpy as np
 
 from fxtsym._io import atomic_path
+from fxtsym.codegen import compiler_available, jit
 from fxtsym.admittance import admittance_function, human_force, reference_trajectory
 from fxtsym.config import ConfigError, ControllerSettings, Scenario, paper_scenario
 from fxtsym.controllers import Controller, build_controller
 from fxtsym.registry import REGISTRY
 
 __all__ = ["SimResult", "SimulationError", "simulate", "build_simulator", "Simulator", "INTEGRATORS",
-           "CONTROL_MODES", "LOGGED", "compiled", "check_feasible", "result_from_log"]
+           "CONTROL_MODES", "LOGGED", "check_feasible", "result_from_log"]
 
 INTEGRATORS = ("rk", "cvodes")
 CONTROL_MODES = ("zoh", "continuous")
@@ -310,52 +306,6 @@ class SimResult:
             w.writerow(header)
             w.writerows(data.tolist())
         return path
-
-
-# ----------------------------------------------------------------------------- compilation
-
-def _cache_dir() -> Path:
-    d = os.environ.get("FXTSYM_CACHE_DIR")
-    return Path(d) if d else Path(tempfile.gettempdir()) / f"fxtsym-jit-{os.getuid()}"
-
-
-def _compiler() -> str | None:
-    return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-
-
-def compiled(fun: ca.Function, flags=("-O2",)) -> ca.Function | None:
-    """``fun`` code-generated to C, compiled to a shared library and loaded (``None`` without a compiler).
-
-    The library is cached under ``$FXTSYM_CACHE_DIR`` (default: a per-user temp dir)
-    keyed by the SHA-256 of the generated source and the flags, so each distinct
-    simulator is compiled once per machine.
-    """
-    cc = _compiler()
-    if cc is None:
-        return None
-    cache = _cache_dir()
-    cache.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory() as tmp:
-        cname = f"{fun.name()}.c"
-        gen = ca.CodeGenerator(cname, {"with_header": False})
-        gen.add(fun)
-        cwd = os.getcwd()
-        try:
-            os.chdir(tmp)
-            gen.generate()
-        finally:
-            os.chdir(cwd)
-        src = (Path(tmp) / cname).read_bytes()
-        key = hashlib.sha256(src + " ".join(flags).encode()).hexdigest()[:24]
-        lib = cache / f"{fun.name()}_{key}.so"
-        if not lib.exists():
-            part = cache / f".{lib.name}.{os.getpid()}.tmp"
-            cmd = [cc, *flags, "-shared", "-fPIC", "-o", str(part), str(Path(tmp) / cname), "-lm"]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                return None
-            os.replace(part, lib)
-    return ca.external(fun.name(), str(lib))
 
 
 # ----------------------------------------------------------------------------- the simulator
@@ -657,8 +607,8 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str = 
     chunk_n = 0
     if integrator == "rk":
         run = step.mapaccum("fxtsym_sim", N)
-        if compile is True or (compile == "auto" and _compiler() is not None):
-            c = compiled(run)
+        if compile is True or (compile == "auto" and compiler_available()):
+            c = jit(run)
             if c is not None:
                 run, is_compiled = c, True
             elif compile is True:

@@ -29,6 +29,7 @@ __all__ = [
     "STATUSES", "Claim", "Result", "Context", "UnknownClaimError",
     "lambdify", "sample_blf", "compare", "inequality", "symbolic_zero", "result_from_compare",
     "evaluate", "ill_conditioned", "run", "count_errors", "write_markdown", "write_json", "mutations",
+    "DESIGN_PREFIX",
 ]
 
 STATUSES = ("pass", "fail", "conditional", "unchecked")
@@ -82,7 +83,7 @@ class Result:
 
 @dataclass
 class Context:
-    """What a check may use: sample count and a seeded generator.
+    """What a check may use: sample count, a seeded generator and the scenario.
 
     Parameters
     ----------
@@ -90,6 +91,9 @@ class Context:
         Samples per numeric check (at least 10).
     seed : int, optional
         Seed of :attr:`rng`.
+    scenario : fxtsym.config.Scenario, optional
+        The scenario the design claims (:mod:`fxtsym.claims.design`) check; ``None`` is the
+        paper's (:func:`fxtsym.config.paper_scenario`). The paper's claims ignore it.
 
     Raises
     ------
@@ -101,6 +105,8 @@ class Context:
     """Samples per numeric check."""
     seed: int = 0
     """Seed of the generator."""
+    scenario: Any = None
+    """The scenario of the design claims (``None``: the paper's)."""
     rng: np.random.Generator = field(init=False)
     """``numpy.random.default_rng(seed)``, fresh for each claim."""
 
@@ -409,7 +415,7 @@ def _differs(a, b, tries: int = 8) -> bool:
 # --------------------------------------------------------------------------- run + report
 
 def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
-        only: Sequence[str] | None = None, progress: Callable | None = None) -> list:
+        only: Sequence[str] | None = None, progress: Callable | None = None, scenario: Any = None) -> list:
     """Run claims, each with a fresh seeded :class:`Context`.
 
     A failing claim never raises; a check that raises is reported with status
@@ -429,6 +435,8 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
         prefix (``s3`` runs ``s3_*``).
     progress : callable, optional
         Called as ``progress(claim, result)`` after each claim.
+    scenario : fxtsym.config.Scenario, optional
+        Handed to every :class:`Context` (the design claims check it); ``None``: the paper's.
 
     Returns
     -------
@@ -455,7 +463,7 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
         claims = [c for c in claims if any(match(c.id, o) for o in only)]
     out = []
     for c in claims:
-        ctx = Context(samples, seed)
+        ctx = Context(samples, seed, scenario)
         t0 = time.perf_counter()
         try:
             res = c.run(ctx)
@@ -498,8 +506,42 @@ def _cell(s: str) -> str:
     return str(s).replace("|", "\\|").replace("\n", " ")
 
 
-def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float) -> None:
+#: id prefix of the design claims (:mod:`fxtsym.claims.design`), reported in their own section
+DESIGN_PREFIX = "design."
+
+
+def _split(results) -> tuple:
+    paper = [r for r in results if not r[0].id.startswith(DESIGN_PREFIX)]
+    design = [r for r in results if r[0].id.startswith(DESIGN_PREFIX)]
+    return paper, design
+
+
+def _counts(results) -> str:
+    counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in STATUSES}
+    return f"{len(results)} claims: " + ", ".join(f"{counts[s]} {s}" for s in STATUSES)
+
+
+def _table(results) -> list:
+    lines = [
+        "| id | section | printed | status | method | max abs err | max rel err | counterexample | "
+        "condition / corrected | note |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c, r, _ in results:
+        cond = r.condition or ""
+        if r.corrected:
+            cond = (cond + "; " if cond else "") + "corrected: " + r.corrected
+        lines.append("| " + " | ".join(_cell(x) for x in (
+            f"`{c.id}`", c.section, f"`{' '.join(c.latex.split())}`", f"**{r.status}**", r.method,
+            _fmt(r.max_abs_error), _fmt(r.max_rel_error), _fmt(r.counterexample), cond, r.note)) + " |")
+    return lines
+
+
+def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float, scenario: str | None = None) -> None:
     """Write the Markdown report (``reports/derivations.md``): one row per claim.
+
+    The paper's claims come first; the design claims (ids starting with :data:`DESIGN_PREFIX`)
+    follow in their own section, headed by the scenario they checked.
 
     Parameters
     ----------
@@ -513,32 +555,38 @@ def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float)
         Seed (printed in the header).
     wall : float
         Wall time of the run [s].
+    scenario : str, optional
+        The scenario file the design claims checked (``None``: the paper's scenario).
     """
-    counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in STATUSES}
+    paper, design = _split(results)
+    config = f" --config {scenario}" if scenario else ""
     lines = [
         "# Claims of the paper, checked",
         "",
         "Generated by `fxtsym verify "
-        f"--samples {samples} --seed {seed}`; do not edit by hand.",
+        f"--samples {samples} --seed {seed}{config}`; do not edit by hand.",
         "",
-        f"{len(results)} claims: " + ", ".join(f"{counts[s]} {s}" for s in STATUSES)
+        f"{_counts(paper)}" + (f"; design claims: {_counts(design)}" if design else "")
         + f". Wall time {wall:.1f} s.",
         "",
         "Statuses: **pass** — agrees with an independent computation; **fail** — disagrees "
         "(worst counterexample and mismatch shown, corrected form where derived); **conditional** — "
         "holds only under the stated, checked, condition; **unchecked** — with the reason.",
         "",
-        "| id | section | printed | status | method | max abs err | max rel err | counterexample | "
-        "condition / corrected | note |",
-        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for c, r, _ in results:
-        cond = r.condition or ""
-        if r.corrected:
-            cond = (cond + "; " if cond else "") + "corrected: " + r.corrected
-        lines.append("| " + " | ".join(_cell(x) for x in (
-            f"`{c.id}`", c.section, f"`{' '.join(c.latex.split())}`", f"**{r.status}**", r.method,
-            _fmt(r.max_abs_error), _fmt(r.max_rel_error), _fmt(r.counterexample), cond, r.note)) + " |")
+    if paper or not design:
+        lines += _table(paper)
+    if design:
+        lines += [
+            "",
+            f"## Design claims of {'`' + scenario + '`' if scenario else 'the paper scenario'}",
+            "",
+            "What the scenario's own design must satisfy, checked on it (its barrier, symmetric or "
+            "asymmetric; its stabilising function; its arm), independently of the paper's printed "
+            "formulas above.",
+            "",
+            *_table(design),
+        ]
     _write_atomic(path, "\n".join(lines) + "\n")
 
 
@@ -564,8 +612,11 @@ def _jsonable(x):
     return x
 
 
-def write_json(results, path: Path) -> None:
-    """Write ``{"claims": [{"id", "status", "method", "max_abs_error", ...}]}``.
+def write_json(results, path: Path, *, scenario: str | None = None) -> None:
+    """Write ``{"claims": [...], "design": [...], "scenario": ...}``, one row per claim.
+
+    ``claims`` holds the paper's claims, ``design`` the design claims (ids starting with
+    :data:`DESIGN_PREFIX`); each row is ``{"id", "status", "method", "max_abs_error", ...}``.
 
     Parameters
     ----------
@@ -573,12 +624,15 @@ def write_json(results, path: Path) -> None:
         Output of :func:`run`.
     path : path-like
         Where to write (atomically: a temporary file, then ``os.replace``).
+    scenario : str, optional
+        The scenario file the design claims checked (``None``: the paper's scenario).
     """
-    rows = []
-    for c, r, dt in results:
-        d = {k: v for k, v in asdict(r).items()}
-        rows.append(_jsonable({"id": c.id, **d, "seconds": round(dt, 4)}))
-    _write_atomic(path, json.dumps({"claims": rows}, indent=2) + "\n")
+    def rows(part):
+        return [_jsonable({"id": c.id, **asdict(r), "seconds": round(dt, 4)}) for c, r, dt in part]
+
+    paper, design = _split(results)
+    doc = {"claims": rows(paper), "design": rows(design), "scenario": scenario or "paper"}
+    _write_atomic(path, json.dumps(doc, indent=2) + "\n")
 
 
 def evaluate(expr, args: Sequence[sp.Symbol], samples: Mapping[str, np.ndarray], *,

@@ -833,11 +833,11 @@ def test_export_c_cli_reports_errors_with_exit_code_2(tmp_path, capsys):
 
 
 @needs_cc
-def test_cli_simulate_backend_c_equals_casadi_backend(tmp_path):
+def test_cli_simulate_backend_c_equals_casadi_backend(tmp_path, monkeypatch):
     """`fxtsym simulate --backend c` (generated C via casadi.external) reproduces the symbolic run exactly."""
-    import numpy as np
-
     from fxtsym.cli import main
+
+    monkeypatch.chdir(tmp_path)  # the C library is built under ./codegen/build/external
 
     for backend in ("c", "casadi"):
         rc = main(["simulate", "--controller", "fxt-nn", "--t-final", "0.5", "--backend", backend,

@@ -74,7 +74,7 @@ def test_rk_continuous_agrees_with_cvodes_continuous():
 def test_simulate_rejects_initial_state_outside_constraints():
     # tip at (0.08, 0.58) with the origin at the base: |x2| > k_c2(0) = 0.48
     sc = from_dict({"sim": {"q0": [1.3, 0.6]}, "readings": {"x0": "from_q0"}})
-    with pytest.raises(ConfigError, match=r"sim.q0: initial state outside the constraint set: \|x2\(0\)\|"):
+    with pytest.raises(ConfigError, match=r"\[sim\] q0: initial state outside the constraint set: x2\(0\) = 0.573 must be in \(-0.48, 0.48\)"):
         sim.simulate(sc, "fxt", t_final=1.0)
 
 

@@ -1,6 +1,7 @@
 """What every settings table shares: the error type, number parsing and vector coercion."""
 from __future__ import annotations
 
+import re
 import tomllib
 from fractions import Fraction
 from pathlib import Path
@@ -99,6 +100,9 @@ def diag(x) -> tuple:
     return vec(np.diag(a) if a.ndim == 2 else a)
 
 
+_RATIO = re.compile(r"\s*([+-]?\d+)\s*/\s*(\d+)\s*")
+
+
 def parse_number(v: Any) -> Any:
     """TOML value with ``"a/b"`` strings read as fractions (``q_c = "99/101"``), recursively in lists.
 
@@ -115,14 +119,13 @@ def parse_number(v: Any) -> Any:
     Raises
     ------
     ValueError
-        If a ``"a/b"`` string is not a ratio of integers.
+        If a ``"a/b"`` string divides by zero.
     """
-    if isinstance(v, str) and "/" in v:
-        num, den = v.split("/")
-        try:
-            return float(Fraction(int(num), int(den)))
-        except ZeroDivisionError:
-            raise ValueError(f"{v!r} divides by zero") from None
+    m = _RATIO.fullmatch(v) if isinstance(v, str) else None
+    if m:  # other strings (readings, SymPy expressions of bounds and barriers) stay strings
+        if int(m[2]) == 0:
+            raise ValueError(f"{v!r} divides by zero")
+        return float(Fraction(int(m[1]), int(m[2])))
     if isinstance(v, list):
         return [parse_number(x) for x in v]
     return v

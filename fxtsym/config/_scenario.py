@@ -6,7 +6,6 @@ checks its own fields. :func:`from_dict` lists every problem of every table at o
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields, replace
 from functools import lru_cache
 from importlib import resources

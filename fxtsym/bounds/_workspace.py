@@ -16,7 +16,8 @@ import numpy as np
 from fxtsym.config import T, BoundsSettings, Scenario, odd_ratio
 from fxtsym.task import task_origin
 
-__all__ = ["workspace_box", "radius_range", "reach", "tmax_problems", "reference_envelope", "task_function"]
+__all__ = ["workspace_box", "radius_range", "base_radius_range", "reach", "tmax_problems", "reference_envelope",
+           "task_function"]
 
 
 @lru_cache(maxsize=8)
