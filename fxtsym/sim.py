@@ -70,6 +70,13 @@ def _paper_rmse(name: str, m: int):
 class SimulationError(RuntimeError):
     """A run produced NaN/inf (or a solver failure).
 
+    Parameters
+    ----------
+    message : str
+        What happened, when and where.
+    t, state, partial, left_at
+        See Attributes.
+
     Attributes
     ----------
     t : float

@@ -2,16 +2,19 @@
 
 Every formula is checked against an independent computation: literal hand
 arithmetic for simple gains, numerical integration of the scalar comparison
-ODE, mpmath quadrature, eigenvalues of the CasADi plant model, and finite
+ODE, mpmath quadrature, eigenvalues of the CasADi plant and task models at
+points found independently (inverse kinematics, NumPy), and finite
 differences (as an independent check of the SymPy sensitivities only).
 """
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import importlib.util
+import inspect
 import json
 import math
-import sys
+import pkgutil
 import types
 
 import mpmath
@@ -22,9 +25,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from fxtsym import bounds, cli
+from fxtsym import bounds, cli, config
 from fxtsym.config import ConfigError, Gains, paper_scenario
 from fxtsym.plant import PlanarArm, export_plant_model
+from fxtsym.task import task_model
 
 # simple gains: n = 2 axes, p = 3, q = 3/5 (odd ratio, > 1/2), l = 2 nodes, lambda_max(M_x) = 2
 SIMPLE = Gains(p_c=3.0, q_c=0.6, theta1=(4.0, 8.0), theta2=(1.0, 2.0), kappa1=(1.0, 1.0), k1=(1.0, 1.0),
@@ -222,7 +226,8 @@ def _sampled_eigs(arm, r_lo, r_hi, n=4000, seed=0):
 
 @pytest.mark.parametrize("masses,lengths", [((1.5, 1.0), (0.3, 0.3)), ((2.0, 0.5), (0.4, 0.25))])
 def test_certified_lambda_max_Mx_bounds_samples(masses, lengths):
-    sc = dataclasses.replace(paper_scenario(), masses=masses, lengths=lengths)
+    sc = paper_scenario()
+    sc = dataclasses.replace(sc, plant=dataclasses.replace(sc.plant, masses=masses, lengths=lengths))
     st_ = bounds.BoundsSettings(r_min=0.2, r_max=0.45)
     mb = bounds.lambda_max_cartesian(sc, st_)
     assert not mb.unbounded
@@ -349,46 +354,57 @@ W_bar = -1.0
 r_min = 0.5
 r_max = 0.2
 """)
-    scenario, st_, problems = bounds.load_bounds_config(cfgf)
+    # the scenario's own conditions: every table, all at once, by the one settings model
     with pytest.raises(ConfigError) as ei:
-        bounds.compute(scenario, st_, problems=problems)
+        config.load(cfgf)
     msg = str(ei.value)
-    for needle in ("p_c must be > 1", "q_c must be a ratio of odd integers", "q_c must be > 1/2", "theta1",
-                   "k1 - I/2", "k2 must be positive", "v must be in (0, 1]", "W_bar", "r_max"):
+    for needle in ("[gains] p_c must be > 1", "[gains] theta1", "[gains] k1 - I/2", "[gains] k2 must be positive",
+                   "[bounds] v must be in (0, 1]", "[bounds] W_bar", "[bounds] r_max"):
         assert needle in msg, needle
-    # valid Gains but p_c = 2.5 (Lemma 5) and q_c = 0.4 (odd ratio, > 1/2), v = 0 from the command line
+    rc = cli.main(["tmax", "--config", str(cfgf), "--no-sim", "--report", str(tmp_path / "r0.md")])
+    assert rc == 2 and not (tmp_path / "r0.md").exists()
+    # what tmax needs beyond: the lemma conditions (q_c = 0.4 = 2/5, p_c = 2.5) and --v, all at once
     cfg2 = tmp_path / "bad2.toml"
     cfg2.write_text("[gains]\np_c = 2.5\nq_c = 0.4\n")
     rc = cli.main(["tmax", "--config", str(cfg2), "--v", "0", "--no-sim", "--report", str(tmp_path / "r.md")])
     assert rc == 2 and not (tmp_path / "r.md").exists()
-    sc2, st2, pr2 = bounds.load_bounds_config(cfg2)
+    sc2 = config.load(cfg2)
+    problems = bounds.tmax_problems(sc2, v=0.0)
     with pytest.raises(ConfigError) as ei:
-        bounds.compute(sc2, st2, v=0.0, problems=pr2)
+        bounds.compute(sc2, v=0.0)
     msg = str(ei.value)
-    for needle in ("2 p_c - 1 must be an odd integer", "q_c must be a ratio of odd integers", "q_c must be > 1/2",
-                   "v must be in (0, 1]"):
+    assert ei.value.problems == problems
+    for needle in ("[gains] p_c: 2 p_c - 1 must be an odd integer", "[gains] q_c must be a ratio of odd integers",
+                   "[gains] q_c must be > 1/2", "--v must be in (0, 1]"):
         assert needle in msg, needle
+    # and the valid paper scenario has none
+    assert bounds.tmax_problems(paper_scenario()) == []
 
 
 def test_tmax_unknown_bounds_key_and_bad_types_rejected(tmp_path):
     f = tmp_path / "c.toml"
-    f.write_text('[bounds]\nWbar = 1.0\nv = "half"\nworkspace = 3\n')
-    _, _, problems = bounds.load_bounds_config(f)
-    assert any("unknown keys ['Wbar']" in p for p in problems)
-    assert any("v must be a number" in p for p in problems)
-    assert any("workspace must be a string" in p for p in problems)
+    f.write_text('[bounds]\nWbar = 1.0\n')
+    with pytest.raises(ConfigError) as ei:
+        config.load(f)
+    assert any("[bounds] has unknown keys ['Wbar']" in p for p in ei.value.problems)
+    f.write_text('[bounds]\nv = "half"\nworkspace = 3\nmax_cells = 2.5\nsimulate = "yes"\n')
+    with pytest.raises(ConfigError) as ei:
+        config.load(f)
+    problems = ei.value.problems
+    for needle in ("[bounds] v must be a number", "[bounds] workspace must be a string",
+                   "[bounds] max_cells must be an integer", "[bounds] simulate must be a boolean"):
+        assert any(needle in p for p in problems), needle
 
 
 def test_s3_36_matrix_gains_checked_for_positive_definiteness(tmp_path):
     f = tmp_path / "c.toml"
-    # positive diagonals (config keeps only those) but k2 is indefinite and k1 - I/2 is not positive definite
+    # positive diagonals but k2 is indefinite and k1 - I/2 is not positive definite
     f.write_text("[gains]\nk1 = [[0.6, 0.5], [0.5, 0.6]]\nk2 = [[1.0, 5.0], [5.0, 1.0]]\n")
-    sc, st_, problems = bounds.load_bounds_config(f)
     with pytest.raises(ConfigError) as ei:
-        bounds.compute(sc, st_, problems=problems)
+        config.load(f)
     msg = str(ei.value)
-    assert "k1 - I/2 must be positive definite" in msg and "k2 must be positive definite" in msg
-    assert "off-diagonal" in msg
+    assert "[gains] k1 - I/2 must be positive definite" in msg and "[gains] k2 must be positive definite" in msg
+    assert "must be a diagonal matrix" in msg  # the off-diagonal entries are refused, not dropped
 
 
 def test_cli_tmax_writes_json_and_report(tmp_path, capsys):
@@ -403,19 +419,18 @@ def test_cli_tmax_writes_json_and_report(tmp_path, capsys):
         assert key in d, key
     assert set(d["lambda"]) == {"1", "2", "3", "4", "5", "6"}
     assert {"value", "method"} <= set(d["lambda_max_Mx"])
-    sc, st_, pr = bounds.load_bounds_config(cfgf)
-    ref = bounds.compute(sc, st_, problems=pr, envelope=False)
+    ref = bounds.compute(config.load(cfgf), envelope=False)
     assert d["T_max"] == pytest.approx(ref.T_max, rel=1e-12) and d["lambda"]["6"] == pytest.approx(ref.lam["6"])
     assert ref.lam["6"] == pytest.approx(10 * bounds.compute(envelope=False).lam["6"], rel=1e-12)  # k5 x 10
     assert d["residual_set"]["V_le"] == pytest.approx(40.0, rel=1e-9)  # v chosen from residual_max
     assert rp.exists() and (rp.parent / "tmax_sensitivity.png").stat().st_size > 1000
     assert "Not run" in rp.read_text()
+    assert d["certified"] is True and d["lambda_max_Mx"]["status"] == "certified"
+    assert not list(tmp_path.glob("**/.*.tmp")) and not list(rp.parent.glob(".tmax*"))  # no temp files left
 
 
 def _stub_sim(V_of_t, x_radius=0.2, fail_default=False):
-    """A stand-in for fxtsym.sim: V1 = V(t), V2 = 0, z1 from V1 = z1^2/2, x on a circle of x_radius."""
-    mod = types.ModuleType("fxtsym.sim")
-    mod.CONTROLLERS = ("iblf", "fxt", "fxt-nn")
+    """A stand-in for fxtsym.sim.simulate: V1 = V(t), V2 = 0, z1 from V1 = z1^2/2, x on a circle of x_radius."""
     calls = []
 
     def simulate(scenario, name, **kw):
@@ -428,8 +443,7 @@ def _stub_sim(V_of_t, x_radius=0.2, fail_default=False):
         return types.SimpleNamespace(t=t, V1=V, V2=0 * t, V3=0 * t, z1=np.stack([z, 0 * z], 1),
                                      x=np.stack([x_radius * np.cos(t), x_radius * np.sin(t)], 1))
 
-    mod.simulate = simulate
-    return mod, calls
+    return simulate, calls
 
 
 def _base_frame():
@@ -452,15 +466,14 @@ def test_task_origin_shifts_the_radii():
     assert lo == pytest.approx(0.2) and hi == pytest.approx(math.hypot(0.1, 0.4))
 
 
-def test_simulation_comparison_entry_times_with_stub(monkeypatch):
+def test_simulation_comparison_entry_times_with_stub():
     res = bounds.compute(envelope=False)
     level = res.residual_V
     # V = 2 level e^-t (+ a bump back above the level at t = 5 s): enters at ln 2, stays from just after 5 s
     f = lambda t: 2 * level * np.exp(-t) + np.where(np.abs(t - 5) < 0.1, 2 * level, 0.0)  # noqa: E731
-    mod, calls = _stub_sim(f)
-    monkeypatch.setitem(sys.modules, "fxtsym.sim", mod)
-    out = bounds.compare_with_simulation(_base_frame(), res)  # the stub's x is in the base frame
-    assert out["available"] and [c[0] for c in calls] == ["fxt", "fxt-nn"]
+    stub, calls = _stub_sim(f)
+    out = bounds.compare_with_simulation(_base_frame(), res, simulate=stub)  # the stub's x is in the base frame
+    assert out["available"] and [c[0] for c in calls] == ["fxt", "fxt-nn"]  # the registry's fixed-time laws
     nn = next(r for r in out["runs"] if r["controller"] == "fxt-nn")
     assert nn["t_enter"] == pytest.approx(math.log(2), abs=1.5e-3)
     assert nn["t_enter_and_stay"] == pytest.approx(5.1, abs=1.5e-3)
@@ -471,21 +484,14 @@ def test_simulation_comparison_entry_times_with_stub(monkeypatch):
     assert mb["residual_V"] == 0.0 and mb["t_enter"] is None  # Omega = {0} is never entered
 
 
-def test_simulation_comparison_leaving_annulus_and_fallback(monkeypatch):
+def test_simulation_comparison_leaving_annulus_and_fallback():
     res = bounds.compute(envelope=False)
-    mod, calls = _stub_sim(lambda t: np.exp(-t), x_radius=0.05, fail_default=True)
-    monkeypatch.setitem(sys.modules, "fxtsym.sim", mod)
-    out = bounds.compare_with_simulation(_base_frame(), res)  # the stub's x is in the base frame
+    stub, calls = _stub_sim(lambda t: np.exp(-t), x_radius=0.05, fail_default=True)
+    out = bounds.compare_with_simulation(_base_frame(), res, simulate=stub)  # the stub's x is in the base frame
     run = out["runs"][0]
     assert "continuous CVODES" in run["mode"] and calls[1][1]["control"] == "continuous"
     assert run["inside_annulus"] is False
     assert run["lambda_max_Mx_visited"] > res.lam_max_Mx.value and run["T_max_visited"] > run["T_max"]
-
-
-def test_simulation_not_available_is_reported(monkeypatch):
-    monkeypatch.setitem(sys.modules, "fxtsym.sim", None)  # import raises ModuleNotFoundError
-    out = bounds.compare_with_simulation(paper_scenario(), bounds.compute(envelope=False))
-    assert out == {"available": False, "reason": out["reason"]} and "not available" in out["reason"]
 
 
 @pytest.mark.slow
@@ -504,3 +510,184 @@ def test_tmax_simulation_comparison_within_tmax():
         assert r["V0"] > 0 and r["V_end"] < r["V0"]
         if r["t_enter"] is not None:
             assert r["t_enter"] <= r["T_max"]
+
+
+# ----------------------------------------------------------------------------- n links, asymmetric bounds
+
+def test_joint_space_branch_and_bound_agrees_with_two_link_closed_form():
+    """The n-link certification (arb, joint space) run on the 2-link arm brackets the closed form's maximum."""
+    sc = paper_scenario()
+    mb = bounds.lambda_max_nd(sc, dataclasses.replace(sc.bounds, max_cells=3000, samples=2000), "Mx")
+    closed = 1.0 + 1.5 / (1 - (17 / 18) ** 2)  # m2 + m1/sin^2 q2 at the inner radius |x| = 0.1
+    assert mb.certified and mb.lower <= closed * (1 + 1e-12) <= mb.value * (1 + 1e-15)
+    assert mb.value <= closed * (1 + 1e-5)
+    # planted error: a workspace that reaches the singular radius must not be certified
+    bad = bounds.lambda_max_nd(sc, dataclasses.replace(sc.bounds, r_min=0.0, max_cells=300, samples=2000), "Mx")
+    assert not bad.certified and bad.value is None and "not certified" in bad.method
+
+
+def _three_link(**bounds_kw):
+    """A 3-link pose task whose box (about a regular configuration, phi(0) = 0) keeps J regular."""
+    return config.from_dict({
+        "plant": {"masses": [1.5, 1.0, 0.5], "lengths": [0.3, 0.3, 0.15]},
+        "gains": {"theta1": [10.0, 20.0, 10.0], "theta2": [0.01] * 3, "kappa1": [5.0, 22.0, 5.0],
+                  "k1": [5.0, 22.0, 5.0], "k2": [100.0, 2000.0, 100.0], "k3": [200.0, 3000.0, 200.0]},
+        "admittance": {"km": [20.0] * 3, "kb": [20.0] * 3, "kk": [100.0] * 3, "a": [1.0, 2.0, 0.0]},
+        "constraints": {"offset": [0.05, 0.05, 0.2], "amp": [0.01, 0.01, 0.01], "freq": [0.2] * 3,
+                        "phase": [0.0] * 3},
+        "sim": {"q0": [math.pi / 6, 2 * math.pi / 3, -5 * math.pi / 6], "dq0": [0.0] * 3},
+        "bounds": {"eps_bar": [0.1], "max_cells": 3000, "samples": 4000, **bounds_kw},
+    })
+
+
+def _three_link_workspace_samples(sc, count=3000, seed=5):
+    """q in the workspace by inverse kinematics of random poses of the box, and lambda_max(M_x) there (NumPy)."""
+    rng = np.random.default_rng(seed)
+    (lo, hi), o = bounds.workspace_box(sc, sc.bounds.box), bounds.task_origin(sc)
+    l1, l2, l3 = sc.lengths
+    pose = rng.uniform(lo, hi, (count, 3))
+    px, py, phi = pose[:, 0] + o[0], pose[:, 1] + o[1], pose[:, 2]
+    wx, wy = px - l3 * np.cos(phi), py - l3 * np.sin(phi)
+    c2 = (wx**2 + wy**2 - l1**2 - l2**2) / (2 * l1 * l2)
+    ok = np.abs(c2) < 1
+    r = np.hypot(px, py)
+    ok &= (r >= sc.bounds.r_min) & (r <= sc.bounds.r_max)
+    qs = []
+    for k in np.flatnonzero(ok):
+        for sgn in (1.0, -1.0):
+            q2 = sgn * math.acos(c2[k])
+            q1 = math.atan2(wy[k], wx[k]) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
+            qs.append((q1, q2, phi[k] - q1 - q2))
+    Q = np.array(qs).T
+    f = task_model(sc).function().map(Q.shape[1])
+    out = f(q=Q, dq=np.zeros_like(Q))
+    x = np.asarray(out["x"])
+    assert np.allclose(x, np.repeat(pose[ok], 2, axis=0).T, atol=1e-9)  # the IK is right: x(q) = the pose
+    Mx = np.transpose(np.asarray(out["Mx"]).reshape(3, Q.shape[1], 3), (1, 0, 2))
+    return np.linalg.eigvalsh(Mx)[:, -1]
+
+
+@pytest.fixture(scope="module")
+def three_link_result():
+    sc = _three_link()
+    return sc, bounds.compute(sc, envelope=False)
+
+
+def test_tmax_three_link_lambda_max_Mx_bounds_workspace_samples(three_link_result, tmp_path):
+    sc, res = three_link_result
+    assert res.n == 3 and res.joints == 3 and set(res.lam) == {"1", "2", "3", "4", "5", "6"}
+    eig = _three_link_workspace_samples(sc)
+    lm = res.lam_max_Mx
+    assert eig.size > 1000 and lm.certified and not lm.unbounded
+    assert np.all(eig <= lm.value * (1 + 1e-12))  # a certified bound holds at every independent point
+    assert lm.lower <= lm.value and lm.value <= 2 * eig.max()  # and is not vacuous
+    # the constants use it: lambda_3 = m^(1-p) min k2 / Lambda^p with m = 3 axes
+    assert res.lam["3"] == pytest.approx(3 ** -2 * 100.0 / lm.value ** 3, rel=1e-14)
+    d = res.to_json()
+    assert d["certified"] is True and d["lambda_max_Mx"]["status"] == "certified"
+    md = bounds.write_report(res, tmp_path / "tmax.md").read_text()
+    assert "(certified;" in md and "3-link arm" in md
+
+
+def test_tmax_three_link_singular_workspace_is_sampled_not_certified(tmp_path):
+    """A workspace with the wrist's det J = 0 inside: no bound; the sampled maximum is labelled so."""
+    sc = _three_link(workspace="box", max_cells=200)
+    sc = dataclasses.replace(sc, constraints=dataclasses.replace(sc.constraints, offset=(0.4, 0.4, 3.0)))
+    res = bounds.compute(sc, envelope=False)
+    lm = res.lam_max_Mx
+    assert not lm.certified and lm.value is None and lm.sampled is not None and not res.certified
+    d = json.loads(bounds.write_result_json(res, tmp_path / "t.json").read_text())
+    assert d["certified"] is False and d["lambda_max_Mx"]["status"] == "sampled, not certified"
+    assert d["lambda_max_Mx"]["value"] is None and d["lambda_max_Mx"]["sampled"] == pytest.approx(lm.sampled)
+    md = bounds.write_report(res, tmp_path / "tmax.md").read_text()
+    assert "sampled, not certified" in md and "NOT a bound" in md
+    assert "NOT CERTIFIED" in bounds.format_table(res)
+
+
+ASYM = {"lower": ["-0.30 + 0.05*sin(0.2*t)", "-0.45 + 0.05*cos(0.3*t)"],
+        "upper": ["0.45 + 0.10*cos(0.2*t - pi/3)", "0.30 + 0.05*sin(0.2*t)"]}
+
+
+def test_asymmetric_bounds_workspace_box_union_and_intersection():
+    sc = config.from_dict({"constraints": ASYM, "sim": {"t_final": 20.0}})
+    t = np.arange(int(round(20.0 / sc.sim.dt)) + 1) * sc.sim.dt  # the control grid
+    kl = np.stack([-0.30 + 0.05 * np.sin(0.2 * t), -0.45 + 0.05 * np.cos(0.3 * t)])
+    ku = np.stack([0.45 + 0.10 * np.cos(0.2 * t - np.pi / 3), 0.30 + 0.05 * np.sin(0.2 * t)])
+    lo, hi = bounds.workspace_box(sc, "union")
+    assert np.allclose(lo, kl.min(axis=1), rtol=0, atol=1e-15) and np.allclose(hi, ku.max(axis=1), rtol=0, atol=1e-15)
+    lo, hi = bounds.workspace_box(sc, "intersection")
+    assert np.allclose(lo, kl.max(axis=1), rtol=0, atol=1e-15) and np.allclose(hi, ku.min(axis=1), rtol=0, atol=1e-15)
+    # the certified bound over an asymmetric box whose side y >= 0.3 - 0.17 (base frame) cuts the annulus
+    near_side = {"lower": ["-0.30 + 0.05*sin(0.2*t)", "-0.12 + 0.05*cos(0.3*t)"], "upper": ASYM["upper"]}
+    sc = config.from_dict({"constraints": near_side, "sim": {"t_final": 20.0}})
+    r_lo, r_hi, why = bounds.base_radius_range(sc, sc.bounds)
+    o = bounds.task_origin(sc)
+    y_lo = o[1] + (-0.12 + 0.05 * np.cos(0.3 * t)).min()
+    assert sc.bounds.r_min < y_lo and r_lo == pytest.approx(y_lo, rel=1e-12) and why == ""
+    assert r_hi == sc.bounds.r_max
+    res = bounds.compute(sc, envelope=False)
+    assert res.lam_max_Mx.certified and res.lam_max_Mx.r_range == (r_lo, r_hi)
+    eig, rad = _sampled_eigs(PlanarArm(), r_lo, r_hi)
+    assert np.all(eig <= res.lam_max_Mx.value * (1 + 1e-12)) and res.lam_max_Mx.value <= eig.max() * (1 + 1e-5)
+    # tighter than the symmetric paper box, whose annulus reaches r_min
+    assert res.lam_max_Mx.value < bounds.compute(envelope=False).lam_max_Mx.value
+
+
+def test_asymmetric_empty_intersection_is_refused_naming_the_axis():
+    # k_l < k_u at every time (gap 0.2), but the box that holds at every time is empty on axis 2
+    sc = config.from_dict({"constraints": {"lower": ["-0.3", "-0.1 + 0.15*sin(t)"], "upper": ["0.3", "0.1 + 0.15*sin(t)"]},
+                           "sim": {"t_final": 10.0}, "bounds": {"box": "intersection"}})
+    t = np.arange(10001) * 1e-3
+    lo, hi = (-0.1 + 0.15 * np.sin(t)).max(), (0.1 + 0.15 * np.sin(t)).min()
+    assert lo > hi
+    assert bounds.tmax_problems(sc) == [f"[bounds] box = 'intersection': the constrained box is empty on axis 2 "
+                                        f"([{lo:.6g}, {hi:.6g}])"]
+    with pytest.raises(ConfigError, match="empty on axis 2"):
+        bounds.compute(sc)
+    assert bounds.tmax_problems(dataclasses.replace(sc, bounds=bounds.BoundsSettings(box="union"))) == []
+
+
+def test_tmax_json_is_strict_without_nan_or_infinity(tmp_path):
+    res = bounds.compute(settings=bounds.BoundsSettings(workspace="box"), envelope=False)  # T_max = inf
+    text = bounds.write_result_json(res, tmp_path / "t.json").read_text()
+
+    def refuse(name):
+        raise ValueError(f"non-standard JSON constant {name}")
+
+    d = json.loads(text, parse_constant=refuse)
+    assert d["T_max"] is None and d["alpha"] == 0 and d["lambda_max_Mx"]["status"] == "unbounded"
+
+
+# ----------------------------------------------------------------------------- numpydoc
+
+def _public_callables():
+    pkg = importlib.import_module("fxtsym.bounds")
+    for info in pkgutil.iter_modules(pkg.__path__):
+        mod = importlib.import_module(f"fxtsym.bounds.{info.name}")
+        for name, obj in vars(mod).items():
+            if name.startswith("_") or getattr(obj, "__module__", None) != mod.__name__:
+                continue
+            if inspect.isfunction(obj):
+                yield f"{mod.__name__}.{name}", obj
+            elif inspect.isclass(obj):
+                for mname, meth in vars(obj).items():
+                    if not mname.startswith("_") and inspect.isfunction(meth):
+                        yield f"{mod.__name__}.{name}.{mname}", meth
+
+
+def test_numpydoc_sections_on_every_public_function_of_bounds():
+    from numpydoc.docscrape import FunctionDoc
+
+    missing = []
+    for qual, f in _public_callables():
+        if not f.__doc__:
+            missing.append(f"{qual}: no docstring")
+            continue
+        doc = FunctionDoc(f)
+        sig = inspect.signature(f)
+        params = [p for p in sig.parameters if p not in ("self", "cls")]
+        if params and not doc["Parameters"]:
+            missing.append(f"{qual}: no Parameters section")
+        if sig.return_annotation not in (None, "None", inspect.Signature.empty) and not doc["Returns"]:
+            missing.append(f"{qual}: no Returns section")
+    assert not missing, missing

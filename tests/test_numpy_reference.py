@@ -20,6 +20,8 @@ import mpmath as mp
 import numpy as np
 import pytest
 
+from fxtsym import sim
+
 
 def _load_reference():
     # bench/ is a directory of scripts run from the repo root (python -m bench.numpy_reference); it is
@@ -396,15 +398,6 @@ def test_fixed_time_zoh_from_table1_start_is_reported_not_nan():
 # cross-check against the CasADi closed loop
 # ----------------------------------------------------------------------------------------------
 
-def _casadi_sim():
-    try:
-        return importlib.import_module("fxtsym.sim")
-    except ModuleNotFoundError as exc:
-        if exc.name != "fxtsym.sim":
-            raise
-        pytest.skip("fxtsym.sim (CasADi closed loop) does not exist yet: nothing to cross-check")
-
-
 _COMPARED = ("q", "dq", "x_r", "dx_r", "W", "u", "tau")
 
 
@@ -434,7 +427,6 @@ CROSS_RTOL = 1e-7
 @pytest.mark.slow
 @pytest.mark.parametrize("name", R.CONTROLLERS)
 def test_cross_check_casadi_sim_on_reference_start(name):
-    sim = _casadi_sim()
     sc = R.start_on_reference()
     sc = replace(sc, sim=replace(sc.sim, t_final=2.0))
     theirs = _run_casadi(sim, sc, name)
@@ -447,7 +439,6 @@ def test_cross_check_casadi_sim_on_reference_start(name):
 @pytest.mark.parametrize("name", R.CONTROLLERS)
 def test_cross_check_casadi_first_sample_table1_start(name):
     """u(0), tau(0) from Table I's q(0) (before any integration: pure law, no integrator)."""
-    sim = _casadi_sim()
     from fxtsym.config import paper_scenario
     sc = paper_scenario()
     sc = replace(sc, sim=replace(sc.sim, t_final=sc.sim.dt))
@@ -464,7 +455,6 @@ def test_cross_check_casadi_first_sample_table1_start(name):
 ])
 def test_cross_check_casadi_sim_readings_and_options(name, readings, options):
     """The non-default readings / regularisation options map to the same law on both sides."""
-    sim = _casadi_sim()
     sc = R.start_on_reference()
     sc = replace(sc, readings=replace(sc.readings, **readings), sim=replace(sc.sim, t_final=1.0))
     theirs = _as_dict(sim.simulate(replace(sc, controller=replace(sc.controller, **options)),
@@ -485,7 +475,6 @@ def test_s3_9_unregularised_dalpha_at_z1_zero_is_an_error():
 
 def test_cross_check_detects_a_planted_convention_change():
     """The cross-check's tolerance catches an O(dt) convention difference (ZOH of u instead of tau)."""
-    sim = _casadi_sim()
     sc = R.start_on_reference()
     sc = replace(sc, sim=replace(sc.sim, t_final=0.2))
     theirs = _as_dict(sim.simulate(sc, "fxt-nn", integrator="rk", control="zoh"))

@@ -92,7 +92,19 @@ class IntervalProgram:
 
 
 def ldl_positive(A) -> bool:
-    """Whether every symmetric matrix in the balls ``A`` is positive definite (LDL^T in ``arb``: pivots > 0)."""
+    """Whether every symmetric matrix in the balls ``A`` is positive definite.
+
+    Parameters
+    ----------
+    A : list of list of flint.arb
+        Balls of a symmetric matrix (the lower triangle is read).
+
+    Returns
+    -------
+    bool
+        ``True`` if the LDL^T factorisation in ball arithmetic has every pivot ball ``> 0``: then every
+        matrix in the balls is positive definite. ``False`` proves nothing.
+    """
     m = len(A)
     d, L = [], [[None] * m for _ in range(m)]
     for k in range(m):
@@ -111,7 +123,24 @@ def ldl_positive(A) -> bool:
 
 
 def box_status(x, lo, hi, period, tol=1e-12) -> int:
-    """0: the interval ``x`` misses ``[lo, hi]`` (or ``[lo, hi] + period Z``); 2: lies inside it; 1: partly."""
+    """Where the interval ``x`` lies with respect to ``[lo, hi]`` (or ``[lo, hi] + period Z``).
+
+    Parameters
+    ----------
+    x : tuple of float
+        ``(a, b)``, an enclosure.
+    lo, hi : float
+        The allowed interval.
+    period : float
+        0, or the period of the allowed set (``2 pi`` for an orientation).
+    tol : float
+        Absolute margin that covers the rounding of the enclosure to floats.
+
+    Returns
+    -------
+    int
+        0: misses it, 2: lies inside it, 1: partly.
+    """
     a, b = x
     if period:
         k_lo, k_hi = math.ceil((a - hi - tol) / period), math.floor((b - lo + tol) / period)

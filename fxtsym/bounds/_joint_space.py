@@ -44,14 +44,17 @@ class _Problem:
     """The workspace and the evaluations (balls on a cell, floats at points) of one scenario."""
 
     def __init__(self, scenario: Scenario, settings: BoundsSettings, which: str, everywhere: bool):
-        import flint
-
-        self.arb, self.n, self.m, self.which = flint.arb, scenario.n, scenario.m, which
+        self.n, self.m, self.which = scenario.n, scenario.m, which
         q = ca.SX.sym("q", self.n)
         o = task_function(scenario)(q=q, dq=ca.DM.zeros(self.n))
         self.f_point = ca.Function("pt", [q], [o["x"], o[which]], ["q"], ["x", which])
         self.f_check = ca.Function("chk", [q], [o["M"], o["J"], o["Mx"]], ["q"], ["M", "J", "Mx"])
-        self.prog_x = IntervalProgram(ca.Function("x", [q], [o["x"], o["J"]], ["q"], ["x", "J"]))
+        self.lo, self.hi = workspace_box(scenario, settings.box)
+        self.origin = task_origin(scenario)
+        self.annulus = None if settings.workspace == "box" else (settings.r_min, settings.r_max)
+        self.everywhere = everywhere
+        self.rotation_free = False
+        self._maps = {}
         M, J = o["M"], o["J"]
         if which == "M":
             pencil, self.kind = {"P": M}, "s I - M > 0"
@@ -61,18 +64,19 @@ class _Problem:
             L = J @ ca.solve(M, J.T)
             pencil, self.kind = {"N": 0.5 * (L + L.T)}, "s J M^-1 J^T - I > 0"
         self.names = tuple(pencil)
+        self.size = self.n if which == "M" or self.m == self.n else self.m
+        try:
+            import flint
+        except ImportError:  # sampling still works; certification needs the library
+            self.missing = "python-flint is not installed (pip install python-flint): no certificate"
+            return
+        self.missing, self.arb = "", flint.arb
+        self.prog_x = IntervalProgram(ca.Function("x", [q], [o["x"], o["J"]], ["q"], ["x", "J"]))
         outs, labels = [], []
         for name, X in pencil.items():
             outs += [X, ca.jacobian(ca.vec(X), q)]
             labels += [name, "d" + name]
         self.prog = IntervalProgram(ca.Function("pencil", [q], outs, ["q"], labels))
-        self.size = self.n if which == "M" or self.m == self.n else self.m
-        self.lo, self.hi = workspace_box(scenario, settings.box)
-        self.origin = task_origin(scenario)
-        self.annulus = None if settings.workspace == "box" else (settings.r_min, settings.r_max)
-        self.everywhere = everywhere
-        self.rotation_free = False
-        self._maps = {}
 
     def points(self, Q: np.ndarray) -> tuple:
         """``(in the workspace, largest eigenvalue)`` at the columns of ``Q`` (n x N); ``-inf`` where singular."""
@@ -190,7 +194,7 @@ def lambda_max_nd(scenario: Scenario, settings: BoundsSettings, which: str = "Mx
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     P = _Problem(scenario, settings, which, everywhere)
-    why = P.check_identity(rng)
+    why = P.check_identity(rng) or P.missing
     n, budget = P.n, settings.max_cells
     grid = np.linspace(-math.pi, math.pi, (4 if n <= 3 else 2) + 1)
     cells = [(np.array(c[0]), np.array(c[1])) for c in _grid_cells(grid, n)]

@@ -21,6 +21,9 @@ holds several formulas (``s3_111.rho``), or documented ids (``sec4.M``,
 * Section IV and the tables: :mod:`.two_link_arm`; :mod:`.table1`; :mod:`.constraints` (kc);
   :mod:`.human_force` (fe); :mod:`.table2`.
 
+The design claims of a scenario (its barrier, stabilising function and arm, ids ``design.*``)
+live in :mod:`.design`, on their own registry: :func:`design_claims`.
+
 Nothing in :mod:`fxtsym` imports this package except the verifier's CLI: the printed
 forms that the control laws also run live in :mod:`fxtsym.printed`.
 """
@@ -30,7 +33,7 @@ import importlib
 
 from fxtsym.claims._registry import REGISTRY, SEP, DuplicateClaimError, claim
 
-__all__ = ["all_claims", "claim", "DuplicateClaimError", "SEP", "TOPICS"]
+__all__ = ["all_claims", "design_claims", "claim", "DuplicateClaimError", "SEP", "TOPICS"]
 
 #: the topic modules in the paper's order (registration order within each is definition order)
 TOPICS = ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "barrier_lemma",
@@ -40,6 +43,8 @@ TOPICS = ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "b
 
 for _topic in TOPICS:
     importlib.import_module(f"{__name__}.{_topic}")
+
+from fxtsym.claims.design import design_claims  # noqa: E402 -- after the paper's topics, as reported
 
 
 def all_claims() -> list:
