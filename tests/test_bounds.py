@@ -691,3 +691,12 @@ def test_numpydoc_sections_on_every_public_function_of_bounds():
         if sig.return_annotation not in (None, "None", inspect.Signature.empty) and not doc["Returns"]:
             missing.append(f"{qual}: no Returns section")
     assert not missing, missing
+
+
+def test_tmax_refuses_an_annulus_beyond_the_reach():
+    sc = config.from_dict({"bounds": {"r_min": 0.7, "r_max": 0.8}})  # l1 + l2 = 0.6 m
+    problems = bounds.tmax_problems(sc)
+    assert len(problems) == 1 and problems[0].startswith("[bounds] workspace = 'annulus' is empty")
+    assert "the annulus [0.7, 0.8] m and the reach [0, 0.6] m" in problems[0]
+    with pytest.raises(ConfigError, match="is empty"):
+        bounds.compute(sc)

@@ -213,11 +213,14 @@ def tmax_problems(scenario: Scenario, v: float | None = None) -> list:
     if not empty:
         r_lo, r_hi, _ = base_radius_range(scenario, s)
         if r_lo > r_hi:
+            o = task_origin(scenario)
+            blo, bhi = [lo[i] + o[i] for i in range(2)], [hi[i] + o[i] for i in range(2)]
+            near = math.hypot(*(max(0.0, a, -b) for a, b in zip(blo, bhi)))
+            far = math.hypot(*(max(abs(a), abs(b)) for a, b in zip(blo, bhi)))
             r_in, r_out = reach(scenario.lengths)
-            out.append(f"[bounds] workspace = {s.workspace!r} is empty: "
-                       + ("" if s.workspace == "box" else f"the annulus [{s.r_min}, {s.r_max}] m, ")
-                       + f"the box (base-frame radii up to {math.hypot(*(max(abs(a), abs(b)) for a, b in zip(lo[:2], hi[:2]))):.4g} m "
-                       f"around the task origin) and the reach [{r_in:g}, {r_out:g}] m do not meet")
+            annulus = "" if s.workspace == "box" else f", the annulus [{s.r_min:g}, {s.r_max:g}] m"
+            out.append(f"[bounds] workspace = {s.workspace!r} is empty: the base-frame radii of the box "
+                       f"[{near:.4g}, {far:.4g}] m{annulus} and the reach [{r_in:g}, {r_out:g}] m have no common point")
     return out
 
 

@@ -55,6 +55,36 @@ def _subset(s: dict, keep: np.ndarray) -> dict:
     return {k: v[keep] for k, v in s.items()}
 
 
+def _refine(expr, d, s: dict, a: np.ndarray, suspect: np.ndarray) -> tuple:
+    """Re-evaluate ``expr`` with mpmath (50 digits) where float64 looks wrong (at most MAX_MP points).
+
+    The closed forms cancel in float64 in corners of the domain (e.g. ``dV/dk_c`` where ``z1`` and
+    ``x_r`` are both small against ``k_c``); what is checked is the formula, so a suspect float64
+    value is recomputed accurately before it is judged. Points beyond the cap keep their float value.
+    """
+    import mpmath
+
+    idx = np.flatnonzero(suspect)[:MAX_MP]
+    if idx.size:
+        syms = param_symbols(d)
+        with mpmath.workdps(50):
+            pts = [tuple(mpmath.mpf(float(s[str(p)][i])) for p in syms) for i in idx]
+        a = a.copy()
+        a[idx] = mp_values(expr, syms, pts)
+    return a, int(idx.size)
+
+
+def _refined_compare(expr, d, s: dict, near: np.ndarray, ref: np.ndarray, scale=None) -> tuple:
+    """:func:`compare` of the closed form with ``ref``, float64 suspects re-evaluated by :func:`_refine`."""
+    a = _closed(expr, d, s, near)
+    with np.errstate(all="ignore"):
+        den = np.abs(ref) if scale is None else np.maximum(np.abs(ref), np.abs(scale))
+        err = np.abs(a - ref) / den
+    # refined well below the tolerance, so that the reported error is the formula's, not float64's
+    a, redone = _refine(expr, d, s, a, ~(err <= 1e-2 * RTOL_QUAD) & ~near)
+    return compare(a, ref, s, scale=scale), redone
+
+
 @design_claim("design.barrier.posdef", section=_SECTION, printed=BARRIER,
               summary="V1 > 0 for z1 != 0 and V1(0) = 0 on the domain",
               latex=(_V, r"V_1>0\ \text{for}\ z_1\neq 0,\ V_1(0)=0"))
@@ -77,10 +107,12 @@ def check_posdef(subject, ctx: Context) -> Result:
     near, keep = _near_zero(s)
     s, near = _subset(s, keep), near[keep]
     V = _closed(d.V, d, s, near)
+    V, redone = _refine(d.V, d, s, V, ~(V > 0) & ~near)
     V0 = evaluate(d.V, param_symbols(d), {**s, "z1": np.zeros_like(s["z1"])})
     bad = ~(np.isfinite(V) & (V > 0) & (s["z1"] != 0))
     bad0 = ~(np.isfinite(V0) & (np.abs(V0) <= 1e-14 * _width(s) ** 2))
-    method = f"closed form on {V.size} samples ({int(near.sum())} near z1 = 0 with mpmath), and at z1 = 0"
+    method = (f"closed form on {V.size} samples ({int(near.sum())} near z1 = 0 and {redone} where float64 "
+              "gave V <= 0 with mpmath), and at z1 = 0")
     if bad.any() or bad0.any():
         i = int(np.argmax(bad)) if bad.any() else int(np.argmax(bad0))
         cx = {k: float(v[i]) for k, v in s.items()}
@@ -111,12 +143,11 @@ def check_quadrature(subject, ctx: Context) -> Result:
     s = _samples(d, ctx)
     near, keep = _near_zero(s)
     s, near = _subset(s, keep), near[keep]
-    a = _closed(d.V, d, s, near)
     b = quadrature(d.integrand, d, s)
-    c = compare(a, b, s)
-    return result_from_compare(c, f"graded Gauss-Legendre quadrature; {a.size} samples, eta1 down to 1e-6 "
-                                  f"of the width from a bound (mpmath on {int(near.sum())} near z1 = 0)",
-                               rtol=RTOL_QUAD)
+    c, redone = _refined_compare(d.V, d, s, near, b)
+    return result_from_compare(c, f"graded Gauss-Legendre quadrature; {b.size} samples, eta1 down to 1e-6 "
+                                  f"of the width from a bound (mpmath on {int(near.sum())} near z1 = 0 and "
+                                  f"{redone} where float64 disagreed)", rtol=RTOL_QUAD)
 
 
 @design_claim("design.barrier.partials", section=_SECTION, printed=BARRIER,
@@ -147,19 +178,20 @@ def check_partials(subject, ctx: Context) -> Result:
     parts = {"x_r": d.dV_dxr}
     parts.update({b: getattr(d, f"dV_d{b.replace('_', '')}") for b in bound_names(d)})
     symbols = dict(zip(("x_r", *bound_names(d)), param_symbols(d)[1:]))
-    worst, notes = None, []
+    worst, notes, redone = None, [], 0
     for name, expr in parts.items():
-        df = sp.diff(d.integrand, symbols[name])
-        a = _closed(expr, d, s, near)
+        df = sp.factor(sp.diff(d.integrand, symbols[name]))  # factored: no cancellation in float64
         b = quadrature(df, d, s)
         scale = quadrature(sp.Abs(df), d, s)
-        c = compare(a, b, s, scale=scale)
+        c, r = _refined_compare(expr, d, s, near, b, scale)
+        redone += r
         c.worst["partial"] = f"dV/d{name}"
         notes.append(f"dV/d{name}: {c.max_rel:.2g}")
         if worst is None or not c.finite or c.max_rel > worst.max_rel:
             worst = c
     return result_from_compare(worst, f"quadrature of the SymPy partials of f; {s['z1'].size} samples "
-                                      f"(mpmath on {int(near.sum())} near z1 = 0)",
+                                      f"(mpmath on {int(near.sum())} near z1 = 0 and {redone} where float64 "
+                                      "disagreed)",
                                rtol=RTOL_QUAD, note="max rel err " + ", ".join(notes))
 
 
