@@ -71,7 +71,7 @@ from fxtsym.rbfnn import adaptive_law, nn_output, rbf_features, signed_power
 from fxtsym.registry import CONTROLLERS, ControllerSpec, spec
 from fxtsym.task import TaskModel, task_model
 
-__all__ = ["Controller", "build_controller", "validate", "bound_sx", "bounds_sx", "design_bound",
+__all__ = ["Controller", "build_controller", "stabilising_function", "validate", "bound_sx", "bounds_sx", "design_bound",
            "effective_theta", "STEP_INPUTS", "STEP_OUTPUTS"]
 
 
@@ -339,6 +339,33 @@ class Controller:
         return np.concatenate([s.q0, s.dq0, self.initial_admittance(), np.zeros(self.n_W)])
 
 
+def stabilising_function(scenario: Scenario, *, fixed_time: bool,
+                         options: ControllerSettings | None = None) -> ca.Function:
+    """The stabilising function (s3_9) of the scenario's laws, as the controllers build it.
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+        Gains, readings, barrier and bounds (symmetric or asymmetric).
+    fixed_time : bool
+        With the fixed-time terms (FxTTVIBLF) or without (IBLF, TVIBLF).
+    options : fxtsym.config.ControllerSettings, optional
+        Overrides ``scenario.controller``.
+
+    Returns
+    -------
+    casadi.Function
+        :func:`fxtsym.design.design_function` ``-> alpha, dalpha, gain, V1`` (cached).
+    """
+    options = options or scenario.controller
+    g, rd = scenario.gains, scenario.readings
+    theta1, theta2 = effective_theta(scenario)
+    return design_function(scenario.m, tuple(theta1), tuple(theta2), tuple(g.kappa1), g.p_c, g.q_c,
+                           rd.alpha_exponent, rd.omega, float(options.eps), fixed_time, options.blf_order,
+                           options.blf_tau, barrier=scenario.barrier.integrand,
+                           asymmetric=scenario.constraints.asymmetric)
+
+
 def build_controller(name: str, scenario: Scenario, options: ControllerSettings | None = None) -> Controller:
     """Build controller ``name`` for ``scenario``.
 
@@ -369,11 +396,8 @@ def build_controller(name: str, scenario: Scenario, options: ControllerSettings 
     task = task_model(scenario)
     n, m = task.n, task.m
     theta1, theta2 = effective_theta(scenario)
-    eps_alpha = float(options.eps)
-    eps_rest = eps_alpha if options.reg_scope == "all" else 0.0
-    design = design_function(m, tuple(theta1), tuple(theta2), tuple(g.kappa1), g.p_c, g.q_c,
-                             rd.alpha_exponent, rd.omega, eps_alpha, sp_.fixed_time, options.blf_order,
-                             options.blf_tau, barrier=scenario.barrier.integrand, asymmetric=c.asymmetric)
+    eps_rest = float(options.eps) if options.reg_scope == "all" else 0.0
+    design = stabilising_function(scenario, fixed_time=sp_.fixed_time, options=options)
 
     t = ca.SX.sym("t")
     q, dq = task.q, task.dq

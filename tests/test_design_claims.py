@@ -157,8 +157,9 @@ def test_stabilising_function_with_other_kappa1_is_caught(scenarios):
 def _negative_mass(tm):
     """The task model with link 1's mass -1.5 kg (PlanarArm refuses it, so its checks are bypassed)."""
     arm = object.__new__(PlanarArm)
-    for k, v in dict(masses=(-1.5,) + tm.arm.masses[1:], lengths=tm.arm.lengths, gravity=tm.arm.gravity,
-                     disturbance=tm.arm.disturbance).items():
+    fields_ = {"masses": (-1.5,) + tm.arm.masses[1:], "lengths": tm.arm.lengths, "gravity": tm.arm.gravity,
+               "disturbance": tm.arm.disturbance}
+    for k, v in fields_.items():
         object.__setattr__(arm, k, v)
     pm = export_plant_model(arm)
 

@@ -75,3 +75,12 @@ def test_reproduce_runs_every_registered_controller(name, tmp_path):
 
     assert set(runs) == set(CONTROLLERS)
     assert all(len(r["rmse"]) == sc.m for r in runs.values())
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_tmax_reports_whether_lambda_max_is_certified(name, tmp_path):
+    assert main(["tmax", "--config", str(EXAMPLES / name), "--json", str(tmp_path / "t.json")]) == 0
+    d = json.loads((tmp_path / "t.json").read_text())
+    status = d["lambda_max_Mx"]["status"]
+    assert status in ("certified", "sampled, not certified", "unbounded")
+    assert d["certified"] == (status == "certified")

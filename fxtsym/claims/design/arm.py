@@ -87,7 +87,7 @@ def _evaluate(tm, ctx: Context) -> tuple:
     keep = np.isfinite(cond) & (cond <= MAX_COND)
     vals = {k: v[keep] for k, v in vals.items()}
     points = {f"{k}{i + 1}": smp[k][i, keep] for k in ("q", "dq") for i in range(n)}
-    return vals, points, int((~keep).sum()), N
+    return vals, points, int((~keep).sum())
 
 
 def _rel(res: np.ndarray, scale: np.ndarray) -> np.ndarray:
@@ -133,7 +133,7 @@ def check_mx_spd(subject, ctx: Context) -> Result:
     tm, refused = _resolve_task(subject, ctx)
     if refused:
         return refused
-    vals, points, dropped, N = _evaluate(tm, ctx)
+    vals, points, dropped = _evaluate(tm, ctx)
     Mx = vals["Mx"]
     method = _method(tm, Mx.shape[0], dropped, "eigvalsh of M_x")
     if Mx.shape[0] == 0:
@@ -175,7 +175,7 @@ def check_property2(subject, ctx: Context) -> Result:
     tm, refused = _resolve_task(subject, ctx)
     if refused:
         return refused
-    vals, points, dropped, N = _evaluate(tm, ctx)
+    vals, points, dropped = _evaluate(tm, ctx)
     S = vals["Mxd"] - 2 * vals["Cx"]
     rel = _rel(S + np.swapaxes(S, 1, 2), np.abs(vals["Mxd"]) + 2 * np.abs(vals["Cx"]))
     Sj = vals["Md"] - 2 * vals["C"]
@@ -209,7 +209,7 @@ def check_eq4(subject, ctx: Context) -> Result:
     tm, refused = _resolve_task(subject, ctx)
     if refused:
         return refused
-    vals, points, dropped, N = _evaluate(tm, ctx)
+    vals, points, dropped = _evaluate(tm, ctx)
     rel = _rel(vals["eq4"], vals["eq4_scale"])
     return _residual_result(rel, points, _method(tm, rel.size, dropped, "M_x ddx + C_x dx + G_x + F_x - u - f_e"),
                             "relative to the sum of |terms|", "(eq4) does not match the joint-space dynamics")

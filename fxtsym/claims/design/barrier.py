@@ -12,9 +12,21 @@ import numpy as np
 import sympy as sp
 
 from fxtsym import blf
-from fxtsym.claims.design._common import (MAX_MP, MAX_QUAD, Subject, barrier_of, barrier_samples, bound_names,
-                                          design_claim, is_asymmetric, mp_values, param_symbols, quadrature,
-                                          resolve, scenario_of)
+from fxtsym.claims.design._common import (
+    MAX_MP,
+    MAX_QUAD,
+    Subject,
+    barrier_of,
+    barrier_samples,
+    bound_names,
+    design_claim,
+    is_asymmetric,
+    mp_values,
+    param_symbols,
+    quadrature,
+    resolve,
+    scenario_of,
+)
 from fxtsym.verify import Context, Result, compare, evaluate, result_from_compare
 
 __all__ = ["BARRIER", "check_posdef", "check_quadrature", "check_partials", "check_limits", "check_unbounded"]
@@ -214,8 +226,8 @@ def _law_core(d, tau: float):
               summary="z1 -> 0 limits of rho, omega finite and equal to the closed forms near 0; "
                       "so does the laws' Taylor branch",
               latex=(r"\lim_{z_1\to0}\rho,\ \lim_{z_1\to0}\omega\ (\omega_l,\omega_u)",
-                     r"\rho=g-\frac{1}{z_1}\frac{\partial V_1}{\partial x_r},\ "
-                     r"\omega=\frac{1}{z_1}\frac{\partial V_1}{\partial k_c}+\frac{z_1 g}{k_c}"))
+                     (r"\rho=g-\frac{1}{z_1}\frac{\partial V_1}{\partial x_r},\ "
+                      r"\omega=\frac{1}{z_1}\frac{\partial V_1}{\partial k_c}+\frac{z_1 g}{k_c}")))
 def check_limits(subject, ctx: Context) -> Result:
     """The derivation's ``z1 -> 0`` limits, and the laws' CasADi core near 0, against mpmath closed forms.
 

@@ -19,8 +19,17 @@ import numpy as np
 import sympy as sp
 
 from fxtsym import blf
-from fxtsym.claims.design._common import (Subject, barrier_of, barrier_samples, bound_names, design_claim,
-                                          graded_nodes, is_asymmetric, resolve, scenario_of)
+from fxtsym.claims.design._common import (
+    Subject,
+    barrier_of,
+    barrier_samples,
+    bound_names,
+    design_claim,
+    graded_nodes,
+    is_asymmetric,
+    resolve,
+    scenario_of,
+)
 from fxtsym.verify import Context, Result, compare, result_from_compare
 
 __all__ = ["DESIGN_FUNCTION", "design_of", "check_s3_10_form"]
@@ -42,16 +51,11 @@ def design_of(scenario) -> ca.Function:
     Returns
     -------
     casadi.Function
-        :func:`fxtsym.design.design_function` ``-> alpha, dalpha, gain, V1``.
+        :func:`fxtsym.controllers.stabilising_function` ``-> alpha, dalpha, gain, V1``.
     """
-    from fxtsym.controllers import effective_theta
-    from fxtsym.design import design_function
+    from fxtsym.controllers import stabilising_function
 
-    g, rd, o = scenario.gains, scenario.readings, scenario.controller
-    theta1, theta2 = effective_theta(scenario)
-    return design_function(scenario.m, tuple(theta1), tuple(theta2), tuple(g.kappa1), g.p_c, g.q_c,
-                           rd.alpha_exponent, rd.omega, float(o.eps), True, o.blf_order, o.blf_tau,
-                           barrier=scenario.barrier.integrand, asymmetric=scenario.constraints.asymmetric)
+    return stabilising_function(scenario, fixed_time=True)
 
 
 #: the scenario's stabilising function (FxTTVIBLF, fixed-time terms included)
@@ -108,7 +112,9 @@ def check_s3_10_form(subject, ctx: Context) -> Result:
     for b in bound_names(d):
         rates["d" + b] = rng.uniform(-0.5, 0.5, n * m)
         rates["dd" + b] = rng.uniform(-2, 2, n * m)
-    grid = lambda v: np.asarray(v, float).reshape(m, n)  # noqa: E731 -- axis i is row i
+    def grid(v):  # axis i is row i
+        return np.asarray(v, float).reshape(m, n)
+
     kw = {"eta1": grid(smp["eta1"]), "eta2": np.zeros((m, n)), "x_r": grid(smp["x_r"]),
           "dx_r": grid(rates["dx_r"]), "ddx_r": grid(rates["ddx_r"])}
     for b in bound_names(d):
