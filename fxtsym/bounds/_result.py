@@ -23,37 +23,69 @@ class TmaxResult:
     """Every number of ``fxtsym tmax`` (see :meth:`to_json`)."""
 
     source: str
+    """Where the scenario came from (file name or ``"paper (Table I)"``)."""
     settings: BoundsSettings
+    """The ``[bounds]`` assumptions used (``v`` resolved)."""
     p: float
+    """``p_c`` (Lemma 1)."""
     q: float
+    """``q_c`` (Lemma 1)."""
     n: int
+    """Task-space axes ``m``."""
     nodes: int
+    """RBF nodes ``l`` per axis."""
     lam: dict
+    """``lambda_1 .. lambda_6`` of (s3_1111), (s3_17), (s3_31), with ``lambda_max(M_x)``."""
     lam_printed_M: dict
+    """The same with the joint-space ``lambda_max(M)`` the paper prints."""
     n1: float
+    """``n_1`` of Lemma 3."""
     n2: float
+    """``n_2`` of Lemma 3."""
     lemma3: dict
+    """Which exponent Lemma 3 is applied at (``lemma3_exponent``) and its constants."""
     alpha: float
+    """``alpha`` of (s3_38)."""
     beta: float
+    """``beta`` of (s3_38)."""
     sigma: float
+    """``sigma`` of (s3_28)."""
     sigma_total: float
+    """``sigma + 1/2 ||eps_bar||^2`` (what (s3_37) needs)."""
     v: float
+    """Lemma 1's ``v`` in ``(0, 1]``."""
     v_choice: str
+    """How ``v`` was chosen (``[bounds] v``, ``residual_max``, ``--v`` or the default)."""
     T_max: float
+    """Lemma 1's settling-time bound [s]."""
     T_tight: float
+    """The least upper bound ``Gamma(m) Gamma(1 - m)/((p - q) alpha^m beta^(1-m))`` [s]."""
     residual_V: float
+    """Residual set of Lemma 1 in ``V`` (with ``sigma_total``)."""
     residual_V_printed_sigma: float
+    """The same with the paper's ``sigma`` alone."""
     model_based: dict
+    """``v_1, v_2`` (s3_19) and the model-based ``T_max``."""
     lam_max_Mx: MatrixBound
+    """``lambda_max(M_x)`` over the workspace (certified, sampled or unbounded)."""
     lam_max_Mx_box: MatrixBound
+    """``lambda_max(M_x)`` over the constrained box itself."""
     lam_max_M: MatrixBound
+    """Joint-space ``lambda_max(M)``."""
     limiting: dict
+    """Which ``lambda`` limits ``alpha`` and ``beta``."""
     sens: dict
+    """Sensitivities ``dT_max / d log g`` per gain."""
     v_curve: list
+    """``{v, T_max, residual_V}`` over a grid of ``v`` in ``(0, 1]``."""
     envelope: dict
+    """Radii the reference visits (:func:`reference_envelope`)."""
     closed_form_value: float | None = None
+    """The 2-link closed form of ``lambda_max(M_x)`` at its maximiser, if any."""
     notes: list = field(default_factory=list)
+    """Findings and caveats, in words."""
     simulation: dict | None = None
+    """Comparison with closed-loop runs, if made."""
     joints: int = 2
     """Joints of the arm (``n`` above is the number of task axes ``m``)."""
 
