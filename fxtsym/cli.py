@@ -24,7 +24,6 @@ class UsageError(ValueError):
 
 def _cmd_verify(args) -> int:
     from fxtsym import verify
-    from fxtsym._io import atomic_path
     from fxtsym.claims import all_claims, design_claims
     from fxtsym.config import load
 
@@ -50,11 +49,9 @@ def _cmd_verify(args) -> int:
         raise UsageError(str(exc.args[0] if exc.args else exc)) from None
     wall = time.perf_counter() - t0
     out = Path(args.report)
-    with atomic_path(out) as tmp:
-        verify.write_markdown(results, tmp, samples=args.samples, seed=args.seed, wall=wall, scenario=args.config)
+    verify.write_markdown(results, out, samples=args.samples, seed=args.seed, wall=wall, scenario=args.config)
     if args.json:
-        with atomic_path(args.json) as tmp:
-            verify.write_json(results, tmp, scenario=args.config)
+        verify.write_json(results, Path(args.json), scenario=args.config)
     counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in verify.STATUSES}
     print(f"{len(results)} claims: " + ", ".join(f"{n} {s}" for s, n in counts.items())
           + f" in {wall:.1f} s -> {out}")

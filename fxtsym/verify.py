@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -24,6 +22,8 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 import sympy as sp
+
+from fxtsym._io import write_text
 
 __all__ = [
     "STATUSES", "Claim", "Result", "Context", "UnknownClaimError",
@@ -587,21 +587,7 @@ def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float,
             "",
             *_table(design),
         ]
-    _write_atomic(path, "\n".join(lines) + "\n")
-
-
-def _write_atomic(path, text: str) -> None:
-    # a reader (or an interrupted run) never sees a half-written report
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text(path, "\n".join(lines) + "\n")
 
 
 def _jsonable(x):
@@ -632,7 +618,7 @@ def write_json(results, path: Path, *, scenario: str | None = None) -> None:
 
     paper, design = _split(results)
     doc = {"claims": rows(paper), "design": rows(design), "scenario": scenario or "paper"}
-    _write_atomic(path, json.dumps(doc, indent=2) + "\n")
+    write_text(path, json.dumps(doc, indent=2) + "\n")
 
 
 def evaluate(expr, args: Sequence[sp.Symbol], samples: Mapping[str, np.ndarray], *,

@@ -89,10 +89,11 @@ def test_toml_overrides_and_rejects_unknown_keys(tmp_path):
     s = config.load(p)
     assert s.gains.q_c == pytest.approx(97 / 99) and s.gains.k1 == (6.0, 23.0) and s.sim.t_final == 5.0
     assert s.bounds.W_bar == 2.0  # [bounds] is a table of every scenario file
-    p.write_text("[gains]\nkappa = 3\n[foo]\nx = 1\n")
+    p.write_text("[gains]\nkappa = 3\nk4 = -1.0\n[foo]\nx = 1\n")
     with pytest.raises(config.ConfigError) as e:
         config.load(p)
     assert "unknown keys ['kappa']" in str(e.value) and "'foo'" in str(e.value)
+    assert "[gains] k4 must be > 0" in str(e.value)  # the known keys of the same table are still checked
 
 
 def test_top_level_arm_keys_point_to_the_plant_table(tmp_path):

@@ -180,22 +180,25 @@ def _table(out: list, key: str, val, base):
         return None
     names = {f.name for f in fields(cls)}
     unknown = sorted(set(val) - names)
+    n_before = len(out)
     if unknown:
         out.append(f"[{key}] has unknown keys {unknown}; known: {sorted(names)}")
-        return None
     kw = {}
     for k, v in val.items():
+        if k not in names:
+            continue  # reported above; the known keys are still checked, so every problem shows at once
         try:
             kw[k] = parse_number(v)
         except ValueError as exc:
             out.append(f"[{key}] {k}: cannot read {v!r} as a number ({exc})")
-            return None
     try:
-        return replace(base, **kw)
+        table = replace(base, **kw)
     except ConfigError as exc:
         out.extend(exc.problems)
     except (TypeError, ValueError) as exc:
         out.append(f"[{key}]: {exc}")
+    else:
+        return table if len(out) == n_before else None
     return None
 
 
