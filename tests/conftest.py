@@ -11,9 +11,10 @@ from fxtsym.verify import mutations
 
 #: the claim modules of each section of the paper (``fxtsym.claims.<topic>``)
 SECTION_TOPICS = {
-    "II": ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "barrier_lemma", "inequality_lemmas"),
-    "III": ("tviblf", "backstepping_v1", "backstepping_v2", "model_based_theorem", "nn_adaptation", "nn_theorem",
-            "tmax"),
+    "II": ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "barrier_lemma", "inequality_lemmas",
+           "positivity_young_rayleigh"),
+    "III": ("tviblf", "backstepping_v1", "backstepping_v2", "backstepping_v2_bound", "model_based_theorem",
+            "nn_approximation", "nn_adaptation", "nn_v3_bound", "nn_theorem", "tmax"),
     "IV": ("two_link_arm", "table1", "constraints", "human_force", "table2"),
 }
 

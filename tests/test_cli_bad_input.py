@@ -37,7 +37,7 @@ def test_bad_scenario_refused_before_any_work(case, command, tmp_path, capsys):
     cfg.write_text(text)
     out = tmp_path / "out"
     args = [*COMMANDS[command], "--config", str(cfg)]
-    args += ["--json", str(out / "t.json")] if command == "tmax" else \
+    args += ["--json", str(out / "t.json"), "--report", str(out / "t.md")] if command == "tmax" else \
         ["--report", str(out / "d.md")] if command == "verify" else ["--out", str(out)]
     assert main(args) == 2
     err = capsys.readouterr().err

@@ -79,8 +79,12 @@ def test_reproduce_runs_every_registered_controller(name, tmp_path):
 
 @pytest.mark.parametrize("name", FILES)
 def test_tmax_reports_whether_lambda_max_is_certified(name, tmp_path):
-    assert main(["tmax", "--config", str(EXAMPLES / name), "--json", str(tmp_path / "t.json")]) == 0
+    assert main(["tmax", "--config", str(EXAMPLES / name), "--json", str(tmp_path / "t.json"),
+                 "--report", str(tmp_path / "t.md")]) == 0
+    assert f"Source: {EXAMPLES / name}" in (tmp_path / "t.md").read_text()
     d = json.loads((tmp_path / "t.json").read_text())
     status = d["lambda_max_Mx"]["status"]
     assert status in ("certified", "sampled, not certified", "unbounded")
     assert d["certified"] == (status == "certified")
+    if not d["certified"]:  # a sampled maximum is never presented as a bound
+        assert "NOT CERTIFIED" in (tmp_path / "t.md").read_text()

@@ -8,7 +8,8 @@ import pytest
 import sympy as sp
 
 from fxtsym import plant
-from fxtsym.claims import SEP, _helpers, admittance, arm_model, fixed_time_lemma, inequality_lemmas
+from fxtsym.claims import (SEP, _helpers, admittance, arm_model, fixed_time_lemma, inequality_lemmas,
+                           positivity_young_rayleigh)
 from fxtsym.verify import Context, mutations
 from conftest import PAPER, section_claims, entry_mutations, norm
 
@@ -248,5 +249,6 @@ def test_lemma1_catches_planted_errors(claims):
 
 def test_lemma6_catches_negative_forcing(claims):
     p = claims["Lemma6"].printed
-    assert run(claims, "Lemma6", p.xreplace({inequality_lemmas.S6: -inequality_lemmas.S6}), samples=500).status == "fail"
+    s6 = positivity_young_rayleigh.S6
+    assert run(claims, "Lemma6", p.xreplace({s6: -s6}), samples=500).status == "fail"
     assert run(claims, "Lemma6", 2 * p, samples=500).status == "pass"  # a time rescaling keeps x >= 0

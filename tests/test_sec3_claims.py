@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym.claims import _helpers, _symbols, backstepping_v1, backstepping_v2, nn_adaptation, nn_theorem, tmax, tviblf
+from fxtsym.claims import (_helpers, _symbols, backstepping_v1, backstepping_v2, nn_adaptation, nn_theorem, nn_v3_bound,
+                           tmax, tviblf)
 from fxtsym.printed import printed_omega
 from fxtsym import blf, plant, verify
 from conftest import PAPER, section_claims
@@ -352,7 +353,7 @@ def test_s3_37_drops_sigma_and_eps_bar():
     s = {k: np.array([0.0]) for k in ("V1", "V2", "V3", "cross", "z2tWtS", "z2tz2", "z2tk1z2")}
     s.update({f"lambda{i}": np.array([1.0]) for i in range(1, 7)}, p=np.array([3.0]), q=np.array([0.5]),
              sigma=np.array([0.2]), ebar2=np.array([0.4]))
-    lhs = _helpers._ev(backstepping_v1.printed_s3_11() + nn_theorem.printed_s3_36() + nn_adaptation.printed_s3_30(), s)[0]
+    lhs = _helpers._ev(backstepping_v1.printed_s3_11() + nn_theorem.printed_s3_36() + nn_v3_bound.printed_s3_30(), s)[0]
     assert lhs == pytest.approx(0.4) and _helpers._ev(nn_theorem.printed_s3_37_line1(), s)[0] == 0
 
 
