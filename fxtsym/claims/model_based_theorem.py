@@ -7,7 +7,7 @@ from fxtsym.claims._helpers import _PARTS2, _combo_check, _identity
 from fxtsym.claims._registry import claim
 from fxtsym.claims._symbols import L1, L2, L3, L4, NU1, NU2, P, Q, V, V1, V2
 from fxtsym.claims.backstepping_v1 import printed_s3_11
-from fxtsym.claims.backstepping_v2 import printed_s3_16_final
+from fxtsym.claims.backstepping_v2_bound import printed_s3_16_final
 from fxtsym.verify import Context, Result
 
 

@@ -8,8 +8,10 @@ from fxtsym.claims._helpers import _PARTS3, _axis_samples, _blf_axes, _combo_che
 from fxtsym.claims._registry import claim
 from fxtsym.claims._symbols import AL_C, BE_C, CA, CROSS, CROSS_I, DEN, EBAR2, EPS, FE, FX, GX, K, K1, K2, K3, L1, L2, L3, L4, L5, L6, MDA, NZ2, P, Q, QK1, SIGMA, U, V, V1, V2, V3, WHS, WS, Z, Z2, ZB, ZE, ZWS
 from fxtsym.claims.backstepping_v1 import printed_s3_11
-from fxtsym.claims.backstepping_v2 import PRINTED_S3_17, printed_s3_13, printed_s3_14
-from fxtsym.claims.nn_adaptation import printed_s3_20, printed_s3_30
+from fxtsym.claims.backstepping_v2 import printed_s3_13, printed_s3_14
+from fxtsym.claims.backstepping_v2_bound import PRINTED_S3_17
+from fxtsym.claims.nn_approximation import printed_s3_20
+from fxtsym.claims.nn_v3_bound import printed_s3_30
 from fxtsym.verify import Context, Result, inequality
 
 

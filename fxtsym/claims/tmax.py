@@ -11,8 +11,8 @@ from fxtsym.claims._helpers import _equal_result, _ev, _exponents, _first_failur
 from fxtsym.claims._registry import claim
 from fxtsym.claims._symbols import AL_C, BE_C, P, Q, VV
 from fxtsym.claims.backstepping_v1 import PRINTED_S3_1111
-from fxtsym.claims.backstepping_v2 import PRINTED_S3_17
-from fxtsym.claims.nn_adaptation import PRINTED_S3_31
+from fxtsym.claims.backstepping_v2_bound import PRINTED_S3_17
+from fxtsym.claims.nn_v3_bound import PRINTED_S3_31
 from fxtsym.claims.nn_theorem import PRINTED_S3_38
 from fxtsym.verify import Context, Result
 
