@@ -292,3 +292,30 @@ def test_bad_input_is_refused_with_the_parameter_named():
     with pytest.raises(ConfigError, match=r"\|offset\[1\]\|"):
         from_dict({"constraints": {"amp": [0.1, 0.6]}})
     assert validate("fxt", sc) == [] and validate("nope", sc) != []
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_asymmetric_law_at_symmetric_bounds_is_the_paper_law(name):
+    """(kc) written as asymmetric bounds k_l = -|k_c(t)|, k_u = |k_c(t)| runs the asymmetric core and design;
+    every output of the law equals the symmetric (paper) law to 1e-12 relative."""
+    import dataclasses
+    import math
+
+    from fxtsym.config import Constraints
+
+    sc = paper_scenario()
+    c = sc.constraints
+    ks = [f"({abs(o)} + {math.copysign(1, o) * a}*cos({w}*t + {p!r}))"
+          for o, a, w, p in zip(c.offset, c.amp, c.freq, c.phase)]
+    asym = dataclasses.replace(sc, constraints=Constraints(lower=tuple(f"-{k}" for k in ks), upper=tuple(ks)))
+    a, b = build_controller(name, sc), build_controller(name, asym)
+    assert b.design.name_in()[5:] == ["k_l", "dk_l", "ddk_l", "k_u", "dk_u", "ddk_u"]  # the asymmetric design ran
+    rng = np.random.default_rng(3)
+    for _ in range(25):
+        p = _step_point(a, rng, t=rng.uniform(0, 60))
+        oa, ob = a.step(**p), b.step(**p)
+        for k in ("tau", "u", "alpha", "dalpha", "dW", "V1", "lower", "upper"):
+            va, vb = np.asarray(oa[k]).ravel(), np.asarray(ob[k]).ravel()
+            assert va.shape == vb.shape, k
+            if va.size:
+                np.testing.assert_allclose(vb, va, rtol=1e-12, atol=1e-12 * (1 + np.abs(va).max()), err_msg=k)

@@ -80,11 +80,8 @@ class Scenario:
         return self.plant.m
 
 
-_CLASSES = {"plant": Plant, "gains": Gains, "admittance": Admittance, "nn": NNConfig,
-            "constraints": Constraints, "trajectory": Trajectory, "readings": Readings, "sim": SimSettings,
-            "controller": ControllerSettings, "bounds": BoundsSettings, "barrier": Barrier}
-#: TOML table name -> settings class (every table of a scenario file)
-TABLES = dict(_CLASSES)
+#: TOML table name -> settings class: the fields of :class:`Scenario` (each field's default factory is its class)
+TABLES = {f.name: f.default_factory for f in fields(Scenario)}
 
 
 def _count(out: list, where: str, value, want: int, what: str) -> None:
@@ -174,7 +171,7 @@ def check(s: Scenario) -> list:
 
 
 def _table(out: list, key: str, val, base):
-    cls = _CLASSES[key]
+    cls = TABLES[key]
     if not isinstance(val, dict):
         out.append(f"[{key}] must be a table, got {type(val).__name__}")
         return None
@@ -224,14 +221,14 @@ def from_dict(data: dict, base: Scenario | None = None) -> Scenario:
     base = base if base is not None else paper_scenario()
     out, kw = [], {}
     for key, val in data.items():
-        if key in _CLASSES:
+        if key in TABLES:
             t = _table(out, key, val, getattr(base, key))
             if t is not None:
                 kw[key] = t
         elif key in ("masses", "lengths"):
             out.append(f"top-level key {key!r} belongs in [plant] ([plant] {key} = ...)")
         else:
-            out.append(f"unknown top-level key {key!r}; known tables: {', '.join(_CLASSES)}")
+            out.append(f"unknown top-level key {key!r}; known tables: {', '.join(TABLES)}")
     if out:
         raise ConfigError(out)
     return replace(base, **kw)
