@@ -186,3 +186,15 @@ def test_printed_omega_is_a_reading_of_the_paper_barrier_only():
     asym = config.Constraints(lower=("-0.4", "-0.4"), upper=("0.5", "0.5"))
     with pytest.raises(config.ConfigError, match="omega='printed'"):
         dataclasses.replace(s, constraints=asym, readings=config.Readings(omega="printed"))
+
+
+@pytest.mark.parametrize("text", ['__import__("os").system("true")', "__import__(os)", "t.__class__",
+                                  "open(t)", "(lambda: 1)()", "t; 1"])
+def test_formula_text_cannot_run_code(text):
+    """SymPy's parser evaluates Python: a scenario file's formula is limited to numbers, its symbols and
+    the listed functions before it is parsed."""
+    with pytest.raises(ValueError) as e:
+        config.parse_formula(text, {"t": config.T})
+    assert repr(text) in str(e.value)
+    with pytest.raises(config.ConfigError):
+        config.Constraints(lower=(text, "-0.4"), upper=("0.5", "0.3"))

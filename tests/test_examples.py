@@ -88,3 +88,13 @@ def test_tmax_reports_whether_lambda_max_is_certified(name, tmp_path):
     assert d["certified"] == (status == "certified")
     if not d["certified"]:  # a sampled maximum is never presented as a bound
         assert "NOT CERTIFIED" in (tmp_path / "t.md").read_text()
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_verify_design_claims_pass_for_the_example(name, tmp_path):
+    """``fxtsym verify --config`` on the example: its barrier, stabilising function and arm (design claims)."""
+    js = tmp_path / "d.json"
+    assert main(["verify", "--config", str(EXAMPLES / name), "--only", "design", "--samples", "400", "--quiet",
+                 "--report", str(tmp_path / "d.md"), "--json", str(js)]) == 0
+    rows = json.loads(js.read_text())["design"]
+    assert len(rows) == 9 and {r["status"] for r in rows} == {"pass"}, [(r["id"], r["status"]) for r in rows]

@@ -97,16 +97,19 @@ def parse_barrier(text: str, *, asymmetric: bool) -> sp.Expr:
     """
     if not text.strip():
         return asymmetric_integrand() if asymmetric else paper_integrand()
-    from sympy.parsing.sympy_parser import parse_expr, standard_transformations
+    from fxtsym.config import parse_formula
 
     syms = _symbols(asymmetric)
     names = ", ".join(syms)
     try:
-        expr = parse_expr(text, local_dict=dict(syms), transformations=standard_transformations)
-    except Exception as exc:  # the parser raises SyntaxError, TokenError, TypeError, ...
-        raise BarrierError([f"{_KEY} {text!r} is not a SymPy expression in {names}: {exc}"]) from None
-    if not isinstance(expr, sp.Expr):
-        raise BarrierError([f"{_KEY} {text!r} is not an expression in {names}"])
+        expr = parse_formula(text, dict(syms))
+    except ValueError as exc:
+        msg = str(exc)
+        if "has names" in msg:  # a symbol outside the paper's (the formula layer names it)
+            extra = msg.split("has names ")[1].split(";")[0]
+            raise BarrierError([f"{_KEY} has symbols {extra} besides {names} (the paper's symbols"
+                                f"{'; asymmetric bounds' if asymmetric else ''})"]) from None
+        raise BarrierError([f"{_KEY} {text!r} is not a SymPy expression in {names}: {msg}"]) from None
     extra = sorted(str(s) for s in expr.free_symbols - set(syms.values()))
     if extra:
         raise BarrierError([f"{_KEY} has symbols {extra} besides {names} (the paper's symbols"

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if"]
+__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if", "parse_formula"]
 
 
 class ConfigError(ValueError):
@@ -156,3 +156,53 @@ def read_toml(path: str | Path) -> dict:
         return tomllib.loads(p.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError([f"config file {str(p)!r} is not valid TOML: {exc}"]) from None
+
+
+#: functions a formula of a scenario file may call (SymPy names)
+FORMULA_FUNCTIONS = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "log",
+                     "sqrt", "Abs", "Min", "Max", "sign", "pi", "E")
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
+_FORMULA_CHARS = re.compile(r"[0-9A-Za-z_+\-*/().,\s]*")
+
+
+def parse_formula(text: str, symbols: dict):
+    """A SymPy expression from the text of a scenario file, in ``symbols`` and :data:`FORMULA_FUNCTIONS` only.
+
+    SymPy's parser evaluates its input as Python, so the text is first restricted to numbers, the
+    given symbols, the listed functions, arithmetic and parentheses: a scenario file cannot run code.
+
+    Parameters
+    ----------
+    text : str
+        The formula (``"0.48 + 0.1*cos(0.2*t - pi/3)"``).
+    symbols : dict of str to sympy.Symbol
+        The names the formula may use.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ValueError
+        Naming what is not allowed, or why the text does not parse.
+    """
+    import sympy as sp
+    from sympy.parsing.sympy_parser import parse_expr, standard_transformations
+
+    if not isinstance(text, str):
+        raise ValueError(f"{text!r} is not a string")
+    if not _FORMULA_CHARS.fullmatch(text):
+        bad = sorted(set(_FORMULA_CHARS.sub("", text)))
+        raise ValueError(f"{text!r} has characters {bad}; a formula has numbers, names, + - * / ** ( ) and ,")
+    unknown = sorted({w for w in _IDENT.findall(text) if w not in symbols and w not in FORMULA_FUNCTIONS
+                      and not re.fullmatch(r"e\d*", w)} - {"e"})
+    if unknown:
+        raise ValueError(f"{text!r} has names {unknown}; allowed: {sorted(symbols)} and {list(FORMULA_FUNCTIONS)}")
+    try:
+        expr = parse_expr(text, local_dict=dict(symbols), transformations=standard_transformations)
+    except Exception as exc:  # SyntaxError, TokenError, TypeError from the parser
+        raise ValueError(f"{text!r} is not a SymPy expression: {exc}") from None
+    if not isinstance(expr, sp.Expr):
+        raise ValueError(f"{text!r} is not an expression")
+    return expr

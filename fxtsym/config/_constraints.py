@@ -12,7 +12,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from fxtsym.config._base import raise_if, vec
+from fxtsym.config._base import parse_formula, raise_if, vec
 
 __all__ = ["Constraints", "T", "parse_time_expression"]
 
@@ -38,14 +38,13 @@ def parse_time_expression(text: str) -> sp.Expr:
     ValueError
         If the text does not parse, or has a free symbol other than ``t``.
     """
-    from sympy.parsing.sympy_parser import parse_expr, standard_transformations
-
     try:
-        expr = parse_expr(text, local_dict={"t": T}, transformations=standard_transformations)
-    except Exception as exc:  # SyntaxError, TokenError, TypeError from the parser
-        raise ValueError(f"{text!r} is not a SymPy expression: {exc}") from None
-    if not isinstance(expr, sp.Expr):
-        raise ValueError(f"{text!r} is not an expression in t")
+        expr = parse_formula(text, {"t": T})
+    except ValueError as exc:
+        if "has names" in str(exc):
+            raise ValueError(f"{text!r} has symbols {str(exc).split('has names ')[1].split(';')[0]}; "
+                             "a bound may depend on t only") from None
+        raise
     extra = sorted(str(s) for s in expr.free_symbols - {T})
     if extra:
         raise ValueError(f"{text!r} has symbols {extra}; a bound may depend on t only")
