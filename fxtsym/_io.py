@@ -11,6 +11,12 @@ from pathlib import Path
 __all__ = ["atomic_path", "write_text", "write_json", "finite_json", "writable_dir"]
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 @contextmanager
 def atomic_path(path, suffix: str | None = None):
     """A temporary path beside ``path`` that replaces ``path`` when the block succeeds.
@@ -35,6 +41,7 @@ def atomic_path(path, suffix: str | None = None):
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would hide reports from the user's group
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -175,7 +175,8 @@ class SimResult:
         e = self.error()
         rmse = np.sqrt(np.mean(e**2, axis=0))
         after = self.t >= t0
-        rmse_after = np.sqrt(np.mean(e[after] ** 2, axis=0)) if after.any() else np.full(e.shape[1], np.nan)
+        # no sample after t0 (a run shorter than t0): None, so that the summary is strict JSON
+        rmse_after = np.sqrt(np.mean(e[after] ** 2, axis=0)).tolist() if after.any() else [None] * e.shape[1]
         marg = self.margin()
         kmin = np.unravel_index(np.argmin(marg), marg.shape)
         bad = np.flatnonzero((marg <= 0).any(axis=1))
@@ -191,7 +192,7 @@ class SimResult:
             "controller": self.controller,
             "rmse": rmse.tolist(),
             "rmse_error": RMSE_ERROR,
-            "rmse_after": {"t0": t0, "values": rmse_after.tolist()},
+            "rmse_after": {"t0": t0, "values": rmse_after},
             "min_margin": float(marg[kmin]),
             "min_margin_axis": int(kmin[1]) + 1,
             "min_margin_t": float(self.t[kmin[0]]),

@@ -198,3 +198,38 @@ def test_formula_text_cannot_run_code(text):
     assert repr(text) in str(e.value)
     with pytest.raises(config.ConfigError):
         config.Constraints(lower=(text, "-0.4"), upper=("0.5", "0.3"))
+
+
+def test_reports_are_written_atomically_with_the_umask_mode(tmp_path):
+    """fxtsym._io: a report replaces the old one whole and gets 0666 & ~umask (not mkstemp's 0600)."""
+    import os
+
+    from fxtsym._io import write_json, write_text
+
+    p = write_text(tmp_path / "r.md", "old\n")
+    mask = os.umask(0o022)
+    try:
+        write_text(p, "new\n")
+        js = write_json(tmp_path / "r.json", {"x": float("nan"), "y": [1.0, float("inf")]})
+    finally:
+        os.umask(mask)
+    assert p.read_text() == "new\n" and (p.stat().st_mode & 0o777) == 0o644
+    assert js.read_text().count("null") == 2 and "NaN" not in js.read_text()
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["r.json", "r.md"]  # no temporary file left
+    with pytest.raises(RuntimeError):
+        from fxtsym._io import atomic_path
+
+        with atomic_path(p) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("interrupted")
+    assert p.read_text() == "new\n" and sorted(x.name for x in tmp_path.iterdir()) == ["r.json", "r.md"]
+
+
+def test_field_docs_are_shown_by_help():
+    """The attribute docstring of each field is part of the class docstring (``help(Gains)``)."""
+    from numpydoc.docscrape import ClassDoc
+
+    for name, cls in config.TABLES.items():
+        attrs = {p.name for p in ClassDoc(cls)["Attributes"]}
+        assert attrs == {f.name for f in dataclasses.fields(cls)}, name
+    assert "Fixed-time exponent ``p_c > 1`` (Lemma 1)." in config.Gains.__doc__

@@ -44,3 +44,15 @@ def test_reproduce_rejects_a_bad_config(tmp_path, capsys):
     assert main(["reproduce", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
     assert "p_c must be > 1" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_reproduce_refuses_an_infeasible_scenario_before_the_runs(tmp_path, capsys):
+    """A scenario whose bound crosses the reference is refused (exit 2, the condition named), not a traceback."""
+    cfg = tmp_path / "narrow.toml"
+    cfg.write_text("[constraints]\noffset = [0.1, -0.1]\namp = [0.01, 0.01]\n")
+    assert main(["reproduce", "--config", str(cfg), "--out", str(tmp_path / "o"), "--no-variants", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "the bound crosses the reference" in err and "Traceback" not in err
+    assert not any((tmp_path / "o").iterdir())
+    assert main(["reproduce", "--t-final", "-1", "--out", str(tmp_path / "o")]) == 2
+    assert "--t-final must be > 0" in capsys.readouterr().err

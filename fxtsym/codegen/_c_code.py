@@ -66,7 +66,8 @@ _DOCS = {
     "z2": ("velocity error eta2 - alpha (s3_1)", "m/s"),
     "alpha": ("stabilising function (s3_9)", "m/s"),
     "dalpha": ("time derivative of alpha", "m/s^2"),
-    "x": ("end-effector position eta1 = fk(q)", "m"),
+    "x": ("task position eta1 = fk(q) - origin (see the Scenario line: x0, origin; pose tasks: x, y [m], "
+          "phi [rad])", "m"),
     "dx": ("end-effector velocity eta2 = J dq (eq2)", "m/s"),
     "x_r": ("reference x_r (eq10)", "m"),
     "dx_r": ("reference velocity", "m/s"),
@@ -186,10 +187,16 @@ def _doc_line(name: str, size: int) -> str:
 
 
 def _scenario_note(scenario) -> str:
+    from fxtsym.task import task_origin
+
     r = scenario.readings
-    return (f"masses {list(scenario.masses)} kg, lengths {list(scenario.lengths)} m; readings "
+    ox, oy = task_origin(scenario)
+    bounds = "asymmetric lower/upper" if scenario.constraints.asymmetric else "(kc)"
+    return (f"masses {list(scenario.masses)} kg, lengths {list(scenario.lengths)} m; task origin "
+            f"({ox:.17g}, {oy:.17g}) m in the base frame (reading x0={r.x0}); bounds {bounds}; readings "
             f"kc_sign={r.kc_sign}, theta={r.theta}, alpha_exponent={r.alpha_exponent}, omega={r.omega}, "
-            f"model_based_known={r.model_based_known}")
+            f"model_based_known={r.model_based_known}; barrier "
+            f"{scenario.barrier.integrand or 'the paper'}")
 
 
 def _title(name: str) -> tuple:

@@ -125,7 +125,6 @@ def check_out_dir(out_dir, names: list, force: bool) -> None:
 def _write(path: Path, data: bytes) -> None:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
-        os.chmod(tmp, 0o644)  # mkstemp's 0600 would hide the library from the build user's group
 
 
 def export_c(name: str, scenario=None, out_dir=None, *, force: bool = False, bench: bool = False,

@@ -4,11 +4,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec
+from fxtsym.config._base import raise_if, vec, with_field_docs
 
 __all__ = ["Admittance"]
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class Admittance:
     """Admittance model (eq10) per task axis and the human force (fe) of Section IV."""

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if
+from fxtsym.config._base import raise_if, with_field_docs
 
 __all__ = ["Barrier"]
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class Barrier:
     """The IBLF integrand ``f(delta; x_r, k_c) = delta g(delta + x_r)`` of (s3_2)."""

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if", "parse_formula"]
+__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if", "parse_formula", "with_field_docs"]
 
 
 class ConfigError(ValueError):
@@ -206,3 +206,39 @@ def parse_formula(text: str, symbols: dict):
     if not isinstance(expr, sp.Expr):
         raise ValueError(f"{text!r} is not an expression")
     return expr
+
+
+def with_field_docs(cls):
+    """Class decorator: the attribute docstring of each field (do-mpc style) also in ``help(cls)``.
+
+    Python drops the string literal after a field at run time; this reads it from the source and
+    appends a numpydoc ``Attributes`` section to the class docstring.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass whose fields are each followed by a docstring.
+
+    Returns
+    -------
+    type
+        ``cls``, with ``__doc__`` extended.
+    """
+    import ast
+    import inspect
+    import textwrap
+
+    try:
+        body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body
+    except (OSError, TypeError):  # no source (frozen application): keep the class docstring as it is
+        return cls
+    rows = []
+    for a, b in zip(body, body[1:]):
+        if (isinstance(a, ast.AnnAssign) and isinstance(a.target, ast.Name) and isinstance(b, ast.Expr)
+                and isinstance(b.value, ast.Constant) and isinstance(b.value.value, str)):
+            doc = textwrap.fill(" ".join(b.value.value.split()), 96, initial_indent="    ",
+                                subsequent_indent="    ")
+            rows.append(f"{a.target.id} : {ast.unparse(a.annotation)}\n{doc}")
+    if rows:
+        cls.__doc__ = (inspect.cleandoc(cls.__doc__ or "") + "\n\nAttributes\n----------\n" + "\n".join(rows))
+    return cls

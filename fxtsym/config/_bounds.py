@@ -7,7 +7,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
-from fxtsym.config._base import raise_if
+from fxtsym.config._base import raise_if, with_field_docs
 
 __all__ = ["BoundsSettings"]
 
@@ -21,6 +21,7 @@ def _is_number(x) -> bool:
     return isinstance(x, Real) and not isinstance(x, bool)
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class BoundsSettings:
     """Assumptions of the fixed-time bounds that the paper does not fix (``fxtsym tmax``)."""

@@ -12,7 +12,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from fxtsym.config._base import parse_formula, raise_if, vec
+from fxtsym.config._base import parse_formula, raise_if, vec, with_field_docs
 
 __all__ = ["Constraints", "T", "parse_time_expression"]
 
@@ -51,6 +51,7 @@ def parse_time_expression(text: str) -> sp.Expr:
     return expr
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class Constraints:
     """Time-varying bounds of the task-space state, one per axis."""

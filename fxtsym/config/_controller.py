@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if
+from fxtsym.config._base import raise_if, with_field_docs
 
 __all__ = ["ControllerSettings", "NN_LAWS", "REG_SCOPES"]
 
@@ -14,6 +14,7 @@ NN_LAWS = ("auto", "fixed_time", "sigma")
 REG_SCOPES = ("alpha", "all")
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class ControllerSettings:
     """Numerical choices of the laws (s3_9), (s3_14), (s3_22), (s3_32), validated up front."""

@@ -6,11 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fxtsym.config._base import diag, odd_ratio, raise_if, vec
+from fxtsym.config._base import diag, odd_ratio, raise_if, vec, with_field_docs
 
 __all__ = ["Gains"]
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class Gains:
     """Controller gains; vector gains are per task-space axis ``i`` (diagonal matrices store their diagonal)."""

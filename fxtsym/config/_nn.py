@@ -4,11 +4,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec
+from fxtsym.config._base import raise_if, vec, with_field_docs
 
 __all__ = ["NNConfig"]
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class NNConfig:
     """RBF network per task axis with input ``Z = [q, dq, alpha, dalpha]``."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec
+from fxtsym.config._base import raise_if, vec, with_field_docs
 
 __all__ = ["Plant", "DISTURBANCES", "REDUNDANCY"]
 
@@ -14,6 +14,7 @@ DISTURBANCES = ("auto", "paper", "none")
 REDUNDANCY = ("pinv_damping",)
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class Plant:
     """An ``n``-link planar arm with point masses at the link tips (Section IV, Table I "Robot")."""

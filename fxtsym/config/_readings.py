@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if
+from fxtsym.config._base import raise_if, with_field_docs
 
 __all__ = ["Readings", "READINGS"]
 
@@ -18,6 +18,7 @@ READINGS = {
 }
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class Readings:
     """Each field names one reading; ``reports/reproduction.md`` defends the defaults."""

@@ -15,7 +15,7 @@ import numpy as np
 
 from fxtsym.config._admittance import Admittance
 from fxtsym.config._barrier import Barrier
-from fxtsym.config._base import ConfigError, parse_number, raise_if, read_toml
+from fxtsym.config._base import ConfigError, parse_number, raise_if, read_toml, with_field_docs
 from fxtsym.config._bounds import BoundsSettings
 from fxtsym.config._constraints import T, Constraints
 from fxtsym.config._controller import ControllerSettings
@@ -29,6 +29,7 @@ from fxtsym.config._trajectory import Trajectory
 __all__ = ["Scenario", "TABLES", "check", "from_dict", "load", "paper_scenario", "PAPER_TOML"]
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class Scenario:
     """Every table of a scenario file; the defaults are Section IV / Table I with the default readings."""

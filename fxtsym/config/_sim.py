@@ -4,11 +4,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec
+from fxtsym.config._base import raise_if, vec, with_field_docs
 
 __all__ = ["SimSettings"]
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class SimSettings:
     """Simulation settings (Table I "initial values")."""

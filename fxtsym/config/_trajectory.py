@@ -4,11 +4,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec
+from fxtsym.config._base import raise_if, vec, with_field_docs
 
 __all__ = ["Trajectory", "OrientationRef"]
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class OrientationRef:
     """Orientation reference of a pose task (n >= 3): ``phi_d = offset + amp sin(freq t)`` [rad]."""
@@ -21,6 +22,7 @@ class OrientationRef:
     """Angular rate [rad/s]."""
 
 
+@with_field_docs
 @dataclass(frozen=True)
 class Trajectory:
     """Desired trajectory (xd): ``x_d = center + radius [cos(w t), sin(w t)]`` (and ``phi_d`` for a pose task)."""
