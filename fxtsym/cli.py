@@ -1,4 +1,4 @@
-"""Command line: ``fxtsym verify | simulate | reproduce | tmax | export-c``.
+"""Command line of fxtsym: verify, simulate, reproduce, tmax, export-c.
 
 Every subcommand is registered in :data:`SUBCOMMANDS` (one place); each validates its arguments
 and the scenario before any long work and exits with a message naming the bad parameter
@@ -92,7 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
     """
+    from fxtsym import __version__
+
     p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"fxtsym {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for mod in SUBCOMMANDS:
         importlib.import_module(mod).register_cli(sub)

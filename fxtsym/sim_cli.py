@@ -61,7 +61,8 @@ def _cmd_simulate(args) -> int:
         res.save_csv(out / f"{stem}.csv")
     write_json(out / f"{stem}.json", summary)
     rm = ", ".join(f"{v:.3g}" for v in summary.get("rmse", []))
-    msg = (f"{args.controller}: rmse [{rm}] m, min margin {summary.get('min_margin', float('nan')):.3g} m, "
+    unit = "m" if len(summary.get("rmse", [])) != 3 else "m, m, rad"  # pose tasks: x, y, phi
+    msg = (f"{args.controller}: rmse [{rm}] {unit}, min margin {summary.get('min_margin', float('nan')):.3g}, "
            f"max|u| {summary.get('max_abs_u', float('nan')):.3g} N, wall {summary.get('wall_s', 0):.3f} s -> {out}")
     print(msg)
     if summary.get("left_constraints"):

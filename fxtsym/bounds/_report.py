@@ -139,7 +139,7 @@ def _plot_sensitivity(res, path: Path) -> None:
 
 
 def write_report(res, path) -> Path:
-    """``reports/tmax.md`` with the table, the sensitivity plot (``tmax_sensitivity.png`` beside it) and the
+    """``reports/tmax.md`` with the table, the sensitivity plot (``<stem>_sensitivity.png`` beside it) and the
     comparison with the closed loop, each written atomically.
 
     Parameters
@@ -154,7 +154,7 @@ def write_report(res, path) -> Path:
         ``path``.
     """
     path = Path(path)
-    png = path.with_name("tmax_sensitivity.png")
+    png = path.with_name(f"{path.stem}_sensitivity.png")  # one plot per report: two reports never share it
     finite = math.isfinite(res.T_max)
     if finite:
         _plot_sensitivity(res, png)
@@ -231,7 +231,7 @@ def write_report(res, path) -> Path:
           f"(model-based v1 by {', '.join(lim['v1'])}, v2 by {', '.join(lim['v2'])}); the dominant term of "
           f"T_max is the {lim['dominant_term']} one. Raise **{lim['most_sensitive_gain']}** to cut T_max most "
           f"(model-based: **{lim['most_sensitive_gain_model_based']}**).\n")
-        a("![sensitivity](tmax_sensitivity.png)\n")
+        a(f"![sensitivity]({png.name})\n")
         for key, title in (("model_free", "Model-free (alpha, beta)"), ("model_based", "Model-based (v1, v2)")):
             a(f"**{title}** — active branches: {res.sens[key][0]['active']}\n")
             a("| gain | value | dT_max/d(log g or value) [s] | kind |\n|---|---|---|---|")
