@@ -102,7 +102,7 @@ def check_feasible(ctrl: Controller, t_final: float, dt: float, *, allow_infeasi
     J0 = np.asarray(tf(q0, dq0)[2])
     sv = np.linalg.svd(J0, compute_uv=False)
     if sv.min() < 1e-6 * max(sv.max(), 1e-300):
-        out.append(f"[sim] q0 = {list(q0)}: the Jacobian is singular (singular values {sv.round(9).tolist()}); "
+        out.append(f"[sim] q0 = {[float(v) for v in q0]}: the Jacobian is singular (singular values {sv.round(9).tolist()}); "
                    "(eq4) needs J of full rank")
     x0 = np.asarray(tf(q0, dq0)[0]).ravel()
     kdes = ctrl.k_c_design

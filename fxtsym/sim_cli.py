@@ -50,6 +50,10 @@ def _cmd_simulate(args) -> int:
                            options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub,
                            compile=not args.no_compile and "auto", allow_infeasible=args.allow_infeasible)
         summary, code = res.summary(t0=args.rmse_t0, settle_tol=args.settle_tol), 0
+    except config.ConfigError as exc:  # the run's own checks (initial state, bounds along the run)
+        if args.config:
+            raise config.ConfigError([f"{args.config}: {p}" for p in exc.problems]) from None
+        raise
     except SimulationError as exc:
         res = exc.partial
         summary = res.summary(t0=args.rmse_t0, settle_tol=args.settle_tol) if res is not None and len(res) > 1 \

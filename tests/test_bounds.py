@@ -363,9 +363,12 @@ r_max = 0.2
         assert needle in msg, needle
     rc = cli.main(["tmax", "--config", str(cfgf), "--no-sim", "--report", str(tmp_path / "r0.md")])
     assert rc == 2 and not (tmp_path / "r0.md").exists()
-    # what tmax needs beyond: the lemma conditions (q_c = 0.4 = 2/5, p_c = 2.5) and --v, all at once
+    # what tmax needs beyond: the lemma conditions (q_c = 0.75 = 3/4, p_c = 2.5) and --v, all at once
+    # (q_c > 1/2 is a condition of the laws themselves, refused by config.load: see above)
+    with pytest.raises(ConfigError, match=r"\[gains\] q_c must be > 1/2"):
+        config.from_dict({"gains": {"q_c": 0.4}})
     cfg2 = tmp_path / "bad2.toml"
-    cfg2.write_text("[gains]\np_c = 2.5\nq_c = 0.4\n")
+    cfg2.write_text("[gains]\np_c = 2.5\nq_c = 0.75\n")
     rc = cli.main(["tmax", "--config", str(cfg2), "--v", "0", "--no-sim", "--report", str(tmp_path / "r.md")])
     assert rc == 2 and not (tmp_path / "r.md").exists()
     sc2 = config.load(cfg2)
@@ -375,7 +378,7 @@ r_max = 0.2
     msg = str(ei.value)
     assert ei.value.problems == problems
     for needle in ("[gains] p_c: 2 p_c - 1 must be an odd integer", "[gains] q_c must be a ratio of odd integers",
-                   "[gains] q_c must be > 1/2", "--v must be in (0, 1]"):
+                   "--v must be in (0, 1]"):
         assert needle in msg, needle
     # and the valid paper scenario has none
     assert bounds.tmax_problems(paper_scenario()) == []

@@ -19,6 +19,21 @@ BAD = {
     "masses_vs_lengths": ('[plant]\nmasses = [1.0, 1.0, 1.0]\nlengths = [0.3, 0.3]\n',
                           "[plant] lengths has 2 entries, masses has 3"),
     "gains_vs_arm": (PLANT3, "[gains] kappa1 has 2 entries, the task space has m = 3 axes"),
+    # found by a hostile-input review: each was a hang, a traceback or a silent acceptance before
+    "power_tower": ('[constraints]\nlower = ["-0.3", "-0.3"]\nupper = ["0.3", "9**9**9**9"]\n',
+                    "raises to a constant power"),
+    "complex_bound": ('[constraints]\nlower = ["-0.3", "-0.3"]\nupper = ["0.3", "sqrt(-1) + 0.3"]\n',
+                      "are not real"),
+    "bounded_barrier": ('[barrier]\nintegrand = "delta/sqrt(k_c**2 - (delta + x_r)**2)"\n', "[barrier] integrand"),
+    "huge_taylor_order": ("[controller]\nblf_order = 100000\n", "[controller] blf_order must be an integer in [2, 32]"),
+    "huge_integer": ("[gains]\np_c = " + "1" + "0" * 400 + "\n", "[gains] p_c is too large for a float"),
+    "q_c_half": ("[gains]\nq_c = 0.5\n", "[gains] q_c must be > 1/2"),
+    "bool_gravity": ("[plant]\ngravity = true\n", "[plant] gravity must be a number"),
+    "string_mass": ('[plant]\nmasses = ["1.5", 1.0]\n', "[plant] masses must be a list of numbers"),
+    "nested_lengths": ("[plant]\nlengths = [[0.3, 0.3]]\n", "[plant] lengths must be a list of numbers"),
+    "iblf_bound_string": ('[controller]\niblf_bound = "12"\n', "[controller] iblf_bound must be"),
+    "deep_nesting": ("[plant]\nmasses = " + "[" * 5000 + "1" + "]" * 5000 + "\n", "nests tables or arrays too deeply"),
+    "too_many_samples": ("[sim]\ndt = 1e-12\n", "[sim] t_final / dt"),
 }
 COMMANDS = {
     "simulate": ["simulate", "--controller", "fxt"],

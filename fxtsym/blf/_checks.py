@@ -281,7 +281,13 @@ def barrier_problems(text: str, *, asymmetric: bool) -> list:
     list of str
         One message per failed condition, each starting ``[barrier] integrand``.
     """
-    return list(check_barrier(text, asymmetric=asymmetric).problems)
+    try:
+        return list(check_barrier(text, asymmetric=asymmetric).problems)
+    except (TypeError, ValueError, ArithmeticError, RecursionError, NotImplementedError) as exc:
+        # SymPy/mpmath could not decide a check (e.g. a limit it cannot evaluate numerically): refuse
+        # the integrand rather than use a barrier nobody checked
+        return [f"{_KEY} could not be checked ({type(exc).__name__}: {str(exc)[:200]}); "
+                "a barrier must close in SymPy with real limits at the bounds"]
 
 
 @lru_cache(maxsize=32)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec, with_field_docs
+from fxtsym.config._base import raise_if, type_problems, vec, with_field_docs
 
 __all__ = ["Admittance"]
 
@@ -32,6 +32,7 @@ class Admittance:
     """Force removed [s]."""
 
     def __post_init__(self):
+        raise_if(type_problems("admittance", self))
         for f in ("km", "kb", "kk", "a"):
             object.__setattr__(self, f, vec(getattr(self, f)))
         raise_if(self.problems())

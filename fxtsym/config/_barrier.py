@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, with_field_docs
+from fxtsym.config._base import raise_if, type_problems, with_field_docs
 
 __all__ = ["Barrier"]
 
@@ -26,6 +26,7 @@ class Barrier:
     """SymPy text in ``delta, x_r, k_c`` (or ``delta, x_r, k_l, k_u``); ``""`` = the paper's integrand."""
 
     def __post_init__(self):
+        raise_if(type_problems("barrier", self))
         raise_if(self.problems())
 
     @property

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if", "parse_formula", "with_field_docs"]
+__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if", "parse_formula", "with_field_docs", "type_problems"]
 
 
 class ConfigError(ValueError):
@@ -149,13 +149,19 @@ def read_toml(path: str | Path) -> dict:
     ConfigError
         Naming the file if it is missing or not valid TOML.
     """
+    if not isinstance(path, (str, Path)):
+        raise ConfigError([f"config file must be a path, got {path!r}"])
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError([f"config file {str(p)!r} is a directory, not a TOML file"])
     if not p.is_file():
         raise ConfigError([f"config file {str(p)!r} does not exist"])
     try:
         return tomllib.loads(p.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError([f"config file {str(p)!r} is not valid TOML: {exc}"]) from None
+    except RecursionError:
+        raise ConfigError([f"config file {str(p)!r} nests tables or arrays too deeply"]) from None
 
 
 #: functions a formula of a scenario file may call (SymPy names)
@@ -163,6 +169,38 @@ FORMULA_FUNCTIONS = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh
                      "sqrt", "Abs", "Min", "Max", "sign", "pi", "E")
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
 _FORMULA_CHARS = re.compile(r"[0-9A-Za-z_+\-*/().,\s]*")
+
+
+def _costly(text: str) -> str | None:
+    """Why SymPy would take unbounded time or memory on ``text`` (integers are exact), or ``None``.
+
+    ``9**9**9`` or ``(9**9)**(9**9)`` is an exact integer with hundreds of millions of digits: a power
+    with a constant exponent must have a plain number of magnitude <= 100 (or a ratio of two) there.
+    """
+    import ast
+
+    try:
+        tree = ast.parse(text.strip() or "0", mode="eval")
+    except (SyntaxError, RecursionError, MemoryError, ValueError):
+        return None  # the SymPy parser reports the syntax error itself
+    if len(text) > 20000:
+        return "is longer than 20000 characters"
+
+    def small(e) -> bool:
+        if isinstance(e, ast.UnaryOp) and isinstance(e.op, (ast.USub, ast.UAdd)):
+            return small(e.operand)
+        if isinstance(e, ast.BinOp) and isinstance(e.op, ast.Div):
+            return small(e.left) and small(e.right)
+        return isinstance(e, ast.Constant) and isinstance(e.value, (int, float)) and abs(e.value) <= 100
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, int) and abs(node.value) > 10**30:
+            return "has an integer of more than 30 digits"
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+            constant = not any(isinstance(n, ast.Name) and n.id not in ("pi", "E") for n in ast.walk(node.right))
+            if constant and not small(node.right):
+                return "raises to a constant power that is not a plain number of magnitude <= 100"
+    return None
 
 
 def parse_formula(text: str, symbols: dict):
@@ -199,6 +237,9 @@ def parse_formula(text: str, symbols: dict):
                       and not re.fullmatch(r"e\d*", w)} - {"e"})
     if unknown:
         raise ValueError(f"{text!r} has names {unknown}; allowed: {sorted(symbols)} and {list(FORMULA_FUNCTIONS)}")
+    why = _costly(text)
+    if why:
+        raise ValueError(f"{text!r} {why}")
     try:
         expr = parse_expr(text, local_dict=dict(symbols), transformations=standard_transformations)
     except Exception as exc:  # SyntaxError, TokenError, TypeError from the parser
@@ -242,3 +283,96 @@ def with_field_docs(cls):
     if rows:
         cls.__doc__ = (inspect.cleandoc(cls.__doc__ or "") + "\n\nAttributes\n----------\n" + "\n".join(rows))
     return cls
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number_problem(v) -> str | None:
+    if not _is_number(v):
+        return f"must be a number, got {v!r} ({type(v).__name__})"
+    try:
+        float(v)
+    except OverflowError:
+        return f"is too large for a float, got an integer of {len(str(abs(v)))} digits"
+    return None
+
+
+def _default(f):
+    from dataclasses import MISSING
+
+    if f.default is not MISSING:
+        return f.default
+    if f.default_factory is not MISSING:
+        return f.default_factory()
+    return None
+
+
+def type_problems(table: str, obj, *, matrices=()) -> list:
+    """Type of every field of a settings table, checked before any coercion (a bool is not a number).
+
+    The kind of each field is that of its default: a number, an integer, a string, a boolean, a
+    vector of numbers (a number broadcasts; the fields in ``matrices`` may be square matrices), a
+    list of strings, or ``"min"``/a vector (``iblf_bound``).
+
+    Parameters
+    ----------
+    table : str
+        The TOML table, for the messages (``"gains"``).
+    obj : dataclass instance
+        The table as constructed, before ``__post_init__`` coerces it.
+    matrices : iterable of str
+        Fields that may also be given as a matrix (a list of rows).
+
+    Returns
+    -------
+    list of str
+        One message per field of the wrong type, naming ``[table] field``.
+    """
+    from dataclasses import fields
+
+    out = []
+    for f in fields(obj):
+        v, d = getattr(obj, f.name), _default(f)
+        where = f"[{table}] {f.name}"
+        if isinstance(d, bool):
+            if not isinstance(v, bool):
+                out.append(f"{where} must be true or false, got {v!r}")
+        elif isinstance(d, int):
+            if not (isinstance(v, int) and not isinstance(v, bool)):
+                out.append(f"{where} must be an integer, got {v!r} ({type(v).__name__})")
+        elif isinstance(d, float) or (d is None and "float" in str(f.type)):
+            if v is None and d is None:
+                continue
+            why = _number_problem(v)
+            if why:
+                out.append(f"{where} {why}")
+        elif isinstance(d, str) and f.name != "iblf_bound":
+            if not isinstance(v, str):
+                out.append(f"{where} must be a string, got {v!r} ({type(v).__name__})")
+        elif isinstance(d, tuple) and (not d and f.name in ("lower", "upper") or d and isinstance(d[0], str)):
+            if not (isinstance(v, str) or isinstance(v, (list, tuple)) and all(isinstance(e, str) for e in v)):
+                out.append(f"{where} must be a list of strings (SymPy expressions in t), got {v!r}")
+        elif isinstance(d, tuple) or f.name == "iblf_bound":
+            if f.name == "iblf_bound" and isinstance(v, str):
+                if v != "min":
+                    out.append(f"{where} must be \"min\" or one positive bound per axis, got {v!r}")
+                continue
+            rows = v if isinstance(v, (list, tuple)) else None
+            if _is_number(v) and f.name != "iblf_bound":
+                why = _number_problem(v)
+            elif rows is None or not rows and f.name not in ("lower", "upper"):
+                why = f"must be a list of numbers, got {v!r}"
+            elif f.name in matrices and rows and all(isinstance(r, (list, tuple)) for r in rows):
+                bad = [e for r in rows for e in r if _number_problem(e)]
+                why = (f"must be a matrix of numbers, got {v!r}" if bad or len({len(r) for r in rows}) != 1
+                       else None)
+            else:
+                bad = [e for e in rows if _number_problem(e)]
+                why = f"must be a list of numbers, got {v!r}" if bad else None
+                if bad and all(_is_number(e) for e in bad):
+                    why = f"has an entry that {_number_problem(bad[0])}"
+            if why:
+                out.append(f"{where} {why}")
+    return out

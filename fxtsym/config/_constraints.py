@@ -12,7 +12,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from fxtsym.config._base import parse_formula, raise_if, vec, with_field_docs
+from fxtsym.config._base import parse_formula, raise_if, type_problems, vec, with_field_docs
 
 __all__ = ["Constraints", "T", "parse_time_expression"]
 
@@ -71,6 +71,7 @@ class Constraints:
     at every time of the run (checked on the control grid by :func:`fxtsym.config.check`)."""
 
     def __post_init__(self):
+        raise_if(type_problems("constraints", self))
         for f in ("offset", "amp", "freq", "phase"):
             object.__setattr__(self, f, vec(getattr(self, f)))
         for f in ("lower", "upper"):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, with_field_docs
+from fxtsym.config._base import raise_if, type_problems, with_field_docs
 
 __all__ = ["ControllerSettings", "NN_LAWS", "REG_SCOPES"]
 
@@ -38,6 +38,7 @@ class ControllerSettings:
     ~1e-12 relative (measured in tests) at half the operation count."""
 
     def __post_init__(self):
+        raise_if(type_problems("controller", self))
         if isinstance(self.iblf_bound, list):
             object.__setattr__(self, "iblf_bound", tuple(self.iblf_bound))
         raise_if(self.problems())
@@ -57,11 +58,15 @@ class ControllerSettings:
             out.append(f"[controller] reg_scope must be 'alpha' or 'all', got {self.reg_scope!r}")
         if self.nn_law not in NN_LAWS:
             out.append(f"[controller] nn_law must be one of {list(NN_LAWS)}, got {self.nn_law!r}")
-        if not (isinstance(self.blf_order, int) and not isinstance(self.blf_order, bool) and self.blf_order >= 2):
-            out.append(f"[controller] blf_order must be an integer >= 2, got {self.blf_order!r}")
+        if not (isinstance(self.blf_order, int) and not isinstance(self.blf_order, bool)
+                and 2 <= self.blf_order <= 32):
+            out.append(f"[controller] blf_order must be an integer in [2, 32] (Taylor terms of the core), "
+                       f"got {self.blf_order!r}")
         if not (isinstance(self.blf_tau, (int, float)) and 0 < self.blf_tau <= 0.5):
             out.append(f"[controller] blf_tau must be in (0, 0.5], got {self.blf_tau}")
-        if self.iblf_bound != "min":
+        if isinstance(self.iblf_bound, str) and self.iblf_bound != "min":
+            out.append(f"[controller] iblf_bound must be 'min' or one positive bound per axis, got {self.iblf_bound!r}")
+        elif self.iblf_bound != "min":
             try:
                 kb = tuple(float(v) for v in self.iblf_bound)
             except (TypeError, ValueError):

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fxtsym.config._base import diag, odd_ratio, raise_if, vec, with_field_docs
+from fxtsym.config._base import diag, odd_ratio, raise_if, type_problems, vec, with_field_docs
 
 __all__ = ["Gains"]
 
@@ -38,6 +38,7 @@ class Gains:
     """``k_5`` of the NN law (s3_22)."""
 
     def __post_init__(self):
+        raise_if(type_problems("gains", self, matrices=('k1', 'k2', 'k3')))
         for f in ("theta1", "theta2", "kappa1"):
             object.__setattr__(self, f, vec(getattr(self, f)))
         matrix = []
@@ -71,6 +72,9 @@ class Gains:
             out.append(f"[gains] p_c must be > 1 (Lemma 1), got {self.p_c}")
         if not (0 < self.q_c < 1):
             out.append(f"[gains] q_c must be in (0, 1) (Lemma 1), got {self.q_c}")
+        elif not self.q_c > 0.5:
+            out.append(f"[gains] q_c must be > 1/2: the laws use sig(z)^(2 q_c - 1) with 2 q_c - 1 > 0 "
+                       f"((s3_9), (s3_14)), got {self.q_c}")
         elif require_odd_ratio and odd_ratio(self.q_c) is None:
             out.append(f"[gains] q_c must be a ratio of odd integers (Lemmas 3, 6), got {self.q_c}")
         n = len(self.kappa1)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec, with_field_docs
+from fxtsym.config._base import raise_if, type_problems, vec, with_field_docs
 
 __all__ = ["NNConfig"]
 
@@ -22,6 +22,7 @@ class NNConfig:
     """Width ``B`` of every node (Table I)."""
 
     def __post_init__(self):
+        raise_if(type_problems("nn", self))
         object.__setattr__(self, "centers", vec(self.centers))
         raise_if(self.problems())
 

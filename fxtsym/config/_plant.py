@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec, with_field_docs
+from fxtsym.config._base import raise_if, type_problems, vec, with_field_docs
 
 __all__ = ["Plant", "DISTURBANCES", "REDUNDANCY"]
 
@@ -36,6 +36,7 @@ class Plant:
     """Joint damping ``k_null`` [N m s/rad] of the null-space torque (``n > 3`` only)."""
 
     def __post_init__(self):
+        raise_if(type_problems("plant", self))
         object.__setattr__(self, "masses", vec(self.masses))
         object.__setattr__(self, "lengths", vec(self.lengths))
         raise_if(self.problems())

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, with_field_docs
+from fxtsym.config._base import raise_if, type_problems, with_field_docs
 
 __all__ = ["Readings", "READINGS"]
 
@@ -49,6 +49,7 @@ class Readings:
     says) or ``"all"`` (F known too)."""
 
     def __post_init__(self):
+        raise_if(type_problems("readings", self))
         raise_if(self.problems())
 
     def problems(self) -> list:

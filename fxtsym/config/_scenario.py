@@ -101,7 +101,12 @@ def _asymmetric_gap(lower: tuple, upper: tuple, t_final: float, dt: float) -> li
     out = []
     for i, (lo, hi) in enumerate(zip(lower, upper)):
         f = sp.lambdify(T, [parse_time_expression(lo), parse_time_expression(hi)], "numpy")
-        kl, ku = (np.broadcast_to(np.asarray(v, dtype=float), grid.shape) for v in f(grid))
+        try:
+            with np.errstate(all="ignore"):  # a pole or log(0) is reported below, not warned about
+                kl, ku = (np.broadcast_to(np.asarray(v, dtype=float), grid.shape) for v in f(grid))
+        except (TypeError, ValueError):  # complex values (sqrt of a negative number)
+            out.append(f"[constraints] lower[{i}]/upper[{i}] are not real on the run's time grid")
+            continue
         bad = ~(np.isfinite(kl) & np.isfinite(ku))
         if bad.any():
             out.append(f"[constraints] lower[{i}]/upper[{i}] not finite at t = {grid[np.argmax(bad)]:g} s")

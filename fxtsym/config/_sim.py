@@ -4,9 +4,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec, with_field_docs
+from fxtsym.config._base import raise_if, type_problems, vec, with_field_docs
 
-__all__ = ["SimSettings"]
+__all__ = ["SimSettings", "MAX_SAMPLES"]
+
+#: most samples of one run: 1e8 samples of a 2-link state are ~10 GB of trajectory
+MAX_SAMPLES = 1e8
 
 
 @with_field_docs
@@ -24,6 +27,7 @@ class SimSettings:
     """Initial joint rates [rad/s], one per joint."""
 
     def __post_init__(self):
+        raise_if(type_problems("sim", self))
         object.__setattr__(self, "q0", vec(self.q0))
         object.__setattr__(self, "dq0", vec(self.dq0))
         raise_if(self.problems())
@@ -41,6 +45,9 @@ class SimSettings:
             out.append(f"[sim] t_final must be finite and > 0, got {self.t_final}")
         if not (math.isfinite(self.dt) and 0 < self.dt <= self.t_final):
             out.append(f"[sim] dt must be in (0, t_final], got {self.dt}")
+        elif math.isfinite(self.t_final) and self.t_final / self.dt > MAX_SAMPLES:
+            out.append(f"[sim] t_final / dt = {self.t_final / self.dt:.3g} samples: more than {MAX_SAMPLES:.0e} "
+                       "(a bound on the work and memory of one run)")
         for f in ("q0", "dq0"):
             if any(not math.isfinite(x) for x in getattr(self, f)):
                 out.append(f"[sim] {f} must be finite, got {list(getattr(self, f))}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import raise_if, vec, with_field_docs
+from fxtsym.config._base import raise_if, type_problems, vec, with_field_docs
 
 __all__ = ["Trajectory", "OrientationRef"]
 
@@ -41,6 +41,7 @@ class Trajectory:
     """Pose tasks only: angular rate of ``phi_d`` [rad/s]."""
 
     def __post_init__(self):
+        raise_if(type_problems("trajectory", self))
         object.__setattr__(self, "center", vec(self.center))
         raise_if(self.problems())
 
