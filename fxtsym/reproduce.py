@@ -251,7 +251,7 @@ def _reproduction_md(scenario, main, alt, summaries, figs, wall, source=None) ->
          f"all runs took {wall:.1f} s wall.", "",
          "## Readings chosen (defaults)" if paper else "## Readings", "",
          "| reading | value | why |", "|---|---|---|"]
-    docs = _field_docs(config.Readings)
+    docs = config.field_docs(config.Readings)
     for f in dataclasses.fields(rd):
         L.append(f"| `{f.name}` | `{getattr(rd, f.name)}` | {docs.get(f.name, '')} |")
     if paper:
@@ -326,20 +326,6 @@ def _paper_differences() -> list:
           "- The traditional-law NN controllers (IBLF+NN, TVIBLF+NN) start from W = 0 with no gravity "
           "compensation; the arm falls, reaches the barrier at speed and the sampled loop steps over it: "
           "the paper's claim that all bounds hold is not reproduced for them."]
-
-
-def _field_docs(cls) -> dict:
-    """Attribute docstrings of a dataclass (the string literal after each field)."""
-    import ast
-    import inspect
-    import textwrap
-
-    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
-    out, body = {}, tree.body[0].body
-    for a, b in zip(body, body[1:]):
-        if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant):
-            out[a.target.id] = " ".join(str(b.value.value).split())
-    return out
 
 
 def _cmd(args) -> int:

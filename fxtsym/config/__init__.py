@@ -23,7 +23,7 @@ table              class                           what
 """
 from fxtsym.config._admittance import Admittance
 from fxtsym.config._barrier import Barrier
-from fxtsym.config._base import ConfigError, odd_ratio, parse_formula, parse_number, read_toml
+from fxtsym.config._base import ConfigError, field_docs, odd_ratio, parse_formula, parse_number, read_toml
 from fxtsym.config._bounds import BoundsSettings
 from fxtsym.config._constraints import T, Constraints, parse_time_expression
 from fxtsym.config._controller import NN_LAWS, REG_SCOPES, ControllerSettings
@@ -38,4 +38,4 @@ from fxtsym.config._trajectory import OrientationRef, Trajectory
 __all__ = ["ConfigError", "READINGS", "NN_LAWS", "REG_SCOPES", "TABLES", "Plant", "Gains", "Admittance", "NNConfig",
            "Constraints", "Trajectory", "OrientationRef", "Readings", "SimSettings", "ControllerSettings",
            "BoundsSettings", "Barrier", "Scenario", "check", "paper_scenario", "load", "read_toml", "from_dict",
-           "parse_number", "odd_ratio", "parse_time_expression", "parse_formula", "T"]
+           "parse_number", "odd_ratio", "parse_time_expression", "parse_formula", "field_docs", "T"]

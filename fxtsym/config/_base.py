@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import re
 import tomllib
+from numbers import Real
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if", "parse_formula", "with_field_docs", "type_problems"]
+__all__ = ["ConfigError", "odd_ratio", "parse_number", "read_toml", "vec", "diag", "raise_if", "parse_formula", "with_field_docs", "type_problems", "field_docs", "is_number"]
 
 
 class ConfigError(ValueError):
@@ -265,32 +266,58 @@ def with_field_docs(cls):
     type
         ``cls``, with ``__doc__`` extended.
     """
+    import inspect
+    import textwrap
+
+    docs = field_docs(cls)
+    rows = [f"{name} : {cls.__annotations__.get(name, '')}\n"
+            + textwrap.fill(doc, 96, initial_indent="    ", subsequent_indent="    ") for name, doc in docs.items()]
+    if rows:
+        cls.__doc__ = (inspect.cleandoc(cls.__doc__ or "") + "\n\nAttributes\n----------\n" + "\n".join(rows))
+    return cls
+
+
+def field_docs(cls) -> dict:
+    """The attribute docstring of each field of a class (the string literal after it), read from the source.
+
+    Parameters
+    ----------
+    cls : type
+
+    Returns
+    -------
+    dict of str to str
+        Field name -> its docstring with whitespace collapsed; empty where the source is not available.
+    """
     import ast
     import inspect
     import textwrap
 
     try:
         body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body
-    except (OSError, TypeError):  # no source (frozen application): keep the class docstring as it is
-        return cls
-    rows = []
-    for a, b in zip(body, body[1:]):
-        if (isinstance(a, ast.AnnAssign) and isinstance(a.target, ast.Name) and isinstance(b, ast.Expr)
-                and isinstance(b.value, ast.Constant) and isinstance(b.value.value, str)):
-            doc = textwrap.fill(" ".join(b.value.value.split()), 96, initial_indent="    ",
-                                subsequent_indent="    ")
-            rows.append(f"{a.target.id} : {ast.unparse(a.annotation)}\n{doc}")
-    if rows:
-        cls.__doc__ = (inspect.cleandoc(cls.__doc__ or "") + "\n\nAttributes\n----------\n" + "\n".join(rows))
-    return cls
+    except (OSError, TypeError):  # no source (frozen application): no field docs
+        return {}
+    return {a.target.id: " ".join(b.value.value.split()) for a, b in zip(body, body[1:])
+            if isinstance(a, ast.AnnAssign) and isinstance(a.target, ast.Name) and isinstance(b, ast.Expr)
+            and isinstance(b.value, ast.Constant) and isinstance(b.value.value, str)}
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+def is_number(v) -> bool:
+    """Whether ``v`` is a real number and not a bool (TOML's ``true`` is no number).
+
+    Parameters
+    ----------
+    v : object
+
+    Returns
+    -------
+    bool
+    """
+    return isinstance(v, Real) and not isinstance(v, bool)
 
 
 def _number_problem(v) -> str | None:
-    if not _is_number(v):
+    if not is_number(v):
         return f"must be a number, got {v!r} ({type(v).__name__})"
     try:
         float(v)
@@ -360,7 +387,7 @@ def type_problems(table: str, obj, *, matrices=()) -> list:
                     out.append(f"{where} must be \"min\" or one positive bound per axis, got {v!r}")
                 continue
             rows = v if isinstance(v, (list, tuple)) else None
-            if _is_number(v) and f.name != "iblf_bound":
+            if is_number(v) and f.name != "iblf_bound":
                 why = _number_problem(v)
             elif rows is None or not rows and f.name not in ("lower", "upper"):
                 why = f"must be a list of numbers, got {v!r}"
@@ -371,7 +398,7 @@ def type_problems(table: str, obj, *, matrices=()) -> list:
             else:
                 bad = [e for e in rows if _number_problem(e)]
                 why = f"must be a list of numbers, got {v!r}" if bad else None
-                if bad and all(_is_number(e) for e in bad):
+                if bad and all(is_number(e) for e in bad):
                     why = f"has an entry that {_number_problem(bad[0])}"
             if why:
                 out.append(f"{where} {why}")

@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from numbers import Integral, Real
+from numbers import Integral
 
 import numpy as np
 
-from fxtsym.config._base import raise_if, with_field_docs
+from fxtsym.config._base import is_number, raise_if, with_field_docs
 
 __all__ = ["BoundsSettings"]
 
@@ -15,10 +15,6 @@ _NUMBER = ("W_bar", "v", "residual_max", "r_min", "r_max", "rtol")
 _CHOICES = {"workspace": ("annulus", "box"), "box": ("union", "intersection"),
             "lemma3_exponent": ("applied", "printed")}
 _COUNTS = {"max_cells": 10, "samples": 100}
-
-
-def _is_number(x) -> bool:
-    return isinstance(x, Real) and not isinstance(x, bool)
 
 
 @with_field_docs
@@ -71,7 +67,7 @@ class BoundsSettings:
 
     def __post_init__(self):
         eb = self.eps_bar
-        if _is_number(eb) or (isinstance(eb, (list, tuple)) and eb and all(_is_number(e) for e in eb)):
+        if is_number(eb) or (isinstance(eb, (list, tuple)) and eb and all(is_number(e) for e in eb)):
             a = np.atleast_1d(np.asarray(eb, dtype=float)).reshape(-1)
             object.__setattr__(self, "eps_bar", tuple(float(x) for x in a))
         raise_if(self.problems())
@@ -94,7 +90,7 @@ class BoundsSettings:
             x = getattr(self, k)
             if x is None and k in ("v", "residual_max"):
                 continue
-            if not _is_number(x):
+            if not is_number(x):
                 out.append(f"[bounds] {k} must be a number, got {x!r}")
         for k, allowed in _CHOICES.items():
             x = getattr(self, k)
@@ -109,7 +105,7 @@ class BoundsSettings:
         if not isinstance(self.simulate, bool):
             out.append(f"[bounds] simulate must be a boolean, got {self.simulate!r}")
         eb = self.eps_bar
-        if not (isinstance(eb, tuple) and eb and all(_is_number(e) for e in eb)):
+        if not (isinstance(eb, tuple) and eb and all(is_number(e) for e in eb)):
             out.append(f"[bounds] eps_bar must be a number or a list of numbers, got {eb!r}")
         elif any(not (math.isfinite(e) and e >= 0) for e in eb):
             out.append(f"[bounds] eps_bar must be finite and >= 0 (Assumption 1), got {list(eb)}")
