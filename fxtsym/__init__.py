@@ -46,6 +46,28 @@ def tmax(scenario=None, **kw):
     return bounds.compute(scenario, **kw)
 
 
+def design_gains(t_max, scenario=None, **kw):
+    """Gains for a settling-time target, checked in the loop (``fxtsym design``).
+
+    Parameters
+    ----------
+    t_max : float
+        The settling-time bound to certify [s].
+    scenario : Scenario, optional
+        Default: :func:`paper_scenario`.
+    **kw
+        Fields of :class:`fxtsym.tuning.DesignTargets` (``residual_error``, ``u_max``, ``bound``,
+        ``controller``, ``pareto``).
+
+    Returns
+    -------
+    fxtsym.tuning.DesignResult
+    """
+    from fxtsym import tuning
+
+    return tuning.design(scenario or paper_scenario(), tuning.DesignTargets(t_max=t_max, **kw))
+
+
 def export_c(name, scenario=None, out_dir=None, **kw):
     """Export controller ``name`` as a standalone C99 library (``fxtsym export-c``).
 
@@ -72,4 +94,4 @@ def export_c(name, scenario=None, out_dir=None, **kw):
 __all__ = ["__version__", "Scenario", "Plant", "Gains", "Admittance", "NNConfig", "Constraints", "Trajectory",
            "Readings", "SimSettings", "ControllerSettings", "BoundsSettings", "Barrier", "ConfigError", "load",
            "paper_scenario", "REGISTRY", "CONTROLLERS", "ControllerSpec", "register", "Controller",
-           "build_controller", "simulate", "SimResult", "SimulationError", "tmax", "export_c"]
+           "build_controller", "simulate", "SimResult", "SimulationError", "tmax", "design_gains", "export_c"]

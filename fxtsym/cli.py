@@ -15,7 +15,7 @@ from pathlib import Path
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
 #: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
-SUBCOMMANDS = ("fxtsym.cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.codegen")
+SUBCOMMANDS = ("fxtsym.cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen")
 
 
 class UsageError(ValueError):

@@ -6,6 +6,10 @@ bound ``T*`` of the settling time of ``dV/dt <= -alpha V^p - beta V^q``.
 
 The paper treats the gains as scalars; Table I gives them per axis, so ``lambda_1 = m^(1-p) min_i theta1_i``,
 ``lambda_min(k_2) = min_i k2_i`` (diagonal gains) and so on, with ``m = gains.n`` axes.
+
+The float path: every formula is the CasADi expression of :mod:`fxtsym.bounds._formulas` (the one source,
+which ``fxtsym design`` differentiates), evaluated by its ``casadi.Function``; this module adds only the
+domain cases (an unbounded ``lambda_max(M_x)``, a zero rate, ``sigma = 0``, ``v = 1``).
 """
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ import math
 
 import numpy as np
 
+from fxtsym.bounds import _formulas
 from fxtsym.config import ConfigError, Gains
 
 __all__ = ["lemma3_constants", "lemma3_exponent_of", "lambdas", "alpha_beta", "model_based_v", "sigma_bound",
@@ -32,9 +37,8 @@ def lemma3_constants(q: float) -> tuple:
     tuple of float
         ``(n_1, n_2)``.
     """
-    n1 = (1 / (1 + q)) * (1 - 2 ** (q - 1) + q / (1 + q) + 2 ** q * (1 - q * q) / (1 + q))
-    n2 = (2 ** q - 1) / (1 + q) * (1 - 2 ** (q * (q - 1)))
-    return n1, n2
+    n1, n2 = _fn(2, 1, "applied")["lemma3"](q)
+    return float(n1), float(n2)
 
 
 def lemma3_exponent_of(q: float, reading: str) -> float:
@@ -51,7 +55,11 @@ def lemma3_exponent_of(q: float, reading: str) -> float:
     -------
     float
     """
-    return 2 * q - 1 if reading == "applied" else q
+    return _formulas.lemma3_exponent_of(q, reading)
+
+
+def _fn(m: int, nodes: int, reading: str) -> dict:
+    return _formulas.bound_functions(int(m), int(nodes), reading)
 
 
 def lambdas(gains: Gains, nodes: int, lam_max_mx: float, *, lemma3_exponent: str = "applied") -> dict:
@@ -74,17 +82,18 @@ def lambdas(gains: Gains, nodes: int, lam_max_mx: float, *, lemma3_exponent: str
     dict
         Keys ``"1" .. "6"``.
     """
-    p, q, m, l = gains.p_c, gains.q_c, gains.n, nodes
-    _, n2 = lemma3_constants(lemma3_exponent_of(q, lemma3_exponent))
+    g = gains
     unb = not math.isfinite(lam_max_mx)
-    return {
-        "1": min(gains.theta1) * m ** (1 - p),
-        "2": min(gains.theta2),
-        "3": 0.0 if unb else min(gains.k2) * m ** (1 - p) / lam_max_mx ** p,
-        "4": 0.0 if unb else min(gains.k3) / lam_max_mx ** q,
-        "5": 2 ** p * gains.k4 * l ** (1 - p) * m ** (1 - p),
-        "6": 2 ** q * gains.k5 * n2,
-    }
+    lam = _fn(g.n, nodes, lemma3_exponent)["lambdas"](g.theta1, g.theta2, g.k2, g.k3, g.k4, g.k5, g.p_c, g.q_c,
+                                                      1.0 if unb else lam_max_mx)
+    out = {str(i + 1): float(x) for i, x in enumerate(np.asarray(lam).ravel())}
+    if unb:  # an unbounded lambda_max(M_x) leaves no rate in (s3_17)
+        out["3"] = out["4"] = 0.0
+    return out
+
+
+def _lam_vector(lam: dict) -> list:
+    return [lam[str(i + 1)] for i in range(6)]
 
 
 def alpha_beta(lam: dict, p: float) -> tuple:
@@ -102,7 +111,8 @@ def alpha_beta(lam: dict, p: float) -> tuple:
     tuple of float
         ``(3^(1-p) min(l1, l3, l5), min(l2, l4, l6))``.
     """
-    return 3 ** (1 - p) * min(lam["1"], lam["3"], lam["5"]), min(lam["2"], lam["4"], lam["6"])
+    a, b = _fn(2, 1, "applied")["alpha_beta"](_lam_vector(lam), p)
+    return float(a), float(b)
 
 
 def model_based_v(lam: dict, p: float) -> tuple:
@@ -120,7 +130,8 @@ def model_based_v(lam: dict, p: float) -> tuple:
     tuple of float
         ``(2^(1-p) min(l1, l3), min(l2, l4))``.
     """
-    return 2 ** (1 - p) * min(lam["1"], lam["3"]), min(lam["2"], lam["4"])
+    v1, v2 = _fn(2, 1, "applied")["model_based_v"](_lam_vector(lam), p)
+    return float(v1), float(v2)
 
 
 def sigma_bound(gains: Gains, nodes: int, W_bar: float, eps_bar, *, lemma3_exponent: str = "applied") -> tuple:
@@ -143,11 +154,10 @@ def sigma_bound(gains: Gains, nodes: int, W_bar: float, eps_bar, *, lemma3_expon
     tuple of float
         ``(sigma, sigma_total)``; (s3_37) needs ``sigma_total``, the paper drops ``1/2 ||eps_bar||^2``.
     """
-    p, q, m = gains.p_c, gains.q_c, gains.n
-    n1, _ = lemma3_constants(lemma3_exponent_of(q, lemma3_exponent))
-    sig = m * nodes * (gains.k4 * W_bar ** (2 * p) + gains.k5 * n1 * W_bar ** (2 * q))
-    e = np.asarray(eps_bar, dtype=float)
-    return sig, sig + 0.5 * float(e @ e)
+    e = np.asarray(eps_bar, dtype=float).ravel()
+    sig, tot = _fn(gains.n, nodes, lemma3_exponent)["sigma"](gains.k4, gains.k5, gains.p_c, gains.q_c, W_bar,
+                                                             float(e @ e))
+    return float(sig), float(tot)
 
 
 def tmax_classical(alpha: float, beta: float, p: float, q: float, v: float = 1.0) -> float:
@@ -169,7 +179,7 @@ def tmax_classical(alpha: float, beta: float, p: float, q: float, v: float = 1.0
     """
     if alpha <= 0 or beta <= 0:
         return math.inf
-    return 1 / (alpha * v * (p - 1)) + 1 / (beta * v * (1 - q))
+    return float(_fn(2, 1, "applied")["tmax"](alpha, beta, p, q, v))
 
 
 def tmax_tight(alpha: float, beta: float, p: float, q: float) -> float:
@@ -189,13 +199,12 @@ def tmax_tight(alpha: float, beta: float, p: float, q: float) -> float:
     Returns
     -------
     float
-        ``Gamma(m) Gamma(1 - m) / ((p - q) alpha^m beta^(1 - m))``, ``m = (1 - q)/(p - q)``; ``inf`` if a
-        rate is 0.
+        ``Gamma(m) Gamma(1 - m) / ((p - q) alpha^m beta^(1 - m))``, ``m = (1 - q)/(p - q)``, evaluated as
+        ``pi / sin(pi m)`` (Euler's reflection formula); ``inf`` if a rate is 0.
     """
     if alpha <= 0 or beta <= 0:
         return math.inf
-    m = (1 - q) / (p - q)
-    return math.gamma(m) * math.gamma(1 - m) / ((p - q) * alpha ** m * beta ** (1 - m))
+    return float(_fn(2, 1, "applied")["tight"](alpha, beta, p, q))
 
 
 def residual_set(alpha: float, beta: float, p: float, q: float, sigma: float, v: float) -> float:
@@ -220,7 +229,7 @@ def residual_set(alpha: float, beta: float, p: float, q: float, sigma: float, v:
         return 0.0
     if v >= 1 or alpha <= 0 or beta <= 0:
         return math.inf
-    return min((sigma / (alpha * (1 - v))) ** (1 / p), (sigma / (beta * (1 - v))) ** (1 / q))
+    return float(_fn(2, 1, "applied")["residual"](alpha, beta, p, q, sigma, v))
 
 
 def v_for_residual(alpha: float, beta: float, p: float, q: float, sigma: float, level: float) -> float:
@@ -247,7 +256,7 @@ def v_for_residual(alpha: float, beta: float, p: float, q: float, sigma: float, 
     """
     if sigma <= 0:
         return 1.0
-    v = 1 - sigma / max(alpha * level ** p, beta * level ** q)
+    v = float(_fn(2, 1, "applied")["v_for_residual"](alpha, beta, p, q, sigma, level))
     if not v > 0:
         raise ConfigError([f"[bounds] residual_max = {level} is unreachable: it needs v = {v:.4g} <= 0 "
                            f"(sigma = {sigma:.4g}, alpha = {alpha:.4g}, beta = {beta:.4g})"])

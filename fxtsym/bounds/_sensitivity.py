@@ -1,46 +1,42 @@
 """Sensitivity of ``T_max`` to the gains: ``dT_max/d log g`` through the active branch of each ``min``.
 
-``alpha, beta, v_1, v_2`` are minima of smooth branches (SymPy expressions of the gains); the right
-derivative of a ``min`` is the min over its active branches, so ``T = A/a + B/b`` has the right directional
-derivative ``max`` over the active pairs. ``m`` task axes, per-axis gains.
+``alpha, beta, v_1, v_2`` are minima of smooth branches (the CasADi expressions of
+:mod:`fxtsym.bounds._formulas`, differentiated by CasADi AD); the right derivative of a ``min`` is the min
+over its active branches, so ``T = A/a + B/b`` has the right directional derivative ``max`` over the active
+pairs. ``m`` task axes, per-axis gains.
 """
 from __future__ import annotations
 
 import math
 
-import sympy as sp
+import casadi as ca
 
+from fxtsym.bounds._formulas import alpha_factor, lambda_branches, tmax_classical_expr, v1_factor
 from fxtsym.config import Gains
 
 __all__ = ["sensitivity", "most_sensitive"]
 
 
 def _branch_tables(gains: Gains, nodes: int, lemma3_exponent: str):
-    """Symbols and the smooth branches of every ``min`` in ``alpha, beta, v_1, v_2``."""
+    """Symbols, the smooth branches of every ``min`` in ``alpha, beta, v_1, v_2`` (named by their gain), values."""
     n = gains.n
     S = {}
     for name in ("theta1", "theta2", "k2", "k3"):
         for i in range(n):
-            S[f"{name}[{i + 1}]"] = sp.Symbol(f"{name}_{i + 1}", positive=True)
-    for name in ("k4", "k5"):
-        S[name] = sp.Symbol(name, positive=True)
-    S["lambda_max_Mx"] = sp.Symbol("Lambda", positive=True)
-    S["p_c"], S["q_c"] = sp.Symbol("p", positive=True), sp.Symbol("q", positive=True)
-    p, q, Lam = S["p_c"], S["q_c"], S["lambda_max_Mx"]
-    qq = 2 * q - 1 if lemma3_exponent == "applied" else q
-    n2 = (2**qq - 1) / (1 + qq) * (1 - 2 ** (qq * (qq - 1)))
-    br = {
-        "1": {f"theta1[{i + 1}]": S[f"theta1[{i + 1}]"] * n ** (1 - p) for i in range(n)},
-        "2": {f"theta2[{i + 1}]": S[f"theta2[{i + 1}]"] for i in range(n)},
-        "3": {f"k2[{i + 1}]": S[f"k2[{i + 1}]"] * n ** (1 - p) / Lam**p for i in range(n)},
-        "4": {f"k3[{i + 1}]": S[f"k3[{i + 1}]"] / Lam**q for i in range(n)},
-        "5": {"k4": 2**p * S["k4"] * sp.Integer(nodes) ** (1 - p) * n ** (1 - p)},
-        "6": {"k5": 2**q * S["k5"] * n2},
-    }
-    vals = {S["p_c"]: gains.p_c, S["q_c"]: gains.q_c, S["k4"]: gains.k4, S["k5"]: gains.k5}
+            S[f"{name}[{i + 1}]"] = ca.SX.sym(f"{name}_{i + 1}")
+    for name in ("k4", "k5", "lambda_max_Mx", "p_c", "q_c"):
+        S[name] = ca.SX.sym(name)
+    vec = {name: [S[f"{name}[{i + 1}]"] for i in range(n)] for name in ("theta1", "theta2", "k2", "k3")}
+    br = lambda_branches(vec["theta1"], vec["theta2"], vec["k2"], vec["k3"], S["k4"], S["k5"], S["p_c"], S["q_c"],
+                         n, nodes, S["lambda_max_Mx"], lemma3_exponent)
+    names = {"1": [f"theta1[{i + 1}]" for i in range(n)], "2": [f"theta2[{i + 1}]" for i in range(n)],
+             "3": [f"k2[{i + 1}]" for i in range(n)], "4": [f"k3[{i + 1}]" for i in range(n)],
+             "5": ["k4"], "6": ["k5"]}
+    br = {k: dict(zip(names[k], br[k])) for k in br}
+    vals = {"p_c": gains.p_c, "q_c": gains.q_c, "k4": gains.k4, "k5": gains.k5}
     for name in ("theta1", "theta2", "k2", "k3"):
         for i, x in enumerate(getattr(gains, name)):
-            vals[S[f"{name}[{i + 1}]"]] = x
+            vals[f"{name}[{i + 1}]"] = x
     return S, br, vals
 
 
@@ -80,13 +76,18 @@ def sensitivity(gains: Gains, nodes: int, lam_max_mx: float, v: float, *,
         return {"model_free": [], "model_based": [], "note": "T_max is infinite (lambda_max(M_x) unbounded)"}
     S, br, vals = _branch_tables(gains, nodes, lemma3_exponent)
     vals = dict(vals)
-    vals[S["lambda_max_Mx"]] = lam_max_mx
+    vals["lambda_max_Mx"] = lam_max_mx
+    keys = list(S)
+    x_all = ca.vertcat(*[S[k] for k in keys])
+    x_val = [vals[k] for k in keys]
     p, q = S["p_c"], S["q_c"]
-    vv = sp.Float(v)
+
+    def value(e) -> float:
+        return float(ca.Function("e", [x_all], [e])(x_val))
 
     def active(groups):
         items = [(lbl, name, e) for lbl in groups for name, e in br[lbl].items()]
-        num = [(lbl, name, e, float(e.subs(vals))) for lbl, name, e in items]
+        num = [(lbl, name, e, value(e)) for lbl, name, e in items]
         mn = min(x[3] for x in num)
         return [x for x in num if x[3] <= mn * (1 + 1e-12)]
 
@@ -94,19 +95,17 @@ def sensitivity(gains: Gains, nodes: int, lam_max_mx: float, v: float, *,
         if kind == "model_free":
             A = active(("1", "3", "5"))
             B = active(("2", "4", "6"))
-            ca_, vuse = 3 ** (1 - p), vv
+            fac, vuse = alpha_factor(p), v
         else:
             A = active(("1", "3"))
             B = active(("2", "4"))
-            ca_, vuse = 2 ** (1 - p), sp.Integer(1)
-        combos = [(a, b, 1 / (ca_ * a[2] * vuse * (p - 1)) + 1 / (b[2] * vuse * (1 - q))) for a in A for b in B]
-        T0 = float(combos[0][2].subs(vals))
+            fac, vuse = v1_factor(p), 1.0
+        combos = [tmax_classical_expr(fac * a[2], b[2], p, q, vuse) for a in A for b in B]
+        T0 = value(combos[0])
+        grads = ca.Function("g", [x_all], [ca.jacobian(ca.vertcat(*combos), x_all)])(x_val).full()
 
-        def dir_deriv(direction):  # {symbol: weight}: sum_s w_s dT/ds
-            out = []
-            for _, _, T in combos:
-                out.append(float(sum(w * sp.diff(T, s_) for s_, w in direction.items()).subs(vals)))
-            return max(out)
+        def dir_deriv(direction):  # {gain name: weight}: sum_s w_s dT/ds, max over the active pairs
+            return float(max(sum(w * row[keys.index(k)] for k, w in direction.items()) for row in grads))
 
         rows = []
         labels = {"1": "lambda1", "2": "lambda2", "3": "lambda3", "4": "lambda4", "5": "lambda5", "6": "lambda6"}
@@ -115,18 +114,18 @@ def sensitivity(gains: Gains, nodes: int, lam_max_mx: float, v: float, *,
         for vec in ("theta1", "theta2", "k2", "k3"):
             comp = [k for k in S if k.startswith(vec + "[")]
             for k in comp:
-                rows.append(dict(gain=k, value=vals[S[k]], dT=dir_deriv({S[k]: S[k]}), kind="log"))
-            rows.append(dict(gain=vec, value=[vals[S[k]] for k in comp],
-                             dT=dir_deriv({S[k]: S[k] for k in comp}), kind="log (whole vector)"))
+                rows.append(dict(gain=k, value=vals[k], dT=dir_deriv({k: vals[k]}), kind="log"))
+            rows.append(dict(gain=vec, value=[vals[k] for k in comp],
+                             dT=dir_deriv({k: vals[k] for k in comp}), kind="log (whole vector)"))
         for k in ("k4", "k5"):
-            rows.append(dict(gain=k, value=vals[S[k]], dT=dir_deriv({S[k]: S[k]}), kind="log"))
+            rows.append(dict(gain=k, value=vals[k], dT=dir_deriv({k: vals[k]}), kind="log"))
         for k in ("kappa1", "k1"):
             rows.append(dict(gain=k, value=list(getattr(gains, k)), dT=0.0,
                              kind="log (does not enter lambda_1..lambda_6)"))
         rows.append(dict(gain="lambda_max_Mx", value=lam_max_mx,
-                         dT=dir_deriv({S["lambda_max_Mx"]: S["lambda_max_Mx"]}), kind="log (not a gain)"))
-        rows.append(dict(gain="p_c", value=gains.p_c, dT=dir_deriv({p: 1}), kind="d/d value (exponent)"))
-        rows.append(dict(gain="q_c", value=gains.q_c, dT=dir_deriv({q: 1}), kind="d/d value (exponent)"))
+                         dT=dir_deriv({"lambda_max_Mx": lam_max_mx}), kind="log (not a gain)"))
+        rows.append(dict(gain="p_c", value=gains.p_c, dT=dir_deriv({"p_c": 1.0}), kind="d/d value (exponent)"))
+        rows.append(dict(gain="q_c", value=gains.q_c, dT=dir_deriv({"q_c": 1.0}), kind="d/d value (exponent)"))
         for r in rows:
             r["active"] = act
         return rows, T0

@@ -1,0 +1,65 @@
+"""``fxtsym design``: gains from targets (settling bound, residual set, actuator limit), checked in the loop."""
+from __future__ import annotations
+
+import sys
+
+__all__ = ["register_cli"]
+
+
+def _cmd_design(args) -> int:
+    from fxtsym._io import writable_dir
+    from fxtsym.config import ConfigError, load
+    from fxtsym.tuning._design import design
+    from fxtsym.tuning._report import write_outputs
+    from fxtsym.tuning._targets import EXIT_FEASIBLE, EXIT_INFEASIBLE, DesignTargets
+
+    try:  # every option is checked before the scenario is read or any work starts
+        targets = DesignTargets(t_max=args.t_max, residual_error=args.residual_error, u_max=args.u_max,
+                                bound=args.bound, controller=args.controller, pareto=args.pareto)
+    except ConfigError as exc:
+        raise ValueError("; ".join(exc.problems)) from None
+    scenario = load(args.config)
+    problems = targets.problems(scenario)
+    if problems:
+        raise ValueError("; ".join(problems))
+    out = writable_dir(args.out, "--out")
+    res = design(scenario, targets, source=args.config or "paper (Table I)",
+                 progress=None if args.quiet else (lambda s: print("  " + s, file=sys.stderr)))
+    paths = write_outputs(res, out)
+    c, lp = res.certified, res.loop
+    print(f"{res.verdict}: {targets.bound} bound {c['T_bound']:.6g} s (T_max {c['T_max']:.6g} s, T_tight "
+          f"{c['T_tight']:.6g} s), |z1| bound {c['z1_bound']:.4g} m (E = {res.E:.4g} m), simulated max |u| "
+          f"{lp.get('max_abs_u', float('nan')):.4g} N (U = {targets.u_max:g} N), settles to 1 mm at "
+          f"{lp.get('t_settle_1mm')} s; {res.wall_s:.1f} s")
+    for b in res.binding:
+        print("binding: " + b)
+    print(f"-> {paths['toml']}, {paths['md']}, {paths['json']}" + (f", {paths['png']}" if paths["png"] else ""))
+    return EXIT_FEASIBLE if res.verdict == "feasible" else EXIT_INFEASIBLE
+
+
+def register_cli(subparsers) -> None:
+    """Add ``fxtsym design --t-max T [--config FILE] [--residual-error E] [--u-max U] [--bound B]
+    [--controller C] [--pareto N] [--out DIR]``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``fxtsym`` parser's subcommands.
+    """
+    d = subparsers.add_parser("design", help="gains from targets: certified settling bound, residual set inside "
+                                             "the constraint set, simulated actuator limit (IPOPT, checked in the loop)")
+    d.add_argument("--config", metavar="FILE", help="scenario TOML: plant, constraints, [bounds] assumptions; its "
+                                                    "gains are the start point (default: the paper's)")
+    d.add_argument("--t-max", type=float, required=True, metavar="T", help="settling-time bound to certify [s]")
+    d.add_argument("--residual-error", type=float, default=None, metavar="E",
+                   help="bound on |z1_i| implied by the residual set [m] (default and maximum: min_t k_c_i)")
+    d.add_argument("--u-max", type=float, default=500.0, metavar="U", help="simulated max |u_i| allowed [N] "
+                                                                          "(default 500)")
+    d.add_argument("--bound", default="classical", help="classical (Lemma 1's T_max) or tight (T*/v)")
+    d.add_argument("--controller", default="fxt-nn", help="fxt-nn (Theorem 2, default) or fxt (Theorem 1)")
+    d.add_argument("--pareto", type=int, default=4, metavar="N",
+                   help="designs in the sweep T/4 .. 4T for the Pareto plot (default 4, 0: none)")
+    d.add_argument("--out", default="reports/design", metavar="DIR",
+                   help="output directory: designed.toml, design.md, design.json, pareto.png")
+    d.add_argument("--quiet", action="store_true", help="no progress lines")
+    d.set_defaults(func=_cmd_design)
