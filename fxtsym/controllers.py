@@ -72,10 +72,15 @@ from fxtsym.registry import CONTROLLERS, ControllerSpec, spec
 from fxtsym.task import TaskModel, task_model
 
 __all__ = ["Controller", "build_controller", "stabilising_function", "validate", "bound_sx", "bounds_sx", "design_bound",
-           "effective_theta", "STEP_INPUTS", "STEP_OUTPUTS"]
+           "effective_theta", "law_function", "runtime_input_names", "STEP_INPUTS", "STEP_OUTPUTS", "RUNTIME_GAINS",
+           "REFERENCE_INPUTS"]
 
 
 STEP_INPUTS = ("t", "q", "dq", "fe", "xa", "W")
+#: the reference inputs of :func:`law_function` with ``reference="runtime"``
+REFERENCE_INPUTS = ("x_d", "dx_d", "ddx_d")
+#: the gains that :func:`law_function` takes as inputs with ``gains="runtime"`` (``p_c``, ``q_c`` stay compiled)
+RUNTIME_GAINS = ("kappa1", "theta1", "theta2", "k1", "k2", "k3", "k4", "k5")
 STEP_OUTPUTS = ("tau", "u", "dxa", "dW", "z1", "z2", "alpha", "dalpha", "x", "dx", "x_r", "dx_r", "ddx_r",
                 "x_d", "k_c", "dk_c", "bound", "V1", "V2", "V3", "lower", "upper")
 
@@ -366,6 +371,75 @@ def stabilising_function(scenario: Scenario, *, fixed_time: bool,
                            asymmetric=scenario.constraints.asymmetric)
 
 
+def _compiled_gains(g) -> dict:
+    """The ``[gains]`` entering the law after (s3_9), as the constants the step has always used."""
+    return dict(k1=ca.DM(list(g.k1)), k2=ca.DM(list(g.k2)), k3=ca.DM(list(g.k3)), k4=g.k4, k5=g.k5)
+
+
+def _law(sp_, scenario, options, task, design, fe, xa, W, x, ref, b, gains, alpha_fn=None) -> tuple:
+    """The law of one controller over given reference ``ref = (x_d, dx_d, ddx_d)`` and bounds ``b``.
+
+    ``b`` has the keys of :func:`bounds_sx` (symbols for runtime bounds, the scenario's schedule for the
+    step); ``gains`` the ``k1 .. k5`` of (s3_14), (s3_22). ``alpha_fn`` replaces ``design`` (runtime
+    ``kappa1``, ``theta``). Returns ``(k_design, outputs, nn_law)``.
+    """
+    g, rd, c = scenario.gains, scenario.readings, scenario.constraints
+    m = task.m
+    q, dq = task.q, task.dq
+    eps_rest = float(options.eps) if options.reg_scope == "all" else 0.0
+    dx = task.J @ dq
+    x_d, dx_d, ddx_d = ref
+    dxa, ddxr = admittance_accel(xa, fe, x_d, dx_d, ddx_d, scenario.admittance)
+    xr, dxr = xa[:m], xa[m:]
+    zeros = ca.DM.zeros(m)
+    k_design = None
+    if c.asymmetric:
+        if sp_.time_varying:
+            kin = {k: b[k] for k in ("k_l", "dk_l", "ddk_l", "k_u", "dk_u", "ddk_u")}
+        else:
+            k_design = design_bound(scenario, options)
+            kin = dict(k_l=ca.DM(list(k_design[0])), dk_l=zeros, ddk_l=zeros,
+                       k_u=ca.DM(list(k_design[1])), dk_u=zeros, ddk_u=zeros)
+        k, dk = 0.5 * (kin["k_u"] - kin["k_l"]), 0.5 * (kin["dk_u"] - kin["dk_l"])
+        bound_out = 0.5 * (b["upper"] - b["lower"])
+    else:
+        if sp_.time_varying:
+            kin = dict(k_c=b["k_c"], dk_c=b["dk_c"], ddk_c=b["ddk_c"])
+        else:
+            k_design = design_bound(scenario, options)
+            kin = dict(k_c=ca.DM(list(k_design)), dk_c=zeros, ddk_c=zeros)
+        k, dk, bound_out = kin["k_c"], kin["dk_c"], b["k_c"]
+    d = (alpha_fn or design)(eta1=x, eta2=dx, x_r=xr, dx_r=dxr, ddx_r=ddxr, **kin)
+    alpha, dalpha, gain, V1i = d["alpha"], d["dalpha"], d["gain"], d["V1"]
+    z1 = x - xr
+    z2 = dx - alpha
+
+    fb = -fe - gain * z1 - gains["k1"] * z2
+    if sp_.fixed_time:
+        fb = (fb - 2.0 ** (-g.p_c) * gains["k2"] * signed_power(z2, 2 * g.p_c - 1)
+              - 2.0 ** (-g.q_c) * gains["k3"] * signed_power(z2, 2 * g.q_c - 1, eps_rest))
+    nn_law = None
+    if sp_.nn:
+        Z = ca.vertcat(q, dq, alpha, dalpha)
+        S = rbf_features(Z, scenario.nn.centers, scenario.nn.width)
+        u = -nn_output(W, S, m) + fb
+        nn_law = options.nn_law if options.nn_law != "auto" else ("fixed_time" if sp_.fixed_time else "sigma")
+        dW = adaptive_law(W, S, z2, law=nn_law, k4=gains["k4"], k5=gains["k5"], p_c=g.p_c, q_c=g.q_c,
+                          eps=eps_rest)
+    else:
+        u = task.Gx + task.Mx @ dalpha + task.Cx @ alpha + fb
+        if rd.model_based_known == "all":
+            u = u + task.Fx
+        dW = ca.SX.zeros(0, 1)
+    tau = task.torque(u)
+    V2 = 0.5 * ca.dot(z2, task.Mx @ z2)
+    V3 = 0.5 * ca.sumsqr(W) if sp_.nn else ca.SX(0)
+    outs = dict(tau=tau, u=u, dxa=dxa, dW=dW, z1=z1, z2=z2, alpha=alpha, dalpha=dalpha, x=x, dx=dx,
+                x_r=xr, dx_r=dxr, ddx_r=ddxr, x_d=x_d, k_c=k * ca.SX.ones(m), dk_c=dk * ca.SX.ones(m),
+                bound=bound_out, V1=ca.sum1(V1i), V2=V2, V3=V3, lower=b["lower"], upper=b["upper"])
+    return k_design, outs, nn_law
+
+
 def build_controller(name: str, scenario: Scenario, options: ControllerSettings | None = None) -> Controller:
     """Build controller ``name`` for ``scenario``.
 
@@ -392,11 +466,10 @@ def build_controller(name: str, scenario: Scenario, options: ControllerSettings 
         raise ConfigError(problems)
     options = options or scenario.controller
     sp_ = spec(name)
-    g, rd, c = scenario.gains, scenario.readings, scenario.constraints
+    g = scenario.gains
     task = task_model(scenario)
     n, m = task.n, task.m
     theta1, theta2 = effective_theta(scenario)
-    eps_rest = float(options.eps) if options.reg_scope == "all" else 0.0
     design = stabilising_function(scenario, fixed_time=sp_.fixed_time, options=options)
 
     t = ca.SX.sym("t")
@@ -405,57 +478,10 @@ def build_controller(name: str, scenario: Scenario, options: ControllerSettings 
     xa = ca.SX.sym("xa", 2 * m)
     l = scenario.nn.nodes if sp_.nn else 0
     W = ca.SX.sym("W", m * l)
-
-    x, dx = task.x, task.J @ dq
-    x_d, dx_d, ddx_d = desired_sx(t, scenario.trajectory, m)
-    dxa, ddxr = admittance_accel(xa, fe, x_d, dx_d, ddx_d, scenario.admittance)
-    xr, dxr = xa[:m], xa[m:]
+    ref = desired_sx(t, scenario.trajectory, m)
     b = bounds_sx(t, scenario)
-    zeros = ca.DM.zeros(m)
-    k_design = None
-    if c.asymmetric:
-        if sp_.time_varying:
-            kin = {k: b[k] for k in ("k_l", "dk_l", "ddk_l", "k_u", "dk_u", "ddk_u")}
-        else:
-            k_design = design_bound(scenario, options)
-            kin = dict(k_l=ca.DM(list(k_design[0])), dk_l=zeros, ddk_l=zeros,
-                       k_u=ca.DM(list(k_design[1])), dk_u=zeros, ddk_u=zeros)
-        k, dk = 0.5 * (kin["k_u"] - kin["k_l"]), 0.5 * (kin["dk_u"] - kin["dk_l"])
-        bound_out = 0.5 * (b["upper"] - b["lower"])
-    else:
-        if sp_.time_varying:
-            kin = dict(k_c=b["k_c"], dk_c=b["dk_c"], ddk_c=b["ddk_c"])
-        else:
-            k_design = design_bound(scenario, options)
-            kin = dict(k_c=ca.DM(list(k_design)), dk_c=zeros, ddk_c=zeros)
-        k, dk, bound_out = kin["k_c"], kin["dk_c"], b["k_c"]
-    d = design(eta1=x, eta2=dx, x_r=xr, dx_r=dxr, ddx_r=ddxr, **kin)
-    alpha, dalpha, gain, V1i = d["alpha"], d["dalpha"], d["gain"], d["V1"]
-    z1 = x - xr
-    z2 = dx - alpha
-
-    fb = -fe - gain * z1 - ca.DM(list(g.k1)) * z2
-    if sp_.fixed_time:
-        fb = (fb - 2.0 ** (-g.p_c) * ca.DM(list(g.k2)) * signed_power(z2, 2 * g.p_c - 1)
-              - 2.0 ** (-g.q_c) * ca.DM(list(g.k3)) * signed_power(z2, 2 * g.q_c - 1, eps_rest))
-    nn_law = None
-    if sp_.nn:
-        Z = ca.vertcat(q, dq, alpha, dalpha)
-        S = rbf_features(Z, scenario.nn.centers, scenario.nn.width)
-        u = -nn_output(W, S, m) + fb
-        nn_law = options.nn_law if options.nn_law != "auto" else ("fixed_time" if sp_.fixed_time else "sigma")
-        dW = adaptive_law(W, S, z2, law=nn_law, k4=g.k4, k5=g.k5, p_c=g.p_c, q_c=g.q_c, eps=eps_rest)
-    else:
-        u = task.Gx + task.Mx @ dalpha + task.Cx @ alpha + fb
-        if rd.model_based_known == "all":
-            u = u + task.Fx
-        dW = ca.SX.zeros(0, 1)
-    tau = task.torque(u)
-    V2 = 0.5 * ca.dot(z2, task.Mx @ z2)
-    V3 = 0.5 * ca.sumsqr(W) if sp_.nn else ca.SX(0)
-    outs = dict(tau=tau, u=u, dxa=dxa, dW=dW, z1=z1, z2=z2, alpha=alpha, dalpha=dalpha, x=x, dx=dx,
-                x_r=xr, dx_r=dxr, ddx_r=ddxr, x_d=x_d, k_c=k * ca.SX.ones(m), dk_c=dk * ca.SX.ones(m),
-                bound=bound_out, V1=ca.sum1(V1i), V2=V2, V3=V3, lower=b["lower"], upper=b["upper"])
+    k_design, outs, nn_law = _law(sp_, scenario, options, task, design, fe, xa, W, task.x, ref, b,
+                                  _compiled_gains(g))
     step = ca.Function(f"ctrl_{name.replace('-', '_')}", [t, q, dq, fe, xa, W],
                        ca.cse([outs[o] for o in STEP_OUTPUTS]), list(STEP_INPUTS), list(STEP_OUTPUTS))
     bt = ca.SX.sym("t")
@@ -464,3 +490,136 @@ def build_controller(name: str, scenario: Scenario, options: ControllerSettings 
     hf = ca.Function("human_force", [bt], [human_force_sx(bt, scenario.admittance)], ["t"], ["fe"])
     return Controller(name, sp_, scenario, options, task, step, design, task.forward_dynamics(), hf, bound,
                       n, m, l, m * l, 2 * m, nn_law, (tuple(theta1), tuple(theta2)), k_design)
+
+
+def runtime_input_names(scenario: Scenario, *, reference: str = "runtime", bounds: str = "runtime") -> tuple:
+    """Names of the runtime reference and bound inputs of :func:`law_function`, in order.
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+        Symmetric (kc) or asymmetric bounds.
+    reference, bounds : {"runtime", "scenario"}
+        Which schedules become inputs.
+
+    Returns
+    -------
+    tuple of str
+        ``x_d, dx_d, ddx_d`` (reference), then ``k_c, dk_c, ddk_c`` (symmetric) or
+        ``k_l, dk_l, ddk_l, k_u, dk_u, ddk_u`` (asymmetric); each has ``m`` entries.
+    """
+    out = REFERENCE_INPUTS if reference == "runtime" else ()
+    if bounds == "runtime":
+        asym = scenario.constraints.asymmetric
+        out += ("k_l", "dk_l", "ddk_l", "k_u", "dk_u", "ddk_u") if asym else ("k_c", "dk_c", "ddk_c")
+    return out
+
+
+def _runtime_alpha(ctl: Controller, G: dict):
+    """(s3_9) with runtime ``kappa1``, ``theta1``, ``theta2``: the law is linear in each of them.
+
+    ``kappa1`` enters as ``-kappa1 z1`` (total derivative ``-kappa1 (eta2 - dx_r)``); each theta term is
+    the difference of the design with that theta set to 1 and the design without fixed-time terms.
+    """
+    from fxtsym.design import design_function
+
+    sc, o = ctl.scenario, ctl.options
+    g, rd = sc.gains, sc.readings
+    m = ctl.m
+    zero, one = (0.0,) * m, (1.0,) * m
+
+    def build(t1, t2, fixed):
+        return design_function(m, t1, t2, zero, g.p_c, g.q_c, rd.alpha_exponent, rd.omega, float(o.eps), fixed,
+                               o.blf_order, o.blf_tau, barrier=sc.barrier.integrand,
+                               asymmetric=sc.constraints.asymmetric)
+
+    base = build(zero, zero, False)
+    terms = [(G["theta1"], build(one, zero, True)), (G["theta2"], build(zero, one, True))] if ctl.fixed_time else []
+
+    def alpha_fn(**kw):
+        d0 = base(**kw)
+        z1 = kw["eta1"] - kw["x_r"]
+        alpha = d0["alpha"] - G["kappa1"] * z1
+        dalpha = d0["dalpha"] - G["kappa1"] * (kw["eta2"] - kw["dx_r"])
+        for th, f in terms:
+            d1 = f(**kw)
+            alpha = alpha + th * (d1["alpha"] - d0["alpha"])
+            dalpha = dalpha + th * (d1["dalpha"] - d0["dalpha"])
+        return dict(alpha=alpha, dalpha=dalpha, gain=d0["gain"], V1=d0["V1"])
+
+    return alpha_fn
+
+
+def law_function(ctl: Controller, *, reference: str = "runtime", bounds: str = "runtime",
+                 gains: str = "compiled") -> ca.Function:
+    """The controller's law with the reference, the bounds, the gains and the task origin as inputs.
+
+    What :mod:`fxtsym.codegen` exports for a robot: the admittance state is the error
+    ``e = [x_r - x_d; dx_r - dx_d]`` of (eq10) (``x_r = x_d + e``), the task position is
+    ``x = fk(q) - origin`` (pose tasks: ``phi = q_1 + ... + q_n`` besides), and every schedule chosen
+    ``"runtime"`` is an input instead of a function of ``t``. With the scenario's schedules, the scenario's
+    origin and ``e = xa - [x_d; dx_d]`` it is :attr:`Controller.step` (up to rounding).
+
+    For IBLF (constant bound) runtime bounds are the *safety set* only (outputs ``lower``, ``upper``,
+    ``bound``); the law keeps its constant bound ``k_c_design``.
+
+    Parameters
+    ----------
+    ctl : Controller
+        A built controller.
+    reference, bounds : {"runtime", "scenario"}
+        ``"runtime"``: ``x_d, dx_d, ddx_d`` (resp. the bound and its first two rates,
+        :func:`runtime_input_names`) are inputs.
+    gains : {"compiled", "runtime"}
+        ``"runtime"``: :data:`RUNTIME_GAINS` are inputs (``m`` entries each, ``k4``, ``k5`` scalars).
+
+    Returns
+    -------
+    casadi.Function
+        Inputs ``t, q, dq, fe, e, W, origin``, then ``in_<name>`` for each of :func:`runtime_input_names`,
+        then ``g_<name>`` for each of :data:`RUNTIME_GAINS`; outputs :data:`STEP_OUTPUTS`.
+
+    Raises
+    ------
+    ValueError
+        An option outside its choices.
+    """
+    for opt, val, ok in (("reference", reference, ("runtime", "scenario")), ("bounds", bounds, ("runtime", "scenario")),
+                         ("gains", gains, ("compiled", "runtime"))):
+        if val not in ok:
+            raise ValueError(f"{opt} must be one of {', '.join(ok)}, got {val!r}")
+    from fxtsym.plant import export_plant_model
+
+    sc, task, m = ctl.scenario, ctl.task, ctl.m
+    t = ca.SX.sym("t")
+    fe, e, W = ca.SX.sym("fe", m), ca.SX.sym("e", 2 * m), ca.SX.sym("W", ctl.n_W)
+    origin = ca.SX.sym("origin", 2)
+    pm = export_plant_model(task.arm)
+    pos = ca.substitute(pm.fk, pm.q, task.q) - origin
+    x = pos if task.kind == "position" else ca.vertcat(pos, ca.sum1(task.q))
+    names = runtime_input_names(sc, reference=reference, bounds=bounds)
+    syms = {nm: ca.SX.sym(nm, m) for nm in names}
+    ref = tuple(syms[k] for k in REFERENCE_INPUTS) if reference == "runtime" else desired_sx(t, sc.trajectory, m)
+    if bounds == "runtime":
+        if sc.constraints.asymmetric:
+            b = {k: syms[k] for k in names if k.endswith(("k_l", "k_u"))}
+            b.update(lower=syms["k_l"], upper=syms["k_u"])
+        else:
+            b = dict(k_c=syms["k_c"], dk_c=syms["dk_c"], ddk_c=syms["ddk_c"], lower=-syms["k_c"], upper=syms["k_c"])
+    else:
+        b = bounds_sx(t, sc)
+    xa = ca.vertcat(ref[0] + e[:m], ref[1] + e[m:])
+    g = sc.gains
+    alpha_fn = None
+    if gains == "runtime":
+        G = {k: ca.SX.sym(k, 1 if k in ("k4", "k5") else m) for k in RUNTIME_GAINS}
+        alpha_fn = _runtime_alpha(ctl, G)
+        gain_in = [G[k] for k in RUNTIME_GAINS]
+    else:
+        G, gain_in = _compiled_gains(g), []
+    _, outs, _ = _law(ctl.spec, sc, ctl.options, task, ctl.design, fe, xa, W, x, ref, b, G, alpha_fn)
+    ins = [t, task.q, task.dq, fe, e, W, origin, *(syms[k] for k in names), *gain_in]
+    in_names = ["t", "q", "dq", "fe", "e", "W", "origin", *("in_" + k for k in names),
+                *("g_" + k for k in (RUNTIME_GAINS if gains == "runtime" else ()))]
+    return ca.Function(f"law_{ctl.name.replace('-', '_')}", ins, ca.cse([outs[o] for o in STEP_OUTPUTS]), in_names,
+                       list(STEP_OUTPUTS))

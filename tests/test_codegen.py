@@ -34,56 +34,73 @@ def _have_cc() -> bool:
 needs_cc = pytest.mark.skipif(not _have_cc(), reason="no C compiler found (cc/gcc/clang, $CC): C tests skipped")
 
 
+def scen_args(code, t, q, dq, fe, xa, W) -> tuple:
+    """Old-style ``(t, q, dq, fe, xa, W)`` as the new API's arguments with the scenario's schedules:
+    ``in`` = scenario_inputs(t), ``e = xa - [x_d(t); dx_d(t)]`` (the values of Controller.step)."""
+    xd, dxd, _ = (np.asarray(v, float).ravel() for v in code.desired(t)) if np.isfinite(t) else (
+        np.zeros(code.m),) * 3
+    xa = np.asarray(xa, float)
+    e = np.concatenate([xa[:code.m] - xd, xa[code.m:] - dxd])
+    inp = codegen.reference_inputs(code, t if np.isfinite(t) else 0.0)
+    return t, q, dq, fe, inp, e, W
+
+
+def exact_args(code, t, q, dq, fe, xa, W) -> tuple:
+    """The same with x_d := x_r, dx_d := dx_r, e = 0: x_r is exactly ``xa[:m]`` (edge tests)."""
+    t, q, dq, fe, inp, e, W = scen_args(code, t, q, dq, fe, xa, W)
+    xa = np.asarray(xa, float)
+    if "x_d" in inp:
+        inp = dict(inp, x_d=xa[:code.m].copy(), dx_d=xa[code.m:].copy())
+        e = np.zeros(code.n_xa)
+    return t, q, dq, fe, inp, e, W
+
+
+def ref_step(code, *old, exact=True):
+    return codegen.reference_step(code, *(exact_args if exact else scen_args)(code, *old))
+
+
+def ref_update(code, *old, exact=True):
+    t, q, dq, fe, inp, e, W = (exact_args if exact else scen_args)(code, *old)
+    return codegen.reference_update(code, t, code.dt, q, dq, fe, inp, e, W)
+
+
+def ref_step_update(code, *old, exact=True):
+    t, q, dq, fe, inp, e, W = (exact_args if exact else scen_args)(code, *old)
+    return codegen.reference_step_update(code, t, code.dt, q, dq, fe, inp, e, W)
+
+
 class CLib:
-    """ctypes view of one exported wrapper (``<prefix>_init/_step/_update``)."""
+    """ctypes view of one exported wrapper, called with old-style ``(t, q, dq, fe, xa, W)``
+    (converted by :func:`exact_args`, or :func:`scen_args` with ``exact=False``)."""
 
     def __init__(self, path: Path, code: codegen.ControllerCode):
+        from test_c_api import API
+
         self.code = code
-        self.lib = ctypes.CDLL(str(path))
-        p = code.prefix
-        self.nw_alloc = max(1, code.n_W)
-        self._step = getattr(self.lib, p + "_step")
-        self._step.argtypes = [ctypes.c_double, DP, DP, DP, DP, DP]
-        self._step.restype = ctypes.c_int
-        self._update = getattr(self.lib, p + "_update")
-        self._update.argtypes = [ctypes.c_double, DP, DP, DP, DP]
-        self._update.restype = ctypes.c_int
-        self._both = getattr(self.lib, p + "_step_update")
-        self._both.argtypes = [ctypes.c_double, DP, DP, DP, DP, DP]
-        self._both.restype = ctypes.c_int
-        self._init = getattr(self.lib, p + "_init")
-        self._init.argtypes = [ctypes.c_double, DP]
-        self._init.restype = ctypes.c_int
+        self.api = API(path, code)
 
-    def state(self, xa, W) -> np.ndarray:
-        s = np.zeros(self.code.n_xa + self.nw_alloc)
-        s[:self.code.n_xa] = xa
-        s[self.code.n_xa:self.code.n_xa + self.code.n_W] = W
-        return s
+    def _prep(self, old, exact):
+        t, q, dq, fe, inp, e, W = (exact_args if exact else scen_args)(self.code, *old)
+        return t, q, dq, fe, self.api.inputs(inp), self.api.state(e, W)
 
-    @staticmethod
-    def _p(a):
-        return None if a is None else a.ctypes.data_as(DP)
-
-    def step(self, t, q, dq, fe, xa, W, *, null=None):
-        args = {"q": np.ascontiguousarray(q, float), "dq": np.ascontiguousarray(dq, float),
-                "fe": np.ascontiguousarray(fe, float), "s": self.state(xa, W)}
+    def step(self, t, q, dq, fe, xa, W, *, null=None, exact=True):
+        t, q, dq, fe, inp, s = self._prep((t, q, dq, fe, xa, W), exact)
         tau = np.full(self.code.n, 7.0)
+        ptr = {"q": self.api._p(q), "dq": self.api._p(dq), "fe": self.api._p(fe), "s": ctypes.byref(s)}
         if null:
-            args[null] = None
-        st = self._step(t, *(self._p(args[k]) for k in ("q", "dq", "fe", "s")), self._p(tau))
+            ptr[null] = None
+        st = self.api._step(ctypes.c_double(t), ptr["q"], ptr["dq"], ptr["fe"], ctypes.byref(inp), ptr["s"],
+                            tau.ctypes.data_as(DP))
         return st, tau
 
-    def step_update(self, t, q, dq, fe, xa, W):
-        s = self.state(xa, W)
-        tau = np.full(self.code.n, 7.0)
-        st = self._both(t, *(self._p(np.ascontiguousarray(v, float)) for v in (q, dq, fe)), self._p(s), self._p(tau))
-        return st, tau, s[:self.code.n_xa].copy(), s[self.code.n_xa:self.code.n_xa + self.code.n_W].copy()
+    def step_update(self, t, q, dq, fe, xa, W, *, exact=True):
+        t, q, dq, fe, inp, s = self._prep((t, q, dq, fe, xa, W), exact)
+        st, tau = self.api.step_update(t, self.code.dt, q, dq, fe, inp, s)
+        return st, tau, np.array(list(s.e)), np.array(list(s.W)[:self.code.n_W])
 
-    def update(self, t, q, dq, fe, xa, W):
-        s = self.state(xa, W)
-        st = self._update(t, *(self._p(np.ascontiguousarray(v, float)) for v in (q, dq, fe)), self._p(s))
-        return st, s[:self.code.n_xa].copy(), s[self.code.n_xa:self.code.n_xa + self.code.n_W].copy()
+    def update(self, t, q, dq, fe, xa, W, *, exact=True):
+        st, _, e, w = self.step_update(t, q, dq, fe, xa, W, exact=exact)
+        return st, e, w
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +110,9 @@ def built(tmp_path_factory):
         pytest.skip("no C compiler found (cc/gcc/clang, $CC): C tests skipped")
     root = tmp_path_factory.mktemp("cexport")
     sc = config.paper_scenario()
-    res = {nm: codegen.export_c(nm, sc, root / nm, bench=True) for nm in NAMES}
+    # IBLF's constant bound comes from the scenario: its runtime bounds are refused (scenario schedules)
+    res = {nm: codegen.export_c(nm, sc, root / nm, bench=True,
+                                **({"bounds": "scenario"} if nm.startswith("iblf") else {})) for nm in NAMES}
 
     def comp(nm):
         return nm, codegen.compile_shared(res[nm].out_dir, res[nm].prefix)
@@ -111,8 +130,11 @@ def valid_states(code: codegen.ControllerCode, N: int, seed: int, margin: float 
     t = rng.uniform(0, 60, M)
     q = np.vstack([rng.uniform(-np.pi, np.pi, M), rng.choice([-1, 1], M) * rng.uniform(0.15, np.pi - 0.15, M)])
     zeros = lambda k: np.zeros((k, M))  # noqa: E731
-    out = code.tau.map(M)(t[None, :], q, zeros(code.n), zeros(code.m), zeros(code.n_xa), zeros(code.n_W))
-    x, lo, hi = np.asarray(out[1]), np.asarray(out[3]), np.asarray(out[4])
+    out = code.step.map(M).call({"t": t[None, :], "q": q, "dq": zeros(code.n), "fe": zeros(code.m),
+                                 "xa": zeros(code.n_xa), "W": zeros(code.n_W)})
+    x = np.asarray(out["x"])
+    lo = np.maximum(np.asarray(out["lower"]), -np.asarray(out["k_c"]))
+    hi = np.minimum(np.asarray(out["upper"]), np.asarray(out["k_c"]))
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     ok = np.all(np.abs(x - mid) < margin * half, axis=0)
     idx = np.flatnonzero(ok)[:N]
@@ -126,12 +148,13 @@ def valid_states(code: codegen.ControllerCode, N: int, seed: int, margin: float 
 
 def _guard_set(code: codegen.ControllerCode, t: float, q) -> tuple:
     """``(lower, upper)`` the C checks at ``(t, q)`` (the guard outputs of ``<prefix>_tau``)."""
-    out = code.tau(t, q, np.zeros(code.n), np.zeros(code.m), np.zeros(code.n_xa), np.zeros(code.n_W))
-    return np.asarray(out[3]).ravel(), np.asarray(out[4]).ravel()
+    out = code.step(t=t, q=q, dq=np.zeros(code.n), fe=np.zeros(code.m), xa=np.zeros(code.n_xa), W=np.zeros(code.n_W))
+    k = np.asarray(out["k_c"]).ravel()
+    return (np.maximum(np.asarray(out["lower"]).ravel(), -k), np.minimum(np.asarray(out["upper"]).ravel(), k))
 
 
 def special_states(code: codegen.ControllerCode) -> dict:
-    """z1 = 0 exactly, z2 ~ 0 (dq = J^-1 alpha), W = 0, and x approaching the bound (1 - 10^-k) upper."""
+    """z1 = 0 exactly, z2 ~ 0 (dq = J^-1 alpha), W = 0, and x approaching the bound (1 - 10^-k) lower."""
     f = code.step
     cols = []
     base_t, base_q = 7.3, np.array([0.9, 2.2])
@@ -145,14 +168,16 @@ def special_states(code: codegen.ControllerCode) -> dict:
         dq_z2 = np.linalg.solve(J, np.asarray(o["alpha"]).ravel())  # z2 = J dq - alpha ~ 0
         for dq in (np.zeros(code.n), dq_z2):
             cols.append((base_t, base_q, dq, np.zeros(code.n), xa, np.zeros(code.n_W)))
-    # approaching the upper edge of the guard set on axis 2 (x2 -> upper_2) with x_r at the origin
-    hi = _guard_set(code, base_t, base_q)[1]
+    # approaching the lower edge of the guard set on axis 2 (x2 -> lower_2; the upper edge lies beyond the
+    # reach of the paper's arm from the task origin fk(q0)) with x_r at the origin
+    lo = _guard_set(code, base_t, base_q)[0]
     for k in range(2, 9):
-        target = np.array([0.02, (1 - 10.0 ** -k) * hi[1]])
+        target = np.array([0.02, (1 - 10.0 ** -k) * lo[1]])
         q = np.array([1.2, 1.0])
         for _ in range(60):
             xq, J = (np.asarray(v) for v in code.kinematics(q))
             q = q + np.linalg.solve(J, target - xq.ravel())
+        assert np.allclose(np.asarray(code.kinematics(q)[0]).ravel(), target, rtol=0, atol=1e-15)
         cols.append((base_t, q, np.array([0.1, -0.2]), np.array([0.5, -1.0]),
                      np.array([0.0, 0.0, 0.01, 0.0]), np.full(code.n_W, 0.1)))
     names = ("t", "q", "dq", "fe", "xa", "W")
@@ -171,19 +196,20 @@ def max_rel(a, b) -> float:
 def test_export_c_writes_planned_files_and_is_deterministic(tmp_path):
     """Same input -> same bytes; exactly the planned files; the header documents every argument."""
     sc = config.paper_scenario()
-    a = codegen.export_c("iblf-nn", sc, tmp_path / "a")
-    b = codegen.export_c("iblf-nn", sc, tmp_path / "b")
+    a = codegen.export_c("iblf-nn", sc, tmp_path / "a", bounds="scenario")
+    b = codegen.export_c("iblf-nn", sc, tmp_path / "b", bounds="scenario")
     names = sorted(p.name for p in (tmp_path / "a").iterdir())
     assert names == codegen.planned_files("iblf-nn")
     for nm in names:
         assert (tmp_path / "a" / nm).read_bytes() == (tmp_path / "b" / nm).read_bytes(), nm
     header = (tmp_path / "a" / f"{a.prefix}.h").read_text()
-    for arg in list(a.code.step.name_in()) + list(a.code.step.name_out()):
+    for arg in ["t", "q", "dq", "fe", "in", "s", "dt"] + list(a.code.eval_fn.name_out()):
         assert f" {arg} " in header, f"{arg} undocumented"
-    assert "E_OUTSIDE" in header and "tau = 0" in header and "expm(A DT)" in header
+    assert "E_OUTSIDE" in header and "tau = 0" in header and "expm(A dt)" in header
+    assert "x = fk(q) - origin" in header and "counter-clockwise" in header
     # a different scenario gives different code (the gains are constants in the C)
     sc2 = config.from_dict({"gains": {"k1": [6, 22]}})
-    codegen.export_c("iblf-nn", sc2, tmp_path / "c")
+    codegen.export_c("iblf-nn", sc2, tmp_path / "c", bounds="scenario")
     gen = f"{a.prefix}_casadi.c"
     assert (tmp_path / "c" / gen).read_bytes() != (tmp_path / "a" / gen).read_bytes()
     assert b.manifest["files"] == a.manifest["files"]
@@ -358,7 +384,7 @@ def test_header_title_and_description_come_from_the_registry(name):
 
 
 def test_header_names_registry_title(tmp_path):
-    res = codegen.export_c("iblf-nn", None, tmp_path / "h")
+    res = codegen.export_c("iblf-nn", None, tmp_path / "h", bounds="scenario")
     header = (tmp_path / "h" / f"{res.prefix}.h").read_text()
     s = registry.spec("iblf-nn")
     assert f"exported {s.title} controller (iblf-nn)" in header and s.description in header
@@ -395,7 +421,7 @@ def test_jit_compiles_once_per_source_and_flags_and_equals_function(tmp_path, mo
 
 def test_export_default_out_dir_is_relative_to_the_working_directory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    res = codegen.export_c("iblf", None)
+    res = codegen.export_c("iblf", None, bounds="scenario")
     assert res.out_dir == Path("codegen") / "build" / "iblf"
     assert sorted(p.name for p in (tmp_path / "codegen" / "build" / "iblf").iterdir()) == \
         codegen.planned_files("iblf")
@@ -407,7 +433,7 @@ def test_export_write_failure_leaves_no_partial_file(tmp_path, monkeypatch):
     from fxtsym.codegen import _export
 
     out = tmp_path / "o"
-    codegen.export_c("iblf", None, out)
+    codegen.export_c("iblf", None, out, bounds="scenario")
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     (out / "main.c").write_text("mine\n")
     real = _export.atomic_path
@@ -419,37 +445,33 @@ def test_export_write_failure_leaves_no_partial_file(tmp_path, monkeypatch):
 
     monkeypatch.setattr(_export, "atomic_path", failing)
     with pytest.raises(codegen.ExportError, match="cannot write.*No space left"):
-        codegen.export_c("iblf", None, out, force=True)
+        codegen.export_c("iblf", None, out, force=True, bounds="scenario")
     assert (out / "main.c").read_text() == "mine\n"
     assert sorted(p.name for p in out.iterdir()) == sorted(before)  # no .tmp left
 
 
 @needs_cc
 def test_guard_uses_lower_and_upper_separately(tmp_path):
-    """lower < x_r < upper with lower and upper distinct edges: raising only the lower edge of the safety
-    set (a planted step whose ``lower`` output is -k_c + 0.1) makes a state with x_r between the two
-    lower edges E_OUTSIDE in C and in the twin; a check of |x_r| < upper (or < k_c) would accept it."""
-    from fxtsym.controllers import build_controller
+    """k_l < x_r < k_u with distinct edges (asymmetric runtime bounds): raising only the lower edge makes a
+    state with x_r between -k_u and k_l E_OUTSIDE in C and in the twin; a check of |x_r| < k_u would accept it."""
+    from test_c_api import API
 
-    ctl = build_controller("tviblf", config.paper_scenario())
-    if "lower" not in ctl.step.name_out():
-        pytest.skip("controller step has no lower/upper outputs yet")
-    mx = [ca.MX.sym(ctl.step.name_in(i), ctl.step.sparsity_in(i)) for i in range(ctl.step.n_in())]
-    outs = dict(zip(ctl.step.name_out(), ctl.step.call(mx)))
-    outs["lower"] = outs["lower"] + 0.1
-    planted = ca.Function("planted", mx, [outs[k] for k in ctl.step.name_out()], list(ctl.step.name_in()),
-                          list(ctl.step.name_out()))
-    res = codegen.export_c("tviblf", None, tmp_path / "asym", controller=ctl, step=planted)
-    lib = codegen.compile_shared(res.out_dir, res.prefix, opt="-O0")
-    c = CLib(lib, res.code)
-    nom = _nominal(res.code)
-    lo, hi = _guard_set(res.code, nom[0], nom[1])
-    assert np.allclose(lo, -hi + 0.1, rtol=0, atol=1e-15)
-    args = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
-    args[4][1] = lo[1] - 0.05  # inside (-upper, upper), below the raised lower edge
-    assert abs(args[4][1]) < hi[1]
-    assert c.step(*args)[0] == codegen.reference_step(res.code, *args)[0] == STATUS["E_OUTSIDE"]
-    assert c.step(*nom)[0] == codegen.reference_step(res.code, *nom)[0] == STATUS["OK"]
+    sc = config.from_dict({"constraints": {"lower": ["-0.4", "-0.4"], "upper": ["0.4", "0.4"]}})
+    res = codegen.export_c("tviblf", sc, tmp_path / "asym")
+    code = res.code
+    assert code.input_names[3:] == ("k_l", "dk_l", "ddk_l", "k_u", "dk_u", "ddk_u")
+    api = API(codegen.compile_shared(res.out_dir, res.prefix, opt="-O0"), code)
+    t, q, dq, fe = 7.3, np.array([0.5, 2.0]), np.array([0.1, -0.3]), np.array([0.5, 1.0])
+    x = np.asarray(code.kinematics(q)[0]).ravel()
+    inp = codegen.reference_inputs(code, t)
+    inp["x_d"] = x - 0.01
+    inp["k_l"] = np.array([-0.4, -0.28])
+    e = np.zeros(4)
+    st, _ = api.step(t, q, dq, fe, api.inputs(inp), api.state(e))
+    assert st == codegen.reference_step(code, t, q, dq, fe, inp, e, np.zeros(0))[0] == STATUS["OK"]
+    inp["x_d"] = np.array([x[0] - 0.01, -0.33])  # inside (-k_u, k_u), below the raised lower edge
+    st, _ = api.step(t, q, dq, fe, api.inputs(inp), api.state(e))
+    assert st == codegen.reference_step(code, t, q, dq, fe, inp, e, np.zeros(0))[0] == STATUS["E_OUTSIDE"]
 
 
 # ----------------------------------------------------------------------------- outputs equal the Function
@@ -492,18 +514,22 @@ def test_c_step_and_update_match_python_reference(built, name):
         S = st if j < 500 else spec
         jj = j if j < 500 else j - 500
         args = [S["t"][0, jj]] + [S[k][:, jj] for k in ("q", "dq", "fe", "xa", "W")]
-        s_c, tau_c = c.step(*args)
-        s_p, tau_p = codegen.reference_step(code, *args)
-        assert s_c == s_p == STATUS["OK"]
+        s_c, tau_c = c.step(*args, exact=False)
+        s_p, tau_p = ref_step(code, *args, exact=False)
+        assert s_c == s_p
+        if s_c == STATUS["E_TAU_LIMIT"]:  # x -> bound: the law is above the sanity limit (tau = 0)
+            assert np.max(np.abs(np.asarray(code.step(*args)[0]))) > codegen.TAU_LIMIT and np.all(tau_c == 0)
+            continue
+        assert s_c == STATUS["OK"]
         assert max_rel(tau_c, tau_p) <= 1e-12
         full_tau = np.asarray(code.step(*args)[0]).ravel()
-        assert max_rel(tau_c, full_tau) <= 1e-12  # the CSE'd torque Function is the step's tau
-        u_c, xa_c, w_c = c.update(*args)
-        u_p, xa_p, w_p = codegen.reference_update(code, *args)
+        assert max_rel(tau_c, full_tau) <= 1e-11  # the exported law (runtime x_d, k_c; e) is the step's tau
+        u_c, xa_c, w_c = c.update(*args, exact=False)
+        u_p, xa_p, w_p = ref_update(code, *args, exact=False)
         assert u_c == u_p == STATUS["OK"]
         assert max_rel(xa_c, xa_p) <= 1e-12 and max_rel(w_c, w_p) <= 1e-12
-        b_c = c.step_update(*args)
-        b_p = codegen.reference_step_update(code, *args)
+        b_c = c.step_update(*args, exact=False)
+        b_p = ref_step_update(code, *args, exact=False)
         assert b_c[0] == b_p[0] == STATUS["OK"]
         for got, ref, alone in zip(b_c[1:], b_p[1:], (tau_c, xa_c, w_c)):
             assert max_rel(got, ref) <= 1e-12 and max_rel(got, alone) <= 1e-12
@@ -531,13 +557,13 @@ def test_c_step_status_codes_and_defined_outputs(built, name):
 
     def expect(args, status):
         s_c, tau_c = c.step(*args)
-        s_p, _ = codegen.reference_step(code, *args)
+        s_p, _ = ref_step(code, *args)
         assert s_c == s_p == status, (s_c, s_p, status)
         b_c, b_tau, b_xa, b_w = c.step_update(*args)
-        b_p = codegen.reference_step_update(code, *args)
+        b_p = ref_step_update(code, *args)
         assert b_c == b_p[0] == status
         for got, ref in zip((b_tau, b_xa, b_w), b_p[1:]):
-            assert np.array_equal(got, ref, equal_nan=True)
+            assert np.allclose(got, ref, rtol=1e-13, atol=0, equal_nan=True)
         if status != STATUS["OK"]:
             assert np.all(tau_c == 0.0) and np.all(b_tau == 0.0)
             assert np.array_equal(b_w, np.asarray(args[5], float), equal_nan=True)  # weights held
@@ -571,7 +597,7 @@ def test_c_step_status_codes_and_defined_outputs(built, name):
     inside = [a.copy() if isinstance(a, np.ndarray) else a for a in nom]
     inside[4][1] = np.nextafter(hi[1], 0.0)  # one ulp inside passes the guard (the law may then overflow)
     s_in, _ = c.step(*inside)
-    assert s_in == codegen.reference_step(code, *inside)[0] and s_in != STATUS["E_OUTSIDE"]
+    assert s_in == ref_step(code, *inside)[0] and s_in != STATUS["E_OUTSIDE"]
     # singular Jacobian: q2 = pi puts the tip at the origin (inside the set), det J = l1 l2 sin(pi) ~ 1e-17
     sing = list(nom)
     sing[1] = np.array([0.4, np.pi])
@@ -579,8 +605,9 @@ def test_c_step_status_codes_and_defined_outputs(built, name):
     if code.check_jacobian:
         expect(sing, STATUS["E_SINGULAR"])
     else:
-        tau_s = expect(sing, STATUS["OK"])
-        assert max_rel(tau_s, np.asarray(code.step(*sing)[0]).ravel()) <= 1e-12
+        expect(sing, STATUS["OK"])
+        tau_s = c.step(*sing, exact=False)[1]
+        assert max_rel(tau_s, np.asarray(code.step(*sing)[0]).ravel()) <= 1e-11
     # overflow of the law: huge joint rates
     big = list(nom)
     big[2] = np.array([1e308, 1e308])  # finite, but J dq and the law overflow
@@ -613,9 +640,10 @@ def test_c_update_on_failure_holds_weights_and_advances_admittance(built, name):
     bad_fe = list(nom)
     bad_fe[3] = np.array([np.inf, 0.0])
     st, xa3, w3 = c.update(*bad_fe)
-    assert st == STATUS["E_NONFINITE_INPUT"] and np.array_equal(xa3, nom[4]) and np.array_equal(w3, nom[5])
+    assert st == STATUS["E_NONFINITE_INPUT"] and np.array_equal(xa3, exact_args(code, *nom)[5])  # e held
+    assert np.array_equal(w3, nom[5])
     for args in (bad_q, out, bad_fe):
-        s_p, xa_p, w_p = codegen.reference_update(code, *args)
+        s_p, xa_p, w_p = ref_update(code, *args)
         s_c, xa_c, w_c = c.update(*args)
         assert s_p == s_c and np.array_equal(xa_p, xa_c) and np.array_equal(w_p, w_c)
 
@@ -625,7 +653,7 @@ def test_c_update_on_failure_holds_weights_and_advances_admittance(built, name):
 def test_c_step_refuses_the_literal_negative_bound(tmp_path):
     """Reading kc_sign='literal' (k_c2 < 0, empty constraint set as printed): status E_BOUND, tau = 0."""
     sc = config.from_dict({"readings": {"kc_sign": "literal"}})
-    res = codegen.export_c("iblf", sc, tmp_path / "lit")
+    res = codegen.export_c("iblf", sc, tmp_path / "lit", reference="scenario", bounds="scenario")
     lib = codegen.compile_shared(res.out_dir, res.prefix)
     c = CLib(lib, res.code)
     st, tau = c.step(*_nominal(res.code))
@@ -637,9 +665,11 @@ def test_c_step_refuses_the_literal_negative_bound(tmp_path):
 @needs_cc
 @pytest.mark.parametrize("name", ["tviblf", "fxt-nn"])
 def test_update_is_exact_zoh_of_eq10_and_euler_of_weight_law(built, name):
-    """xa_next equals a fine RK4 integration of the step's own dxa (eq10) with f_e held (1e-12);
-    W_next = W + DT dW exactly. The check can fail: holding f_e(t + DT) instead is caught."""
-    code = built[name][0].code
+    """The C's x_r(t + DT) = x_d(t + DT) + e_next equals a fine RK4 integration of the step's own dxa (eq10)
+    with f_e held (1e-12); W_next = W + DT dW. The check can fail: holding f_e(t + DT) instead is caught."""
+    res, lib = built[name]
+    code = res.code
+    c = CLib(lib, code)
     rng = np.random.default_rng(2)
     f = code.step
     for t in (3.1, 20.4, 30.7):  # outside and on the ramps of (fe)
@@ -647,7 +677,10 @@ def test_update_is_exact_zoh_of_eq10_and_euler_of_weight_law(built, name):
         fe = rng.normal(0, 2, 2)
         xa0 = np.concatenate([np.asarray(code.kinematics(q)[0]).ravel() - 0.01, [0.02, -0.01]])
         W = rng.normal(0, 0.5, code.n_W)
-        xa_next, W_next = (np.asarray(v).ravel() for v in code.update(t, q, dq, fe, xa0, W)[:2])
+        st, e_next, W_next = c.update(t, q, dq, fe, xa0, W, exact=False)
+        assert st == STATUS["OK"]
+        xd1, dxd1, _ = (np.asarray(v, float).ravel() for v in code.desired(t + code.dt))
+        xa_next = np.concatenate([xd1 + e_next[:code.m], dxd1 + e_next[code.m:]])
 
         def rhs(s, y, fe_=fe):
             return np.asarray(f(t=s, q=q, dq=dq, fe=fe_, xa=y, W=W)["dxa"]).ravel()
@@ -669,7 +702,7 @@ def test_update_is_exact_zoh_of_eq10_and_euler_of_weight_law(built, name):
         wrong = rk4(fe + 0.5)  # a different held force must be visibly different
         assert np.max(np.abs(wrong - ref)) > 1e-9
         dW = np.asarray(f(t=t, q=q, dq=dq, fe=fe, xa=xa0, W=W)["dW"]).ravel()
-        assert np.array_equal(W_next, W + code.dt * dW)
+        assert np.allclose(W_next, W + code.dt * dW, rtol=1e-13, atol=1e-300)
 
 
 # ----------------------------------------------------------------------------- example, build systems
@@ -792,16 +825,16 @@ def test_export_c_bad_input_is_refused_before_work(tmp_path, monkeypatch):
     f = tmp_path / "afile"
     f.write_text("x")
     with pytest.raises(codegen.ExportError, match="not a directory"):
-        codegen.export_c("iblf", None, f)
+        codegen.export_c("iblf", None, f, bounds="scenario")
     with pytest.raises(codegen.ExportError, match="not writable"):
-        codegen.export_c("iblf", None, f / "sub")
+        codegen.export_c("iblf", None, f / "sub", bounds="scenario")
     occupied = tmp_path / "occ"
     occupied.mkdir()
     (occupied / "Makefile").write_text("mine")
     with pytest.raises(codegen.ExportError, match="Makefile.*--force"):
-        codegen.export_c("iblf", None, occupied)
+        codegen.export_c("iblf", None, occupied, bounds="scenario")
     assert (occupied / "Makefile").read_text() == "mine"
-    codegen.export_c("iblf", None, occupied, force=True)
+    codegen.export_c("iblf", None, occupied, force=True, bounds="scenario")
     assert (occupied / "Makefile").read_text() != "mine"
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))
     monkeypatch.delenv("CC", raising=False)
@@ -821,13 +854,13 @@ def test_export_c_cli_reports_errors_with_exit_code_2(tmp_path, capsys):
     assert "--controller must be one of" in capsys.readouterr().err
     (tmp_path / "o").mkdir()
     (tmp_path / "o" / "main.c").write_text("int main(void){return 0;}\n")
-    assert cli.main(["export-c", "--controller", "iblf", "--out", str(tmp_path / "o")]) == 2
+    assert cli.main(["export-c", "--controller", "iblf", "--bounds", "scenario", "--out", str(tmp_path / "o")]) == 2
     assert "main.c" in capsys.readouterr().err
-    assert cli.main(["export-c", "--controller", "iblf", "--out", str(tmp_path / "o"), "--force"]) == 0
-    assert cli.main(["export-c", "--controller", "iblf", "--config", str(tmp_path / "none.toml"),
+    assert cli.main(["export-c", "--controller", "iblf", "--bounds", "scenario", "--out", str(tmp_path / "o"), "--force"]) == 0
+    assert cli.main(["export-c", "--controller", "iblf", "--bounds", "scenario", "--config", str(tmp_path / "none.toml"),
                      "--out", str(tmp_path / "p")]) == 2
     assert "does not exist" in capsys.readouterr().err
-    assert cli.main(["export-c", "--controller", "iblf", "--out", str(tmp_path / "q"), "--build",
+    assert cli.main(["export-c", "--controller", "iblf", "--bounds", "scenario", "--out", str(tmp_path / "q"), "--build",
                      "--cc", "no-such-cc"]) == 2
     assert "no-such-cc" in capsys.readouterr().err and not (tmp_path / "q").exists()
 

@@ -28,37 +28,47 @@ Every file, the CasADi-generated one included, compiles with
 ``-std=c99 -Wall -Wextra -Werror -pedantic`` (:data:`STRICT_CFLAGS`) and no
 warning switched off (see :func:`mark_unused_parameters`). The wrapper returns
 ``E_BOUND`` for an empty safety set and ``E_OUTSIDE`` unless
-``lower_i < x_i < upper_i`` and ``lower_i < x_r_i < upper_i`` on every axis.
+``lower_i < x_i < upper_i`` and ``lower_i < x_r_i < upper_i`` on every axis; every status code
+(:data:`STATUS`) is the same from ``_step``, ``_step_update``, ``_update`` and ``_eval`` for the same
+inputs. The reference, the bounds and the gains are runtime inputs or compiled as chosen at export
+(:class:`ExportOptions`); the header states the frame ``x = fk(q) - origin``.
 """
+from fxtsym.codegen import _build
 from fxtsym.codegen._build import (CANDIDATES, STRICT_CFLAGS, build_example, cache_dir, compile_objects,
                                    compile_shared, compiler_available, find_compiler, jit)
-from fxtsym.codegen._c_code import (BENCH_TEMPLATES, C_TEMPLATES, STATUS, c_sources, generate_casadi,
-                                    mark_unused_parameters, template_values)
+from fxtsym.codegen._c_code import (BENCH_TEMPLATES, C_TEMPLATES, LIBM_STACK_MARGIN, STATUS, c_sources, cdef_header,
+                                    generate_casadi, mark_unused_parameters, stack_bound, template_values)
 from fxtsym.codegen._cli import register_cli
 from fxtsym.codegen._errors import CompileError, CompilerNotFoundError, ExportError
 from fxtsym.codegen._export import (DEFAULT_OUT, ExportResult, check_out_dir, default_out_dir, export_c, planned_files,
                                     sx_op_counts)
 from fxtsym.codegen._external import external_controller, simulate_c
-from fxtsym.codegen._functions import (PLANT_SUBSTEPS, UPDATE_SCHEME, ControllerCode, check_name, controller_code,
-                                       plant_rk4, prefix_of)
+from fxtsym.codegen._functions import (GAIN_LIMIT, PLANT_SUBSTEPS, TAU_LIMIT, UPDATE_SCHEME, W_LIMIT_MAX, ZOH_ORDER,
+                                       ControllerCode, ExportOptions, check_name, check_options, controller_code,
+                                       plant_rk4, prefix_of, zoh_series_remainder)
 from fxtsym.codegen._render import TEMPLATE_PACKAGE, render, render_template, template_names, template_text
-from fxtsym.codegen._twins import (format_rows, guard_status, measured_rows, reference_init, reference_loop,
-                                   reference_step, reference_step_update, reference_update)
+from fxtsym.codegen._twins import (format_rows, guard_status, law_arguments, measured_rows, reference_init,
+                                   reference_inputs, reference_loop, reference_step, reference_step_update,
+                                   reference_update, torque_status, zoh_matrices)
+
+#: flags added to the CasADi-generated files only (see :mod:`fxtsym.codegen._build`), when defined there
+GENERATED_CFLAGS = tuple(getattr(_build, "GENERATED_CFLAGS", ()))
 
 __all__ = [
     # errors
     "ExportError", "CompilerNotFoundError", "CompileError",
     # the shared generator
     "ControllerCode", "controller_code", "prefix_of", "check_name", "plant_rk4", "sx_op_counts", "UPDATE_SCHEME",
-    "PLANT_SUBSTEPS",
+    "PLANT_SUBSTEPS", "ExportOptions", "check_options", "TAU_LIMIT", "W_LIMIT_MAX", "GAIN_LIMIT", "ZOH_ORDER",
+    "zoh_series_remainder",
     # the C99 target and its templates
     "STATUS", "C_TEMPLATES", "BENCH_TEMPLATES", "c_sources", "generate_casadi", "mark_unused_parameters",
-    "template_values", "TEMPLATE_PACKAGE", "template_names", "template_text", "render", "render_template",
+    "template_values", "cdef_header", "stack_bound", "LIBM_STACK_MARGIN", "TEMPLATE_PACKAGE", "template_names", "template_text", "render", "render_template",
     # building
-    "STRICT_CFLAGS", "CANDIDATES", "find_compiler", "compiler_available", "compile_objects", "compile_shared",
+    "STRICT_CFLAGS", "GENERATED_CFLAGS", "CANDIDATES", "find_compiler", "compiler_available", "compile_objects", "compile_shared",
     "build_example", "cache_dir", "jit",
     # export, twins, the C in the loop, CLI
     "ExportResult", "export_c", "planned_files", "check_out_dir", "default_out_dir", "DEFAULT_OUT",
-    "reference_init", "reference_step", "reference_update", "reference_step_update", "reference_loop",
-    "guard_status", "measured_rows", "format_rows", "external_controller", "simulate_c", "register_cli",
+    "reference_init", "reference_inputs", "reference_step", "reference_update", "reference_step_update",
+    "reference_loop", "law_arguments", "torque_status", "zoh_matrices", "guard_status", "measured_rows", "format_rows", "external_controller", "simulate_c", "register_cli",
 ]

@@ -4,7 +4,8 @@
 ``clang``, ``cc`` on PATH); :func:`compile_objects` / :func:`compile_shared`
 build an export directory with :data:`STRICT_CFLAGS` (the generated CasADi
 file too: see :func:`fxtsym.codegen.generate_casadi`, no warning is switched
-off); :func:`jit` code-generates a ``casadi.Function``, compiles it once per
+off; the generated files also get :data:`GENERATED_CFLAGS`);
+:func:`jit` code-generates a ``casadi.Function``, compiles it once per
 machine (cache keyed by the SHA-256 of the source and the flags) and loads it
 with ``casadi.external`` -- what :mod:`fxtsym.sim` uses for its compiled loop.
 """
@@ -22,11 +23,22 @@ import casadi as ca
 
 from fxtsym.codegen._errors import CompileError, CompilerNotFoundError
 
-__all__ = ["STRICT_CFLAGS", "CANDIDATES", "find_compiler", "compiler_available", "compile_objects",
+__all__ = ["STRICT_CFLAGS", "GENERATED_CFLAGS", "GENERATED_SUFFIX", "CANDIDATES", "find_compiler",
+           "compiler_available", "compile_objects",
            "compile_shared", "build_example", "cache_dir", "jit"]
 
 #: flags every file of an export is compiled with, the CasADi-generated one included
 STRICT_CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+#: added for CasADi-generated files only (``*_casadi.c`` and :func:`jit`): they read no ``errno`` and
+#: check no floating-point state, so libm calls need not set ``errno`` (``sqrt`` inlined, pure calls
+#: shared). Contraction is switched off explicitly (clang's default contracts within a statement): with
+#: ``a*b + c`` fused, the torque of ``_step`` and of the fused ``_step_update`` could round differently and
+#: a state at a threshold get two statuses; ``-ffp-contract=fast`` measured no gain on this machine
+#: (``reports/bench_c.md``). Never on the wrapper, whose status checks must see every NaN/inf, and never
+#: ``-ffast-math`` (it turns bad-input statuses into OK)
+GENERATED_CFLAGS = ("-fno-math-errno", "-ffp-contract=off")
+#: suffix of the CasADi-generated sources of an export (``<prefix>_casadi.c``, ``<prefix>_plant_casadi.c``)
+GENERATED_SUFFIX = "_casadi.c"
 #: compilers tried on PATH, in order, when neither ``cc`` nor ``$CC`` is given
 CANDIDATES = ("gcc", "clang", "cc")
 
@@ -97,6 +109,9 @@ def compile_objects(out_dir, sources: list, *, cc: str | None = None, opt: str =
                     pic: bool = True) -> list:
     """Compile ``sources`` (file names in ``out_dir``) with :data:`STRICT_CFLAGS`.
 
+    Sources named ``*``:data:`GENERATED_SUFFIX` (the CasADi-generated files) also get
+    :data:`GENERATED_CFLAGS`; every other file (the wrapper, harnesses) gets only the strict flags.
+
     Parameters
     ----------
     out_dir : path
@@ -127,7 +142,8 @@ def compile_objects(out_dir, sources: list, *, cc: str | None = None, opt: str =
     argv = find_compiler(cc)
     objs = []
     for src in sources:
-        flags = [*STRICT_CFLAGS, opt, *extra] + (["-fPIC"] if pic else [])
+        gen = GENERATED_CFLAGS if str(src).endswith(GENERATED_SUFFIX) else ()
+        flags = [*STRICT_CFLAGS, opt, *gen, *extra] + (["-fPIC"] if pic else [])
         obj = Path(out_dir) / (Path(src).stem + ".o")
         _run([*argv, *flags, "-c", src, "-o", obj.name], Path(out_dir))
         objs.append(obj)
@@ -207,7 +223,7 @@ def cache_dir() -> Path:
     return Path(d) if d else Path(tempfile.gettempdir()) / f"fxtsym-jit-{uid}"
 
 
-def jit(fun: ca.Function, flags=("-O2",), *, cc: str | None = None) -> ca.Function | None:
+def jit(fun: ca.Function, flags=("-O2", *GENERATED_CFLAGS), *, cc: str | None = None) -> ca.Function | None:
     """``fun`` code-generated to C, compiled to a shared library and loaded with ``casadi.external``.
 
     The library is cached in :func:`cache_dir` under the SHA-256 of the generated
@@ -220,7 +236,8 @@ def jit(fun: ca.Function, flags=("-O2",), *, cc: str | None = None) -> ca.Functi
     fun : casadi.Function
         Any code-generatable Function.
     flags : sequence of str
-        Compiler flags (besides ``-shared -fPIC``); part of the cache key.
+        Compiler flags (besides ``-shared -fPIC``); part of the cache key. The default adds
+        :data:`GENERATED_CFLAGS` (the file is CasADi-generated).
     cc : str, optional
         Compiler (see :func:`find_compiler`).
 

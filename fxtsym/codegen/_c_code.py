@@ -26,11 +26,11 @@ from pathlib import Path
 
 import casadi as ca
 
-from fxtsym.codegen._functions import PLANT_SUBSTEPS, UPDATE_SCHEME
+from fxtsym.codegen._functions import GAIN_LIMIT, PLANT_SUBSTEPS, TAU_LIMIT, UPDATE_SCHEME, ZOH_ORDER
 from fxtsym.codegen._render import render_template
 
 __all__ = ["STATUS", "C_TEMPLATES", "BENCH_TEMPLATES", "generate_casadi", "mark_unused_parameters",
-           "template_values", "c_sources"]
+           "template_values", "c_sources", "cdef_header", "stack_bound", "LIBM_STACK_MARGIN"]
 
 #: status codes of the C API (same numbers as the ``<PREFIX>_*`` macros of the header)
 STATUS = {
@@ -42,6 +42,11 @@ STATUS = {
     "E_NONFINITE_OUTPUT": 5,
     "E_NULL": 6,
     "E_EVAL": 7,
+    "E_GAINS": 8,
+    "E_DT": 9,
+    "E_W_LIMIT": 10,
+    "E_TAU_LIMIT": 11,
+    "SATURATED": 12,
 }
 
 #: template -> output file (``PREFIX`` stands for the controller's prefix)
@@ -57,6 +62,7 @@ _DOCS = {
     "dq": ("joint rates", "rad/s"),
     "fe": ("measured human force f_e at the end effector, task frame (eq3)", "N"),
     "xa": ("admittance state [x_r; dx_r] (eq10)", "m; m/s"),
+    "e": ("admittance error [x_r - x_d; dx_r - dx_d] (eq10)", "m; m/s"),
     "W": ("NN weights W_hat, axis i's l weights contiguous (s3_21)", "N"),
     "tau": ("control torque tau_c = J^T u (eq3)", "N m"),
     "u": ("task-space control force f_c (s3_14)/(s3_32)", "N"),
@@ -66,8 +72,7 @@ _DOCS = {
     "z2": ("velocity error eta2 - alpha (s3_1)", "m/s"),
     "alpha": ("stabilising function (s3_9)", "m/s"),
     "dalpha": ("time derivative of alpha", "m/s^2"),
-    "x": ("task position eta1 = fk(q) - origin (see the Scenario line: x0, origin; pose tasks: x, y [m], "
-          "phi [rad])", "m"),
+    "x": ("task position eta1 = fk(q) - origin (frame above; pose tasks: x, y [m], phi [rad])", "m"),
     "dx": ("end-effector velocity eta2 = J dq (eq2)", "m/s"),
     "x_r": ("reference x_r (eq10)", "m"),
     "dx_r": ("reference velocity", "m/s"),
@@ -150,26 +155,85 @@ def generate_casadi(functions: list, basename: str) -> dict:
 
 def _c_double(x: float) -> str:
     r = repr(float(x))
-    return r if ("e" in r or "." in r) else r + ".0"
+    return r if ("e" in r or "." in r or "inf" in r or "nan" in r) else r + ".0"
+
+
+def _c_list(values) -> str:
+    return "{" + ", ".join(_c_double(v) for v in values) + "}"
 
 
 def _tagged(code) -> tuple:
-    return (("CTRL", code.ctrl), ("TAU", code.tau), ("UPDATE", code.update), ("BOTH", code.both),
-            ("INIT", code.init))
+    out = [("TAU", code.tau), ("BOTH", code.both), ("EVAL", code.eval_fn)]
+    if code.sched is not None:
+        out.append(("SCHED", code.sched))
+    out += [("DESIRED", code.desired), ("FORCE", code.human_force)]
+    return tuple(out)
 
 
-def _sizes(code) -> tuple:
-    """Work-array macros (CasADi's sz_* of each Function, at least 1) and the stack bound in bytes."""
-    lines, stack = [], 0
+#: stack allowance [bytes] for the libm calls (pow, exp, log, sin, cos) below the generated functions
+LIBM_STACK_MARGIN = 1024
+
+_LOCALS = re.compile(r"^\s*casadi_real\s+([^;]*);", re.M)
+
+
+def _generated_frames(casadi_c: str) -> dict:
+    """Doubles declared as locals by each generated body (``casadi_real a0, a1, ...;``) per static function."""
+    frames, name = {}, None
+    for line in casadi_c.splitlines():
+        m = _DEFINITION.match(line)
+        if m is not None:
+            name = re.findall(r"\w+", m.group("head"))[-1]
+            frames[name] = 0
+            continue
+        if name is not None:
+            d = _LOCALS.match(line)
+            if d is not None:
+                frames[name] += 1 + d.group(1).count(",")
+    return frames
+
+
+def stack_bound(code, casadi_c: str) -> int:
+    """Upper bound [bytes] on the stack of one call of the public API.
+
+    The deepest chain is ``_eval -> _step -> <prefix>_tau -> casadi_f*`` (or ``_eval -> <prefix>_eval_fn
+    -> casadi_f*``; ``_update -> _step_update -> <prefix>_both -> casadi_f*``). A wrapper frame holds the
+    work arrays of its Function (``8 (sz_arg + sz_res + sz_iw + sz_w)``) and at most 1024 bytes of its
+    own; a generated body one 8-byte slot per ``casadi_real`` local it declares (CasADi's one-operation
+    statements need no other temporaries) plus 512 bytes; an entry point 256 bytes;
+    :data:`LIBM_STACK_MARGIN` covers libm. Checked against ``-fstack-usage`` by the tests.
+
+    Parameters
+    ----------
+    code : ControllerCode
+    casadi_c : str
+        The generated ``<prefix>_casadi.c``.
+
+    Returns
+    -------
+    int
+        Bytes.
+    """
+    body = 8 * max(_generated_frames(casadi_c).values(), default=0) + 512
+
+    def work(f):
+        return 8 * (max(1, f.sz_arg()) + max(1, f.sz_res()) + max(1, f.sz_iw()) + max(1, f.sz_w())) + 1024
+
+    leaf = 256 + body
+    step = work(code.tau) + leaf
+    update = 1024 + work(code.both) + leaf
+    evaluate = work(code.eval_fn) + max(step, leaf)
+    return int(max(step, update, evaluate) + LIBM_STACK_MARGIN)
+
+
+def _sizes(code) -> str:
+    """Work-array macros (CasADi's sz_* of each Function, at least 1)."""
+    lines = []
     for tag, f in _tagged(code):
         sz = {"ARG": max(1, f.sz_arg()), "RES": max(1, f.sz_res()), "IW": max(1, f.sz_iw()),
               "W": max(1, f.sz_w())}
         for k, v in sz.items():
             lines.append(f"#define {code.prefix.upper()}_{tag}_SZ_{k} {v}")
-        stack = max(stack, 8 * (sz["ARG"] + sz["RES"] + sz["IW"] + sz["W"]))
-    # + the wrapper's own locals (guards, next state, eval's tau)
-    stack += 8 * (2 * code.n + 4 * code.m + code.n_xa + max(1, code.n_W) + 4)
-    return "\n".join(lines), stack
+    return "\n".join(lines)
 
 
 def _size_asserts(code) -> str:
@@ -187,15 +251,11 @@ def _doc_line(name: str, size: int) -> str:
 
 
 def _scenario_note(scenario) -> str:
-    from fxtsym.task import task_origin
-
     r = scenario.readings
-    ox, oy = task_origin(scenario)
     bounds = "asymmetric lower/upper" if scenario.constraints.asymmetric else "(kc)"
-    return (f"masses {list(scenario.masses)} kg, lengths {list(scenario.lengths)} m; task origin "
-            f"({ox:.17g}, {oy:.17g}) m in the base frame (reading x0={r.x0}); bounds {bounds}; readings "
+    return (f"masses {list(scenario.masses)} kg, lengths {list(scenario.lengths)} m; bounds {bounds}; readings "
             f"kc_sign={r.kc_sign}, theta={r.theta}, alpha_exponent={r.alpha_exponent}, omega={r.omega}, "
-            f"model_based_known={r.model_based_known}; barrier "
+            f"x0={r.x0}, model_based_known={r.model_based_known}; barrier "
             f"{scenario.barrier.integrand or 'the paper'}")
 
 
@@ -206,53 +266,279 @@ def _title(name: str) -> tuple:
     return (s.title, s.description) if s is not None else (name, "")
 
 
-def template_values(code) -> dict:
+_IN_DOCS = {
+    "x_d": "desired trajectory (xd) [m] (pose: phi_d [rad])", "dx_d": "its rate [m/s]",
+    "ddx_d": "its acceleration [m/s^2] (enters (eq10) and dalpha)",
+    "k_c": "bound (kc): the safety set is |x_i| < k_c_i [m]", "dk_c": "its rate [m/s] (enters alpha)",
+    "ddk_c": "its second rate [m/s^2] (enters dalpha)",
+    "k_l": "lower bound: k_l_i < x_i [m]", "dk_l": "its rate [m/s]", "ddk_l": "its second rate [m/s^2]",
+    "k_u": "upper bound: x_i < k_u_i [m]", "dk_u": "its rate [m/s]", "ddk_u": "its second rate [m/s^2]",
+}
+_GAIN_DOCS = {
+    "kappa1": "kappa_1 of (s3_9), > 0", "theta1": "theta_1 of (s3_9), > 0", "theta2": "theta_2 of (s3_9), > 0",
+    "k1": "diag k_1 of (s3_14), > 1/2 (s3_36)", "k2": "diag k_2 of (s3_14), > 0", "k3": "diag k_3 of (s3_14), > 0",
+    "k4": "k_4 of (s3_22), 0 < k4 <= GAIN_LIMIT", "k5": "k_5 of (s3_22), 0 < k5 <= GAIN_LIMIT",
+}
+
+
+def _declarations(code, numeric: bool) -> tuple:
+    """``(types, prototypes)`` text of the public API; ``numeric`` substitutes every size (cdef)."""
+    P, p = code.prefix.upper(), code.prefix
+    names = {"N": code.n, "M": code.m, "NXA": code.n_xa, "NW_ALLOC": max(1, code.n_W)}
+
+    def sz(k):
+        return str(names[k]) if numeric else f"{P}_{k}"
+
+    api = "" if numeric else f"{P}_API "
+    com = (lambda text: "") if numeric else (lambda text: text)
+    t = []
+    t.append(com(f"/* runtime inputs of one sample ({'fields: ' + ', '.join(code.input_names) if code.input_names else 'none: in may be NULL'}) */\n"))
+    t.append("typedef struct {\n")
+    if code.input_names:
+        for k in code.input_names:
+            t.append(f"  double {k}[{sz('M')}];" + com(f"  /* {_IN_DOCS[k]} */") + "\n")
+    else:
+        t.append("  double unused;" + com("  /* C99 needs a member; nothing is read */") + "\n")
+    t.append(f"}} {p}_inputs;\n\n")
+    if code.gain_names:
+        t.append(com("/* --gains runtime: validated by _set_gains and at every call (E_GAINS) */\n"))
+        t.append("typedef struct {\n")
+        for k in code.gain_names:
+            dim = "" if k in ("k4", "k5") else f"[{sz('M')}]"
+            t.append(f"  double {k}{dim};" + com(f"  /* {_GAIN_DOCS[k]} */") + "\n")
+        t.append(f"}} {p}_gains;\n\n")
+    t.append(com("/* controller state */\n"))
+    t.append("typedef struct {\n")
+    t.append(f"  double e[{sz('NXA')}];" + com("  /* [x_r - x_d (M) [m]; dx_r - dx_d (M) [m/s]]: (eq10) error */") + "\n")
+    t.append(f"  double W[{sz('NW_ALLOC')}];" + com("  /* W_hat [N], axis i's l weights at [i*l, (i+1)*l) */") + "\n")
+    t.append("  double origin[2];" + com("  /* task origin [m] in the base frame: x = fk(q) - origin */") + "\n")
+    if code.gain_names:
+        t.append(f"  {p}_gains gains;" + com("  /* the law's gains (_set_gains) */") + "\n")
+    t.append(f"}} {p}_state;\n\n")
+    t.append(com("/* every output of the law (see _eval) */\n"))
+    t.append("typedef struct {\n")
+    law = code.eval_fn
+    for i in range(law.n_out()):
+        t.append(f"  double {law.name_out(i)}[{max(1, law.numel_out(i))}];\n")
+    t.append(f"}} {p}_outputs;")
+    N, M = sz("N"), sz("M")
+    meas = f"double t, const double q[{N}], const double dq[{N}], const double fe[{M}], const {p}_inputs *in"
+    pr = [
+        (f"{api}int {p}_init({p}_state *s);",
+         "e = 0 (x_r = x_d), W = 0, origin = the default" + (", gains = the defaults." if code.gain_names else ".")),
+        (f"{api}int {p}_set_origin({p}_state *s, const double origin[2]);",
+         "Task origin (finite, base frame [m]): x = fk(q) - origin."),
+    ]
+    if code.gain_names:
+        pr += [(f"{api}int {p}_default_gains({p}_gains *g);", "The scenario's gains."),
+               (f"{api}int {p}_set_gains({p}_state *s, const {p}_gains *g);",
+                "Validated (E_NONFINITE_INPUT, E_GAINS: the state keeps its gains) and copied.")]
+    pr += [
+        (f"{api}int {p}_scenario_inputs(double t, {p}_inputs *in);",
+         "The scenario's schedules of every field of in at time t (the paper's loop)."),
+        (f"{api}int {p}_scenario_force(double t, double fe[{M}]);",
+         "The scenario's human force f_e(t) [N] (simulation clients)."),
+        (f"{api}int {p}_step({meas}, const {p}_state *s, double tau[{N}]);",
+         "Control torque tau_c = J^T u [N m] at t (the state is not modified)."),
+        (f"{api}int {p}_update(double t, double dt, const double q[{N}], const double dq[{N}], "
+         f"const double fe[{M}], const {p}_inputs *in, {p}_state *s);", "Advance s from t to t + dt (scheme above)."),
+        (f"{api}int {p}_step_update(double t, double dt, const double q[{N}], const double dq[{N}], "
+         f"const double fe[{M}], const {p}_inputs *in, {p}_state *s, double tau[{N}]);",
+         "_step then _update in one evaluation (shared subexpressions): the fast path of a loop."),
+        (f"{api}int {p}_eval({meas}, const {p}_state *s, {p}_outputs *out);",
+         "Every output of the law (diagnostics z1, z2, alpha, V1, ...); status = _step's."),
+        (f"{api}const char *{p}_status_string(int status);", "Static description of a status code."),
+    ]
+    protos = "\n\n".join((f"/* {doc} */\n" if not numeric else "") + sig for sig, doc in pr)
+    return "".join(t), protos
+
+
+def cdef_header(code) -> str:
+    """The API for ``cffi``'s ``cdef``: no preprocessor line, every size substituted, status codes an enum.
+
+    Parameters
+    ----------
+    code : ControllerCode
+
+    Returns
+    -------
+    str
+        Text of ``<prefix>_cdef.h``.
+    """
+    types, protos = _declarations(code, numeric=True)
+    P = code.prefix.upper()
+    enum = ",\n".join(f"  {P}_{k} = {v}" for k, v in STATUS.items())
+    return (f"/* {code.prefix}_cdef.h -- the API of {code.prefix}.h for cffi (ffi.cdef): generated by fxtsym export-c.\n"
+            f"   Sizes: N = {code.n}, M = {code.m}, NXA = {code.n_xa}, NW = {code.n_W}, NW_ALLOC = {max(1, code.n_W)}"
+            f" (also in fxtsym_export.json). */\n"
+            f"enum {{\n{enum}\n}};\n\n{types}\n\n{protos}\n")
+
+
+def _options_note(code) -> str:
+    o = code.options
+    tm = "none" if o.tau_max is None else ",".join(f"{v:g}" for v in o.tau_max)
+    return (f"--reference {o.reference} --bounds {o.bounds} --gains {o.gains} --tau-max {tm} "
+            f"--dt-min {o.dt_min:g} --dt-max {o.dt_max:g}")
+
+
+def _snippets(code) -> dict:
+    """The option-dependent pieces of controller.c.in."""
+    P, p = code.prefix.upper(), code.prefix
+    law_args, k = [], 7
+    for nm in code.input_names:
+        law_args.append(f"  arg[{k}] = in->{nm};")
+        k += 1
+    for nm in code.gain_names:
+        amp = "&" if nm in ("k4", "k5") else ""
+        law_args.append(f"  arg[{k}] = {amp}s->gains.{nm};")
+        k += 1
+    in_finite = "".join(f"\n         && all_finite(in->{nm}, {P}_M)" for nm in code.input_names)
+    in_null = " || in == NULL" if code.input_names else ""
+    if code.gain_names:
+        vec = [nm for nm in code.gain_names if nm not in ("k4", "k5")]
+        finite = " && ".join([f"all_finite(g->{nm}, {P}_M)" for nm in vec] + ["isfinite(g->k4)", "isfinite(g->k5)"])
+        check = [f"static int check_gains(const {p}_gains *g)", "{", "  int i;",
+                 f"  if (!({finite})) return {P}_E_NONFINITE_INPUT;",
+                 f"  for (i = 0; i < {P}_M; ++i) {{"]
+        conds = [f"g->{nm}[i] > 0.0" for nm in vec] + ["g->k1[i] - 0.5 > 0.0"]
+        check += [f"    if (!({' && '.join(conds)})) return {P}_E_GAINS;", "  }",
+                  f"  if (!(g->k4 > 0.0 && g->k4 <= {P}_GAIN_LIMIT && g->k5 > 0.0 && g->k5 <= {P}_GAIN_LIMIT)) "
+                  f"return {P}_E_GAINS;", f"  return {P}_OK;", "}"]
+        gd = code.default_gains
+        defaults = [f"static const {p}_gains gains_default = {{"]
+        defaults.append("  " + ", ".join(_c_list(gd[nm]) if nm not in ("k4", "k5") else _c_double(gd[nm])
+                                         for nm in code.gain_names))
+        defaults.append("};")
+        gains_default = "\n".join(defaults) + "\n\n" + "\n".join(check)
+        gains_check = "  return check_gains(&s->gains);"
+        gains_init = "  s->gains = gains_default;"
+        gains_functions = (f"\nint {p}_default_gains({p}_gains *g)\n{{\n  if (g == NULL) return {P}_E_NULL;\n"
+                           f"  *g = gains_default;\n  return {P}_OK;\n}}\n\n"
+                           f"int {p}_set_gains({p}_state *s, const {p}_gains *g)\n{{\n  int st;\n"
+                           f"  if (s == NULL || g == NULL) return {P}_E_NULL;\n  st = check_gains(g);\n"
+                           f"  if (st != {P}_OK) return st;\n  s->gains = *g;\n  return {P}_OK;\n}}\n")
+    else:
+        gains_default, gains_check, gains_init, gains_functions = "", f"  (void)s;\n  return {P}_OK;", "", ""
+    if code.sched is not None:
+        sched = [f"  const casadi_real *arg[{P}_SCHED_SZ_ARG];", f"  casadi_real *res[{P}_SCHED_SZ_RES];",
+                 f"  casadi_int iw[{P}_SCHED_SZ_IW];", f"  casadi_real w[{P}_SCHED_SZ_W];",
+                 f"  if (in == NULL) return {P}_E_NULL;", "  memset(in, 0, sizeof *in);",
+                 f"  if (!isfinite(t)) return {P}_E_NONFINITE_INPUT;", "  arg[0] = &t;"]
+        sched += [f"  res[{i}] = in->{nm};" for i, nm in enumerate(code.input_names)]
+        sched += [f"  if ({p}_sched(arg, res, iw, w, 0)) {{", "    memset(in, 0, sizeof *in);",
+                  f"    return {P}_E_EVAL;", "  }"]
+        fin = " && ".join(f"all_finite(in->{nm}, {P}_M)" for nm in code.input_names)
+        sched += [f"  if (!({fin})) {{", "    memset(in, 0, sizeof *in);", f"    return {P}_E_NONFINITE_OUTPUT;",
+                  "  }", f"  return {P}_OK;"]
+    else:
+        sched = ["  if (in != NULL) in->unused = 0.0;", f"  return isfinite(t) ? {P}_OK : {P}_E_NONFINITE_INPUT;"]
+    law = code.eval_fn
+    eval_res = "\n".join(f"  res[{i}] = out->{law.name_out(i)};" for i in range(law.n_out()))
+    eval_clamp = "\n".join(f"  clamp(out->{law.name_out(i)}, {law.numel_out(i)});" for i in range(law.n_out())
+                           if law.numel_out(i) > 0)
+    return {"law_args": "\n".join(law_args), "n_law_in": k, "in_finite": in_finite, "in_null": in_null,
+            "gains_default": gains_default, "gains_check": gains_check, "gains_init": gains_init,
+            "gains_functions": gains_functions, "sched_body": "\n".join(sched), "eval_res": eval_res,
+            "eval_clamp": eval_clamp}
+
+
+def _cmake_version() -> str:
+    """fxtsym's version as CMake accepts it: its leading digits as ``major.minor.patch`` (``0.0.0`` if none)."""
+    from fxtsym import __version__
+
+    parts = (re.match(r"\d+(\.\d+){0,2}", __version__) or re.match("", "")).group(0).split(".")
+    return ".".join((parts + ["0", "0", "0"])[:3]) if parts != [""] else "0.0.0"
+
+
+def template_values(code, casadi_c: str | None = None) -> dict:
     """Placeholder values of every C template for one export.
 
     Parameters
     ----------
     code : ControllerCode
         The Functions of the export.
+    casadi_c : str, optional
+        The generated ``<prefix>_casadi.c`` (for :func:`stack_bound`); generated when omitted.
 
     Returns
     -------
     dict
         ``{placeholder: value}`` (title and description from :mod:`fxtsym.registry`).
     """
-    step = code.step
+    if casadi_c is None:
+        casadi_c = generate_casadi(code.functions(), code.prefix + "_casadi")[code.prefix + "_casadi.c"].decode()
     P = code.prefix.upper()
-    args_doc = [" * Inputs of _step/_update/_eval (CasADi step Function inputs t, q, dq, fe, xa, W):"]
-    for i in range(step.n_in()):
-        args_doc.append(_doc_line(step.name_in(i), step.numel_in(i)))
-    args_doc.append(" *   (xa and W are passed in the state struct; W has NW = m*l entries, 0 for the")
-    args_doc.append(" *    model-based laws, whose struct keeps one unused slot for C99.)")
-    args_doc.append(" * Outputs of _eval (struct fields, in this order):")
-    for i in range(step.n_out()):
-        args_doc.append(_doc_line(step.name_out(i), step.numel_out(i)))
-    fields = [f"  double {step.name_out(i)}[{max(1, step.numel_out(i))}];" for i in range(step.n_out())]
-    eval_res = [f"  res[{i}] = out->{step.name_out(i)};" for i in range(step.n_out())]
-    eval_finite = " && ".join(f"all_finite(out->{step.name_out(i)}, {step.numel_out(i)})"
-                              for i in range(step.n_out()))
-    sizes, stack = _sizes(code)
+    law = code.eval_fn
+    outputs_doc = "\n".join(_doc_line(law.name_out(i), law.numel_out(i)) for i in range(law.n_out()))
     singular = (f"|det J(q)| <= {P}_DET_TOL: the law inverts J ((eq4))." if code.check_jacobian
                 else "never returned by this law (it does not invert J).")
     upd = "\n".join(" *   " + line for line in UPDATE_SCHEME.splitlines())
     title, description = _title(code.name)
     robot = (f"n = {code.n} joints = {code.m} task axes (non-redundant, (eq3))" if code.n == code.m
              else f"n = {code.n} joints, m = {code.m} task axes (redundant; tau has n entries)")
-    return {
+    o = code.options
+    ox, oy = code.origin
+    r = code.scenario.readings
+    origin_note = (f"({ox:.17g}, {oy:.17g}) m: " + ("fk(q0) of the scenario's q0 (reading x0=origin_at_q0, so "
+                                                     "that x(0) = 0)" if r.x0 == "origin_at_q0" else "the base"))
+    pose = (" * Pose task: x_3 = phi = q_1 + ... + q_n [rad] (not shifted by the origin).\n" if code.m == 3 else "")
+    uses_t = o.reference == "scenario" or o.bounds == "scenario"
+    t_note = ("the scenario clock of the compiled " + " and ".join(
+        w for w, c in (("x_d(t)", o.reference == "scenario"), ("k_c(t)", o.bounds == "scenario")) if c)
+        if uses_t else "not used by the law (every schedule is a runtime input); checked finite")
+    asym = code.scenario.constraints.asymmetric
+    if o.bounds == "runtime":
+        guard_note = "the runtime k_l < x < k_u" if asym else "the runtime -k_c < x < k_c"
+    else:
+        guard_note = "the scenario's lower/upper(t)" if asym else "the scenario's -|k_c(t)| < x < |k_c(t)|"
+    from fxtsym.registry import REGISTRY
+
+    sp_ = REGISTRY.get(code.name)
+    if sp_ is not None and not sp_.time_varying:
+        guard_note += ", intersected with the law's constant IBLF bound"
+    gains_doc = ("the gains in the state violate [gains]: every entry > 0 and finite, k1 > 1/2 (s3_36), "
+                 f"k4, k5 <= {P}_GAIN_LIMIT" if code.gain_names else "never returned (gains compiled).")
+    if o.tau_max is None:
+        tau_limit_doc = (f"some |tau_j| > {P}_TAU_LIMIT (a sanity limit, not a rating: near the bound the law "
+                         "grows without limit); tau = 0.")
+        saturated_doc = "never returned (no --tau-max)."
+    else:
+        tau_limit_doc = "never returned (--tau-max clips instead)."
+        saturated_doc = (f"some tau_j was clipped to +-tau_max_j = {list(o.tau_max)} N m (--tau-max); tau valid, "
+                         "the state is updated as for OK.")
+    in_note = ("fields " + ", ".join(code.input_names) + ", m entries each") if code.input_names else \
+        "no runtime input: in is not read and may be NULL"
+    stack_note = ("an upper bound computed at export from the generated code, checked by fxtsym's tests "
+                  "against gcc/clang -fstack-usage at -O0 and -O2, libm included with a 1024-byte margin")
+    vals = {
         "prefix": code.prefix, "PREFIX": P, "name": code.name, "title": title,
-        "description": description or title, "robot": robot,
+        "description": description or title, "robot": robot, "options_note": _options_note(code),
         "scenario_note": _scenario_note(code.scenario), "n": code.n, "m": code.m, "nxa": code.n_xa,
         "nw": code.n_W, "nw_alloc": max(1, code.n_W), "dt": repr(code.dt), "dt_c": _c_double(code.dt),
+        "dt_min_c": _c_double(o.dt_min), "dt_max_c": _c_double(o.dt_max),
         "rate_hz": f"{1.0 / code.dt:g}", "check_jacobian": int(code.check_jacobian),
-        "det_tol_c": _c_double(code.det_tol), "args_doc": "\n".join(args_doc), "update_doc": upd,
-        "singular_doc": singular, "sizes": sizes, "stack_bytes": stack, "outputs_struct": "\n".join(fields),
-        "size_asserts": _size_asserts(code), "eval_res": "\n".join(eval_res), "eval_finite": eval_finite,
-        "q0": "{" + ", ".join(_c_double(v) for v in code.q0) + "}",
-        "dq0": "{" + ", ".join(_c_double(v) for v in code.dq0) + "}",
-        "plant_substeps": PLANT_SUBSTEPS,
+        "det_tol_c": _c_double(code.det_tol), "outputs_doc": outputs_doc, "update_doc": upd,
+        "singular_doc": singular, "sizes": _sizes(code), "stack_bytes": stack_bound(code, casadi_c),
+        "size_asserts": _size_asserts(code), "lengths": list(code.scenario.lengths), "origin_note": origin_note,
+        "pose_note": pose, "t_note": t_note, "in_note": in_note, "guard_note": guard_note,
+        "gains_doc": gains_doc, "tau_limit_doc": tau_limit_doc, "saturated_doc": saturated_doc,
+        "null_note": "" if code.input_names else " (in may be NULL: nothing is runtime)",
+        "gains_init_note": ", default gains" if code.gain_names else "", "stack_note": stack_note,
+        "has_tau_max": int(o.tau_max is not None), "tau_limit_c": _c_double(TAU_LIMIT),
+        "w_limit_c": _c_double(code.w_limit), "gain_limit_c": _c_double(GAIN_LIMIT),
+        "reference_runtime": int(o.reference == "runtime"), "bounds_runtime": int(o.bounds == "runtime"),
+        "gains_runtime": int(bool(code.gain_names)),
+        "zoh_a": "{ " + ", ".join(_c_list(a[1]) for a in code.A) + " }", "zoh_b": _c_list(code.B[:, 1]),
+        "zoh_norm": _c_list([max(1.0, abs(a[1, 0]) + abs(a[1, 1]) + abs(b[1])) for a, b in zip(code.A, code.B)]),
+        "zoh_ad": "{ " + ", ".join(_c_list(a.ravel()) for a in code.Ad) + " }",
+        "zoh_bd": "{ " + ", ".join(_c_list(b) for b in code.Bd) + " }", "zoh_order": ZOH_ORDER,
+        "tau_max": _c_list(o.tau_max or (0.0,) * code.n), "origin": _c_list(code.origin),
+        "q0": _c_list(code.q0), "dq0": _c_list(code.dq0), "plant_substeps": PLANT_SUBSTEPS,
+        "version": _cmake_version(),
     }
+    vals["types"], vals["prototypes"] = _declarations(code, numeric=False)
+    vals.update(_snippets(code))
+    return vals
 
 
 def c_sources(code, *, bench: bool = False) -> dict:
@@ -270,12 +556,13 @@ def c_sources(code, *, bench: bool = False) -> dict:
     dict
         ``{file name: bytes}``.
     """
-    values = template_values(code)
     p = code.prefix
     files = generate_casadi(code.functions(), p + "_casadi")
+    values = template_values(code, files[p + "_casadi.c"].decode())
     templates = dict(C_TEMPLATES, **(BENCH_TEMPLATES if bench else {}))
     for tpl, out_name in templates.items():
         files[out_name.replace("PREFIX", p)] = render_template(tpl, values).encode()
+    files[p + "_cdef.h"] = cdef_header(code).encode()
     if bench:
-        files.update(generate_casadi([code.plant_step, code.human_force], p + "_plant_casadi"))
+        files.update(generate_casadi([code.plant_step], p + "_plant_casadi"))
     return files

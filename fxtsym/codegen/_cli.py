@@ -6,9 +6,18 @@ from pathlib import Path
 from fxtsym.codegen._build import build_example, find_compiler
 from fxtsym.codegen._errors import CompileError, ExportError
 from fxtsym.codegen._export import check_out_dir, default_out_dir, export_c, planned_files
-from fxtsym.codegen._functions import check_name
+from fxtsym.codegen._functions import ExportOptions, check_name, check_options
 
 __all__ = ["register_cli"]
+
+
+def _tau_max(text):
+    if text is None:
+        return None
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise ExportError(f"--tau-max must be comma-separated numbers (one per joint, N m), got {text!r}") from None
 
 
 def _cmd_export(args) -> int:
@@ -16,11 +25,15 @@ def _cmd_export(args) -> int:
 
     check_name(args.controller)
     scenario = config.load(args.config)
+    opts = ExportOptions(args.reference, args.bounds, args.gains, _tau_max(args.tau_max), args.dt_min, args.dt_max)
+    resolved = check_options(opts, scenario, args.controller)
     out_dir = Path(args.out) if args.out else default_out_dir(args.controller)
     check_out_dir(out_dir, planned_files(args.controller, bench=args.bench), args.force)
     if args.build:
         find_compiler(args.cc)
-    res = export_c(args.controller, scenario, out_dir, force=args.force, bench=args.bench)
+    res = export_c(args.controller, scenario, out_dir, force=args.force, bench=args.bench, reference=args.reference,
+                   bounds=resolved.bounds, gains=args.gains, tau_max=opts.tau_max, dt_min=args.dt_min,
+                   dt_max=args.dt_max)
     print(f"{res.prefix}: {len(res.files)} files -> {res.out_dir}")
     if args.build:
         try:
@@ -50,4 +63,17 @@ def register_cli(subparsers) -> None:
     p.add_argument("--build", action="store_true", help="also run the shipped Makefile (needs a C compiler)")
     p.add_argument("--bench", action="store_true", help="also write the plant and the C benchmark harnesses")
     p.add_argument("--cc", metavar="CC", help="C compiler for --build (default $CC, gcc, clang, cc)")
+    p.add_argument("--reference", choices=("runtime", "scenario"), default="runtime",
+                   help="x_d, dx_d, ddx_d as step inputs (runtime, default) or the scenario's compiled (xd)")
+    p.add_argument("--bounds", choices=("auto", "runtime", "scenario"), default="auto",
+                   help="the bound k_c and its two rates as step inputs (runtime) or the scenario's (kc); auto "
+                        "(default): runtime, except scenario for IBLF whose constant bound is taken from the "
+                        "scenario (iblf_bound = min), which contradicts runtime bounds")
+    p.add_argument("--gains", choices=("compiled", "runtime"), default="compiled",
+                   help="gains compiled in (default) or a validated struct in the state (_set_gains)")
+    p.add_argument("--tau-max", metavar="T1,T2,...",
+                   help="per-joint torque limits [N m]: tau clipped, status SATURATED (default: no clipping; "
+                        "|tau| above the header's TAU_LIMIT is status E_TAU_LIMIT)")
+    p.add_argument("--dt-min", type=float, metavar="S", help="smallest dt of the update [s] (default DT/1000)")
+    p.add_argument("--dt-max", type=float, metavar="S", help="largest dt of the update [s] (default 10 DT)")
     p.set_defaults(func=_cmd_export)

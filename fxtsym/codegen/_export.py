@@ -19,7 +19,8 @@ import numpy as np
 from fxtsym._io import atomic_path
 from fxtsym.codegen._c_code import STATUS, c_sources, template_values
 from fxtsym.codegen._errors import ExportError
-from fxtsym.codegen._functions import UPDATE_SCHEME, check_name, controller_code, prefix_of
+from fxtsym.codegen._functions import (GAIN_LIMIT, TAU_LIMIT, UPDATE_SCHEME, ExportOptions, check_name,
+                                       check_options, controller_code, prefix_of)
 from fxtsym.codegen._twins import format_rows, measured_rows
 
 __all__ = ["DEFAULT_OUT", "ExportResult", "default_out_dir", "planned_files", "check_out_dir", "sx_op_counts",
@@ -83,7 +84,7 @@ def planned_files(name: str, *, bench: bool = False) -> list:
         Sorted file names.
     """
     p = prefix_of(name)
-    files = [f"{p}_casadi.c", f"{p}_casadi.h", f"{p}.h", f"{p}.c", "main.c", "Makefile", "CMakeLists.txt",
+    files = [f"{p}_casadi.c", f"{p}_casadi.h", f"{p}.h", f"{p}_cdef.h", f"{p}.c", "main.c", "Makefile", "CMakeLists.txt",
              "example_input.txt", "fxtsym_export.json"]
     if bench:
         files += [f"{p}_plant_casadi.c", f"{p}_plant_casadi.h", "bench_step.c", "bench_scenario.c"]
@@ -128,8 +129,9 @@ def _write(path: Path, data: bytes) -> None:
 
 
 def export_c(name: str, scenario=None, out_dir=None, *, force: bool = False, bench: bool = False,
-             controller=None, step: ca.Function | None = None, dt: float | None = None,
-             example_seconds: float = 0.2) -> ExportResult:
+             controller=None, step: ca.Function | None = None, reference: str = "runtime",
+             bounds: str = "auto", gains: str = "compiled", tau_max=None, dt_min: float | None = None,
+             dt_max: float | None = None, example_seconds: float = 0.2) -> ExportResult:
     """Generate the C99 library, header, Makefile, CMakeLists.txt and example of controller ``name``.
 
     Parameters
@@ -145,8 +147,18 @@ def export_c(name: str, scenario=None, out_dir=None, *, force: bool = False, ben
     bench : bool
         Also write the plant step (eq1) and the C benchmark harnesses (``bench_step.c``,
         ``bench_scenario.c``).
-    controller, step, dt
+    controller, step
         See :func:`fxtsym.codegen.controller_code`.
+    reference, bounds : {"runtime", "scenario"}, bounds also "auto"
+        ``"runtime"``: the desired trajectory (the bound) and its rates are fields of ``<prefix>_inputs``
+        (:class:`fxtsym.codegen.ExportOptions`); ``"scenario"``: compiled schedules of ``t``; ``bounds="auto"``
+        (default): runtime, except scenario for an IBLF law whose constant bound is taken from the scenario.
+    gains : {"compiled", "runtime"}
+        ``"runtime"``: the gains are a validated struct in the state (``<prefix>_set_gains``).
+    tau_max : sequence of float, optional
+        Per-joint torque limits [N m]: tau clipped, status ``SATURATED``.
+    dt_min, dt_max : float, optional
+        Valid dt range of the update [s] (default ``DT/1000``, ``10 DT``).
     example_seconds : float
         Length of ``example_input.txt`` [s].
 
@@ -157,8 +169,9 @@ def export_c(name: str, scenario=None, out_dir=None, *, force: bool = False, ben
     Raises
     ------
     ExportError
-        Unknown controller, unusable output directory, files present without ``force``
-        (all checked before the controller is built), or a failed write.
+        Unknown controller, contradicting options (:func:`fxtsym.codegen.check_options`), unusable
+        output directory, files present without ``force`` (all checked before the controller is
+        built), or a failed write.
     """
     from fxtsym import config
 
@@ -170,16 +183,26 @@ def export_c(name: str, scenario=None, out_dir=None, *, force: bool = False, ben
     names = planned_files(name, bench=bench)
     check_out_dir(out_dir, names, force)
     scenario = scenario if scenario is not None else config.paper_scenario()
-    code = controller_code(name, scenario, controller=controller, step=step, dt=dt)
+    opts = check_options(ExportOptions(reference, bounds, gains, tau_max, dt_min, dt_max), scenario, name, controller)
+    code = controller_code(name, scenario, controller=controller, step=step, options=opts)
     contents = c_sources(code, bench=bench)
-    rate = template_values(code)["rate_hz"]
+    values = template_values(code, contents[f"{code.prefix}_casadi.c"].decode())
+    rate = values["rate_hz"]
     header = (f"t q[{code.n}] dq[{code.n}] fe[{code.m}]: {example_seconds:g} s at {rate} Hz, "
               "arm on x_d(t) + 0.02 [cos 3t, sin 2t] m")
     t = np.arange(int(round(example_seconds / code.dt))) * code.dt
     contents["example_input.txt"] = format_rows(measured_rows(code, t), header).encode()
+    o = code.options
     manifest = {
         "controller": name, "prefix": code.prefix, "casadi": ca.__version__, "dt": code.dt, "n": code.n,
         "m": code.m, "n_xa": code.n_xa, "n_W": code.n_W, "check_jacobian": code.check_jacobian,
+        "sizes": {"N": code.n, "M": code.m, "NXA": code.n_xa, "NW": code.n_W, "NW_ALLOC": max(1, code.n_W),
+                  "NORIGIN": 2},
+        "options": {"reference": o.reference, "bounds": o.bounds, "gains": o.gains,
+                    "tau_max": None if o.tau_max is None else list(o.tau_max)},
+        "dt_min": o.dt_min, "dt_max": o.dt_max, "tau_limit": TAU_LIMIT, "w_limit": code.w_limit,
+        "gain_limit": GAIN_LIMIT, "stack_bytes": values["stack_bytes"], "inputs": list(code.input_names),
+        "gains": list(code.gain_names), "origin": list(code.origin),
         "det_tol": code.det_tol, "update_scheme": UPDATE_SCHEME, "status": STATUS,
         "functions": {f.name(): {"n_instructions": int(f.n_instructions()), "sz_w": int(f.sz_w()),
                                  **sx_op_counts(f)} for f in code.functions()},

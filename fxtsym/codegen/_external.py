@@ -53,7 +53,8 @@ def external_controller(name: str, scenario=None, build_dir=None, *, cc: str | N
     lib = build_dir / f"lib{p}.so"
     stamp = build_dir / "fxtsym_export.json"
     old = stamp.read_bytes() if stamp.is_file() else None
-    export_c(name, scenario, build_dir, force=True, controller=controller)
+    # the library only serves <prefix>_ctrl (the step itself): compiled schedules, every controller accepted
+    export_c(name, scenario, build_dir, force=True, controller=controller, reference="scenario", bounds="scenario")
     if not (lib.is_file() and old == stamp.read_bytes()):
         compile_shared(build_dir, p, cc=cc)
     return ca.external(p + "_ctrl", str(lib.resolve()))

@@ -1,30 +1,30 @@
 """The shared generator: the ``casadi.Function`` s every code target emits for one controller.
 
-For a controller of :mod:`fxtsym.controllers` (``prefix = "fxtsym_" + name``
-with ``-`` -> ``_``):
+For a controller of :mod:`fxtsym.controllers` (``prefix = "fxtsym_" + name`` with ``-`` -> ``_``) and the
+export options (:class:`ExportOptions`: which of the reference, the bounds and the gains are runtime
+inputs), over the law :func:`fxtsym.controllers.law_function` (inputs ``t, q, dq, fe, e, W, origin``,
+the runtime inputs ``in_*`` and gains ``g_*``; ``e = [x_r - x_d; dx_r - dx_d]`` the admittance error):
 
-``<prefix>_ctrl``
-    The controller's ``step`` unchanged (inputs ``t, q, dq, fe, xa, W``, all
-    outputs): what :func:`fxtsym.codegen.external_controller` loads.
 ``<prefix>_tau``
-    Only ``tau_c = J^T u`` ((eq3), (s3_14) / (s3_32)) plus the guard values
-    ``x, x_r, lower, upper, det J`` (common subexpressions eliminated).
-``<prefix>_update_fn``
-    The discrete-time update over one sample ``DT`` with ``q, dq, fe`` held
-    (:data:`UPDATE_SCHEME`): exact zero-order hold of the linear admittance
-    (eq10) in ``e = x_r - x_d`` (matrix exponential by mpmath at export time),
-    explicit Euler ``W+ = W + DT dW`` for the weights ((s3_22) or the
-    sigma-modification).
-``<prefix>_both_fn``
-    Torque and update in one evaluation (shared subexpressions).
-``<prefix>_init_fn``
-    ``xa(t0) = [x_d(t0); dx_d(t0)]``, ``W = 0``.
+    ``tau_c = J^T u`` ((eq3), (s3_14) / (s3_32)) plus the guard values ``x, x_r, lower, upper, det J``.
+``<prefix>_both``
+    ``tau``, the weight rate ``dW`` and the guard values in one evaluation (shared subexpressions).
+``<prefix>_eval_fn``
+    Every output of the law (:data:`fxtsym.controllers.STEP_OUTPUTS`).
+``<prefix>_sched``
+    The scenario's schedules of the runtime inputs at ``t`` (``<prefix>_scenario_inputs``).
+``<prefix>_desired``
+    The scenario's ``x_d, dx_d, ddx_d`` at ``t`` (harnesses: ``e = xa - [x_d; dx_d]``).
+``<prefix>_human_force``
+    The scenario's ``f_e(t)`` (``<prefix>_scenario_force``).
+``<prefix>_ctrl``
+    The controller's ``step`` unchanged (``t, q, dq, fe, xa, W``): what
+    :func:`fxtsym.codegen.external_controller` loads.
 
-The guard set ``lower_i < x_i < upper_i`` is the scenario's safety set (step
-outputs ``lower``, ``upper``) intersected with the domain of the law's barrier
-(IBLF: its constant bound), so that every state the C accepts is one where
-the law is defined. A code target (:mod:`fxtsym.codegen._c_code`) turns
-these Functions into files; a new target reuses them.
+The discrete update (:data:`UPDATE_SCHEME`) is hand-written C: (eq10) in ``e`` is linear,
+time-invariant and independent of ``x_d``, so its zero-order hold is exact for any runtime reference
+and any ``dt``. The guard set ``lower_i < x_i < upper_i`` is the safety set (the runtime bound or the
+scenario's) intersected with the domain of the law's barrier (IBLF: its constant bound).
 """
 from __future__ import annotations
 
@@ -38,26 +38,151 @@ import numpy as np
 
 from fxtsym.codegen._errors import ExportError
 
-__all__ = ["UPDATE_SCHEME", "PLANT_SUBSTEPS", "GUARD", "ControllerCode", "prefix_of", "check_name", "plant_rk4",
-           "controller_code"]
+__all__ = ["UPDATE_SCHEME", "PLANT_SUBSTEPS", "GUARD", "TAU_LIMIT", "W_LIMIT_MAX", "GAIN_LIMIT", "ZOH_ORDER",
+           "ExportOptions", "check_options", "ControllerCode", "prefix_of", "check_name", "plant_rk4",
+           "controller_code", "zoh_series_remainder"]
 
-#: discretisation used by ``<prefix>_update`` (also printed into the header)
+#: Taylor order of the in-C zero-order hold for a dt other than DT (remainder bound: :func:`zoh_series_remainder`)
+ZOH_ORDER = 14
+
+#: discretisation used by ``<prefix>_update`` / ``_step_update`` (also printed into the header)
 UPDATE_SCHEME = (
-    "xa: exact zero-order hold of (eq10) in e = x_r - x_d, per axis\n"
-    "    [e; de](t+DT) = expm(A DT) [e; de](t) + int_0^DT expm(A s) ds B f_e(t),\n"
-    "    A = [[0, 1], [-k_k/k_m, -k_b/k_m]], B = [0; 1/k_m]; x_r = x_d + e, dx_r = dx_d + de\n"
-    "    with x_d, dx_d (xd) exact at t + DT (exact for f_e held over the sample);\n"
-    "W:  explicit Euler, W(t+DT) = W(t) + DT dW(t), dW the weight law ((s3_22) or\n"
-    "    S z2 - k4 W) evaluated at the sample (regressor S(Z) z2 held).")
+    "e:  exact zero-order hold of (eq10) in e = x_r - x_d, per axis (independent of x_d: exact for any\n"
+    "    reference, runtime or scenario), over the dt given to the call:\n"
+    "    [e; de](t+dt) = expm(A dt) [e; de](t) + int_0^dt expm(A s) ds B f_e(t),\n"
+    "    A = [[0, 1], [-k_k/k_m, -k_b/k_m]], B = [0; 1/k_m]  (f_e held over the sample).\n"
+    "    dt == DT: the matrices computed at export (mpmath, 50 digits).  Other dt: the exponential of\n"
+    "    the augmented 3x3 matrix [[A, B], [0, 0]] dt by scaling and squaring (h = dt/2^s with\n"
+    "    ||[[A, B], [0, 0]]||_inf h <= 1/2) of its Taylor series to order 14, whose remainder is\n"
+    "    <= r^15/15! (16/(16 - r)) <= 2.4e-17 (r <= 1/2) before the s squarings.\n"
+    "W:  explicit Euler, W(t+dt) = W(t) + dt dW(t), dW the weight law ((s3_22) or S z2 - k4 W)\n"
+    "    evaluated at the sample (regressor S(Z) and z2 held); first order in dt.")
 
 #: classical RK4 steps per sample of the plant in the C scenario benchmark
 PLANT_SUBSTEPS = 1
 
-#: names of the guard outputs of the tau/update/both Functions, in order
+#: names of the guard outputs of the tau/both Functions, in order
 GUARD = ("x", "x_r", "lower", "upper", "det_J")
+
+#: without ``--tau-max``: ``|tau_j|`` above this [N m] is status ``E_TAU_LIMIT`` (a sanity limit, not a rating)
+TAU_LIMIT = 1e6
+#: largest ``|W_i|`` [N] the C accepts (lower for the fixed-time law, see :func:`controller_code`)
+W_LIMIT_MAX = 1e6
+#: ``--gains runtime``: ``k4``, ``k5`` above this are ``E_GAINS`` (keeps the weight update finite)
+GAIN_LIMIT = 1e100
 
 _REQUIRED_IN = ("t", "q", "dq", "fe", "xa", "W")
 _REQUIRED_OUT = ("tau", "dxa", "dW", "x", "x_r")
+_CHOICES = {"reference": ("runtime", "scenario"), "bounds": ("auto", "runtime", "scenario"),
+            "gains": ("compiled", "runtime")}
+
+
+def zoh_series_remainder(order: int = ZOH_ORDER, r: float = 0.5) -> float:
+    """Bound on the truncation error of the Taylor series of ``expm(X)`` for ``||X|| <= r``.
+
+    Parameters
+    ----------
+    order : int
+        Last term kept (``X^order / order!``).
+    r : float
+        Norm bound (``< order + 2``).
+
+    Returns
+    -------
+    float
+        ``r^(K+1)/(K+1)! * (K+2)/(K+2-r)`` with ``K = order`` (the tail is dominated by a geometric series
+        of ratio ``r/(K+2)``).
+    """
+    k = order
+    return r ** (k + 1) / math.factorial(k + 1) * (k + 2) / (k + 2 - r)
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    """What of the law is an input of the exported C, and the limits of its calls."""
+
+    reference: str = "runtime"
+    """``"runtime"``: ``x_d, dx_d, ddx_d`` are fields of ``<prefix>_inputs``; ``"scenario"``: compiled (xd)."""
+    bounds: str = "auto"
+    """``"runtime"``: the bound and its two rates are fields of ``<prefix>_inputs``; ``"scenario"``: compiled (kc);
+    ``"auto"``: ``"runtime"`` unless the law's constant bound is taken from the scenario's ``k_c(t)`` (IBLF with
+    ``[controller] iblf_bound = "min"`` or asymmetric bounds), which a runtime bound would contradict."""
+    gains: str = "compiled"
+    """``"runtime"``: ``kappa1, theta1, theta2, k1, k2, k3, k4, k5`` live in the state (``<prefix>_set_gains``)."""
+    tau_max: tuple | None = None
+    """Per-joint torque limits [N m] (``--tau-max``): tau is clipped, status ``SATURATED``; ``None``: no clipping."""
+    dt_min: float | None = None
+    """Smallest dt [s] of ``_update``/``_step_update``; default ``DT / 1000``."""
+    dt_max: float | None = None
+    """Largest dt [s]; default ``10 DT``."""
+
+
+def check_options(options: ExportOptions, scenario, name: str, controller=None) -> ExportOptions:
+    """Refuse contradicting export options before any generation; fill the dt range defaults.
+
+    Parameters
+    ----------
+    options : ExportOptions
+    scenario : fxtsym.config.Scenario
+    name : str
+        Controller name (IBLF's constant bound).
+    controller : fxtsym.controllers.Controller, optional
+        Its ``options`` override ``scenario.controller``.
+
+    Returns
+    -------
+    ExportOptions
+        With ``dt_min``, ``dt_max`` and ``tau_max`` (tuple of float) resolved.
+
+    Raises
+    ------
+    ExportError
+        Naming the option (``--reference``, ``--bounds``, ``--gains``, ``--tau-max``, ``--dt-min``,
+        ``--dt-max``) and the broken condition.
+    """
+    from fxtsym.registry import REGISTRY
+
+    for opt, ok in _CHOICES.items():
+        val = getattr(options, opt)
+        if val not in ok:
+            raise ExportError(f"--{opt} must be one of {', '.join(ok)}, got {val!r}")
+    n = len(scenario.sim.q0)
+    tau_max = options.tau_max
+    if tau_max is not None:
+        try:
+            tau_max = tuple(float(v) for v in tau_max)
+        except (TypeError, ValueError):
+            raise ExportError(f"--tau-max must be {n} numbers (one per joint), got {options.tau_max!r}") from None
+        if len(tau_max) != n:
+            raise ExportError(f"--tau-max needs one limit per joint (n = {n}), got {len(tau_max)}: {list(tau_max)}")
+        if not all(math.isfinite(v) and v > 0 for v in tau_max):
+            raise ExportError(f"--tau-max must be finite and > 0 on every joint, got {list(tau_max)}")
+    dt = float(scenario.sim.dt)
+    lo = dt / 1000 if options.dt_min is None else options.dt_min
+    hi = 10 * dt if options.dt_max is None else options.dt_max
+    for opt, v in (("--dt-min", lo), ("--dt-max", hi)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+            raise ExportError(f"{opt} must be a finite number > 0 [s], got {v!r}")
+    lo, hi = float(lo), float(hi)
+    if not lo < hi:
+        raise ExportError(f"--dt-min {lo:g} s must be < --dt-max {hi:g} s (the valid dt range is empty)")
+    if not lo <= dt <= hi:
+        raise ExportError(f"the scenario's sample time [sim] dt = {dt:g} s (the default dt of the header, _DT) must lie "
+                          f"in [--dt-min, --dt-max] = [{lo:g}, {hi:g}] s")
+    spec = REGISTRY.get(name)
+    ctl_opts = getattr(controller, "options", None) or scenario.controller
+    constant_from_scenario = (spec is not None and not spec.time_varying
+                              and (scenario.constraints.asymmetric or ctl_opts.iblf_bound == "min"))
+    bounds = options.bounds
+    if bounds == "auto":
+        bounds = "scenario" if constant_from_scenario else "runtime"
+    if bounds == "runtime" and constant_from_scenario:
+        raise ExportError(
+            f"--bounds runtime contradicts {name}: its constant bound is taken from the scenario's k_c(t) "
+            f"({'the tightest box of [constraints] lower/upper' if scenario.constraints.asymmetric else '[controller] iblf_bound = min'}"
+            "), which a runtime bound replaces; pass --bounds scenario, or (symmetric bounds) set [controller] "
+            "iblf_bound to numbers, then the runtime k_c is the safety set and the law keeps that constant")
+    return ExportOptions(options.reference, bounds, options.gains, tau_max, lo, hi)
 
 
 def prefix_of(name: str) -> str:
@@ -105,20 +230,38 @@ class ControllerCode:
         Controller name and C prefix.
     step : casadi.Function
         The controller's step.
-    ctrl, tau, update, both, init : casadi.Function
-        The generated library Functions.
+    law : casadi.Function
+        :func:`fxtsym.controllers.law_function` for the export options.
+    ctrl, tau, both, eval_fn, sched, desired, human_force : casadi.Function
+        The generated library Functions (``sched`` is ``None`` when nothing is a runtime input).
     n, m, n_xa, n_W : int
-        Sizes of ``q`` (joints), ``fe`` (task axes), ``xa`` (``2 m``), ``W``.
+        Sizes of ``q`` (joints), ``fe`` (task axes), ``e`` (``2 m``), ``W``.
     dt : float
-        Sample time ``DT`` [s] of :attr:`update`.
+        Default sample time ``DT`` [s] (the scenario's).
+    options : ExportOptions
+        Resolved export options (dt range, torque limits).
+    input_names : tuple of str
+        Fields of ``<prefix>_inputs`` (each ``m`` doubles), in order.
+    gain_names : tuple of str
+        Fields of ``<prefix>_gains`` (``--gains runtime``), in order; empty otherwise.
+    default_gains : dict
+        Their values from the scenario (``theta`` under ``readings.theta``).
+    origin : tuple of float
+        Default task origin ``(x, y)`` [m] in the base frame (:func:`fxtsym.task.task_origin`).
+    w_limit : float
+        Largest accepted ``|W_i|`` [N].
+    nn_law : str or None
+        ``"fixed_time"``, ``"sigma"`` or ``None``.
     check_jacobian : bool
         The law inverts ``J`` ((eq4), model-based controllers): ``|det J| <= det_tol`` is singular.
     det_tol : float
         Singularity threshold.
+    A, B : numpy.ndarray
+        Per-axis (eq10) in ``e``: shapes ``(m, 2, 2)`` and ``(m, 2)``.
     Ad, Bd : numpy.ndarray
-        Per-axis ZOH matrices of (eq10), shapes ``(m, 2, 2)`` and ``(m, 2)``.
-    plant_step, human_force, kinematics : casadi.Function
-        Plant RK4 over one sample (eq1), the force profile (fe), ``q -> (x, J)``.
+        Their exact ZOH over ``dt``, shapes ``(m, 2, 2)`` and ``(m, 2)``.
+    plant_step, kinematics : casadi.Function
+        Plant RK4 over one sample (eq1), ``q -> (x, J)`` (default origin).
     q0, dq0 : tuple
         Initial joint state of the scenario.
     scenario : fxtsym.config.Scenario
@@ -129,22 +272,33 @@ class ControllerCode:
     name: str
     prefix: str
     step: ca.Function
+    law: ca.Function
     ctrl: ca.Function
     tau: ca.Function
-    update: ca.Function
     both: ca.Function
-    init: ca.Function
+    eval_fn: ca.Function
+    sched: ca.Function | None
+    desired: ca.Function
+    human_force: ca.Function
     n: int
     m: int
     n_xa: int
     n_W: int
     dt: float
+    options: ExportOptions
+    input_names: tuple
+    gain_names: tuple
+    default_gains: dict = field(repr=False)
+    origin: tuple
+    w_limit: float
+    nn_law: str | None
     check_jacobian: bool
     det_tol: float
+    A: np.ndarray = field(repr=False)
+    B: np.ndarray = field(repr=False)
     Ad: np.ndarray = field(repr=False)
     Bd: np.ndarray = field(repr=False)
     plant_step: ca.Function | None = field(default=None, repr=False)
-    human_force: ca.Function | None = field(default=None, repr=False)
     kinematics: ca.Function | None = field(default=None, repr=False)
     q0: tuple = ()
     dq0: tuple = ()
@@ -157,9 +311,10 @@ class ControllerCode:
         Returns
         -------
         list of casadi.Function
-            ``ctrl, tau, update, both, init``.
+            ``tau, both, eval_fn, [sched], desired, human_force, ctrl``.
         """
-        return [self.ctrl, self.tau, self.update, self.both, self.init]
+        return [f for f in (self.tau, self.both, self.eval_fn, self.sched, self.desired, self.human_force,
+                            self.ctrl) if f is not None]
 
 
 def _zoh(km: float, kb: float, kk: float, dt: float) -> tuple:
@@ -204,23 +359,17 @@ def _check_admittance(step: ca.Function, xd_fn: ca.Function, adm: tuple, m: int,
                               f"km, kb, kk: the exact ZOH update does not apply (max diff {np.max(abs(got - want))})")
 
 
-def _guard_set(ctl, out: dict, step: ca.Function, m: int) -> tuple:
+def _guard_set(ctl, out: dict, m: int) -> tuple:
     """``(lower, upper)`` the C accepts: the safety set within the law's barrier domain."""
-    names = set(step.name_out())
-    if {"lower", "upper"} <= names:
-        lo, hi = out["lower"], out["upper"]
-    else:  # a step from before the safety-set outputs: the symmetric bound of the law
-        return -out["k_c"], out["k_c"]
-    asymmetric = bool(getattr(getattr(ctl.scenario, "constraints", None), "asymmetric", False))
+    lo, hi = out["lower"], out["upper"]
     kd = getattr(ctl, "k_c_design", None)
-    if asymmetric:
+    if bool(getattr(getattr(ctl.scenario, "constraints", None), "asymmetric", False)):
         if kd is not None:  # IBLF: the constant box of the law
             lo = ca.fmax(lo, ca.DM(list(kd[0])))
             hi = ca.fmin(hi, ca.DM(list(kd[1])))
         return lo, hi
-    if "k_c" in names:  # symmetric: the law's barrier lives on |x| < k_c (IBLF: constant; literal: signed)
-        lo, hi = ca.fmax(lo, -out["k_c"]), ca.fmin(hi, out["k_c"])
-    return lo, hi
+    # symmetric: the law's barrier lives on |x| < k_c (IBLF: constant; literal: signed)
+    return ca.fmax(lo, -out["k_c"]), ca.fmin(hi, out["k_c"])
 
 
 def _orientation_of(ctl):
@@ -265,8 +414,26 @@ def plant_rk4(plant: ca.Function, dt: float, prefix: str, substeps: int = PLANT_
                        ["q_next", "dq_next"], {"cse": True})
 
 
+def _default_gains(scenario) -> dict:
+    from fxtsym.controllers import effective_theta
+
+    g = scenario.gains
+    th1, th2 = effective_theta(scenario)
+    return dict(kappa1=tuple(g.kappa1), theta1=tuple(th1), theta2=tuple(th2), k1=tuple(g.k1), k2=tuple(g.k2),
+                k3=tuple(g.k3), k4=float(g.k4), k5=float(g.k5))
+
+
+def _w_limit(scenario, nn_law, gains_runtime: bool) -> float:
+    """Largest ``|W_i|`` with every term of the weight law finite: ``k |W|^(2 p_c - 1) <= 1e200``."""
+    if nn_law != "fixed_time":
+        return W_LIMIT_MAX
+    g = scenario.gains
+    k = GAIN_LIMIT if gains_runtime else max(g.k4, g.k5, 1.0)
+    return float(min(W_LIMIT_MAX, 10.0 ** ((200.0 - math.log10(k)) / (2 * g.p_c - 1))))
+
+
 def controller_code(name: str, scenario=None, *, controller=None, step: ca.Function | None = None,
-                    dt: float | None = None, det_tol: float | None = None,
+                    options: ExportOptions | None = None, det_tol: float | None = None,
                     check_jacobian: bool | None = None) -> ControllerCode:
     """Build the Functions that :func:`fxtsym.codegen.export_c` generates for controller ``name``.
 
@@ -280,9 +447,9 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
     controller : fxtsym.controllers.Controller, optional
         Already built controller (skips :func:`fxtsym.controllers.build_controller`).
     step : casadi.Function, optional
-        Replace the controller's step (same IO names); used to test the machinery.
-    dt : float, optional
-        Sample time of the update [s]; default ``scenario.sim.dt`` (1 ms).
+        Replace the controller's step for ``<prefix>_ctrl`` (same IO names); used to test the machinery.
+    options : ExportOptions, optional
+        Runtime inputs, dt range, torque limits (default: runtime reference and bounds, compiled gains).
     det_tol : float, optional
         ``|det J|`` at or below which a model-based law reports ``E_SINGULAR``;
         default ``1e-9 * prod(lengths)`` (``det J = l1 l2 sin q2`` for the paper's arm).
@@ -297,16 +464,17 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
     Raises
     ------
     ExportError
-        Unknown controller, ``dt <= 0``, a step without the required inputs/outputs, or a
-        ``dxa`` that is not (eq10) (the exact ZOH would not apply).
+        Unknown controller, contradicting options (:func:`check_options`), a step without the
+        required inputs/outputs, or a ``dxa`` that is not (eq10) (the exact ZOH would not apply).
     """
     from fxtsym import config
     from fxtsym.admittance import desired_sx
+    from fxtsym.controllers import RUNTIME_GAINS, law_function, runtime_input_names
+    from fxtsym.task import task_origin
 
     scenario = scenario if scenario is not None else config.paper_scenario()
-    dt = float(scenario.sim.dt if dt is None else dt)
-    if not (math.isfinite(dt) and dt > 0):
-        raise ExportError(f"dt must be > 0, got {dt}")
+    opts = check_options(options or ExportOptions(), scenario, name, controller)
+    dt = float(scenario.sim.dt)
     ctl = controller
     if ctl is None:
         from fxtsym.controllers import build_controller
@@ -322,7 +490,6 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
     if n_xa != 2 * m:
         raise ExportError(f"xa must have 2 m = {2 * m} entries (m = size of fe), has {n_xa}")
     orientation = _orientation_of(ctl)
-    J, qJ = ctl.task.J, ctl.task.q
     if check_jacobian is None:
         check_jacobian = not ctl.nn
     if det_tol is None:
@@ -333,47 +500,52 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
     mx = [ca.MX.sym(step.name_in(i), step.sparsity_in(i)) for i in range(step.n_in())]
     ctrl = ca.Function(prefix + "_ctrl", mx, step.call(mx), list(step.name_in()), list(step.name_out()))
 
-    sx = [ca.SX.sym(step.name_in(i), step.sparsity_in(i)) for i in range(step.n_in())]
-    args = dict(zip(step.name_in(), sx))
-    out = step.call(args)
-    Jq = ca.substitute(J, qJ, args["q"])
-    detJ = ca.det(Jq) if Jq.size1() == Jq.size2() else ca.sqrt(ca.det(Jq @ Jq.T))
-    lo, hi = _guard_set(ctl, out, step, m)
-    guard = [out["x"], out["x_r"], lo, hi, detJ]
-    ins = list(step.name_in())
-    tau = ca.Function(prefix + "_tau", sx, [out["tau"], *guard], ins, ["tau", *GUARD], {"cse": True})
-
-    t, fe, xa, W = args["t"], args["fe"], args["xa"], args["W"]
-    xd0, dxd0, _ = desired_sx(t, scenario.trajectory, m, orientation)
-    xd1 = ca.substitute(xd0, t, t + dt)
-    dxd1 = ca.substitute(dxd0, t, t + dt)
     ts = ca.SX.sym("t")
     xd_fn = ca.Function("xd", [ts], list(desired_sx(ts, scenario.trajectory, m, orientation)))
     _check_admittance(step, xd_fn, (adm.km[:m], adm.kb[:m], adm.kk[:m]), m)
+
+    law = law_function(ctl, reference=opts.reference, bounds=opts.bounds, gains=opts.gains)
+    sx = [ca.SX.sym(law.name_in(i), law.sparsity_in(i)) for i in range(law.n_in())]
+    args = dict(zip(law.name_in(), sx))
+    out = law.call(args)
+    Jq = ca.substitute(ctl.task.J, ctl.task.q, args["q"])
+    detJ = ca.det(Jq) if Jq.size1() == Jq.size2() else ca.sqrt(ca.det(Jq @ Jq.T))
+    lo, hi = _guard_set(ctl, out, m)
+    guard = [out["x"], out["x_r"], lo, hi, detJ]
+    ins = list(law.name_in())
+    tau = ca.Function(prefix + "_tau", sx, [out["tau"], *guard], ins, ["tau", *GUARD], {"cse": True})
+    both = ca.Function(prefix + "_both", sx, [out["tau"], out["dW"], *guard], ins, ["tau", "dW", *GUARD],
+                       {"cse": True})
+    eval_fn = ca.Function(prefix + "_eval_fn", sx, [out[k] for k in law.name_out()], ins,
+                          [k for k in law.name_out()], {"cse": True})
+
+    input_names = runtime_input_names(scenario, reference=opts.reference, bounds=opts.bounds)
+    ref = desired_sx(ts, scenario.trajectory, m, orientation)
+    from fxtsym.controllers import bounds_sx
+
+    sched_src = dict(zip(("x_d", "dx_d", "ddx_d"), ref))
+    sched_src.update({k: v for k, v in bounds_sx(ts, scenario).items() if k not in ("lower", "upper")})
+    sched = None
+    if input_names:
+        sched = ca.Function(prefix + "_sched", [ts], [sched_src[k] + 0 * ts for k in input_names], ["t"],
+                            ["in_" + k for k in input_names], {"cse": True})
+    desired = ca.Function(prefix + "_desired", [ts], [v + 0 * ts for v in ref], ["t"], ["x_d", "dx_d", "ddx_d"],
+                          {"cse": True})
+    human_force = ca.Function(prefix + "_human_force", [ts], [ctl.human_force(ts)], ["t"], ["fe"])
+
+    A = np.zeros((m, 2, 2))
+    B = np.zeros((m, 2))
     Ad = np.zeros((m, 2, 2))
     Bd = np.zeros((m, 2))
-    xr_next, dxr_next = [], []
     for i in range(m):
+        A[i] = [[0.0, 1.0], [-adm.kk[i] / adm.km[i], -adm.kb[i] / adm.km[i]]]
+        B[i] = [0.0, 1.0 / adm.km[i]]
         Ad[i], Bd[i] = _zoh(adm.km[i], adm.kb[i], adm.kk[i], dt)
-        e, de = xa[i] - xd0[i], xa[m + i] - dxd0[i]
-        e1 = Ad[i, 0, 0] * e + Ad[i, 0, 1] * de + Bd[i, 0] * fe[i]
-        de1 = Ad[i, 1, 0] * e + Ad[i, 1, 1] * de + Bd[i, 1] * fe[i]
-        xr_next.append(xd1[i] + e1)
-        dxr_next.append(dxd1[i] + de1)
-    W_next = W + dt * out["dW"]
-    xa_next = ca.vertcat(*xr_next, *dxr_next)
-    update = ca.Function(prefix + "_update_fn", sx, [xa_next, W_next, *guard], ins,
-                         ["xa_next", "W_next", *GUARD], {"cse": True})
-    both = ca.Function(prefix + "_both_fn", sx, [out["tau"], xa_next, W_next, *guard], ins,
-                       ["tau", "xa_next", "W_next", *GUARD], {"cse": True})
-    t0 = ca.SX.sym("t0")
-    a0, da0, _ = desired_sx(t0, scenario.trajectory, m, orientation)
-    init = ca.Function(prefix + "_init_fn", [t0], [ca.vertcat(a0, da0), ca.SX.zeros(n_W)], ["t0"], ["xa", "W"])
-
     plant_step = plant_rk4(ctl.plant, dt, prefix)
-    ht = ca.SX.sym("t")
-    human_force = ca.Function(prefix + "_human_force", [ht], [ctl.human_force(ht)], ["t"], ["fe"])
     kinematics = ca.Function("kinematics", [ctl.task.q], [ctl.task.x, ctl.task.J], ["q"], ["x", "J"])
-    return ControllerCode(name, prefix, step, ctrl, tau, update, both, init, n, m, n_xa, n_W, dt,
-                          bool(check_jacobian), float(det_tol), Ad, Bd, plant_step, human_force, kinematics,
+    gain_names = RUNTIME_GAINS if opts.gains == "runtime" else ()
+    return ControllerCode(name, prefix, step, law, ctrl, tau, both, eval_fn, sched, desired, human_force, n, m,
+                          n_xa, n_W, dt, opts, tuple(input_names), tuple(gain_names), _default_gains(scenario),
+                          tuple(float(v) for v in task_origin(scenario)), _w_limit(scenario, ctl.nn_law, bool(gain_names)),
+                          ctl.nn_law, bool(check_jacobian), float(det_tol), A, B, Ad, Bd, plant_step, kinematics,
                           tuple(scenario.sim.q0), tuple(scenario.sim.dq0), scenario, orientation)

@@ -8,15 +8,15 @@ them call by call.
 """
 from __future__ import annotations
 
-import math
 
 import casadi as ca
 import numpy as np
 
 from fxtsym.codegen._c_code import STATUS
 
-__all__ = ["guard_status", "reference_init", "reference_step", "reference_update", "reference_step_update",
-           "reference_loop", "measured_rows", "format_rows"]
+__all__ = ["guard_status", "reference_inputs", "reference_init", "law_arguments", "torque_status",
+           "reference_step", "reference_update", "reference_step_update", "zoh_matrices", "reference_loop",
+           "measured_rows", "format_rows"]
 
 
 def _finite(*arrays) -> bool:
@@ -54,109 +54,252 @@ def _vectors(values) -> list:
     return [np.asarray(v, dtype=float).ravel() for v in values]
 
 
-def reference_init(code, t0: float) -> tuple:
+def reference_inputs(code, t: float) -> dict:
+    """Python twin of ``<prefix>_scenario_inputs``: the scenario's schedules of the runtime inputs.
+
+    Parameters
+    ----------
+    code : ControllerCode
+    t : float
+        Time [s].
+
+    Returns
+    -------
+    dict
+        ``{field: array of m}`` (empty when nothing is a runtime input).
+    """
+    if code.sched is None:
+        return {}
+    out = code.sched.call({"t": t})
+    return {k: np.asarray(out["in_" + k], float).ravel() for k in code.input_names}
+
+
+def reference_init(code) -> tuple:
     """Python twin of ``<prefix>_init``.
 
     Parameters
     ----------
     code : ControllerCode
-    t0 : float
-        Initial time [s].
 
     Returns
     -------
     tuple
-        ``(status, xa, W)``.
+        ``(status, e, W, origin, gains)`` (``gains`` the defaults, or ``None`` when compiled).
     """
-    if not math.isfinite(t0):
-        return STATUS["E_NONFINITE_INPUT"], np.zeros(code.n_xa), np.zeros(code.n_W)
-    xa, W = _vectors(code.init(t0))
-    return STATUS["OK"], xa, W
+    gains = dict(code.default_gains) if code.gain_names else None
+    return STATUS["OK"], np.zeros(code.n_xa), np.zeros(code.n_W), np.array(code.origin), gains
 
 
-def reference_step(code, t, q, dq, fe, xa, W) -> tuple:
+def _gains_status(code, gains) -> int:
+    from fxtsym.codegen._functions import GAIN_LIMIT
+
+    if not code.gain_names:
+        return STATUS["OK"]
+    vec = [np.asarray(gains[k], float) for k in code.gain_names if k not in ("k4", "k5")]
+    k4, k5 = float(gains["k4"]), float(gains["k5"])
+    if not (all(np.all(v > 0) for v in vec) and np.all(np.asarray(gains["k1"], float) - 0.5 > 0)):
+        return STATUS["E_GAINS"]
+    if not (0 < k4 <= GAIN_LIMIT and 0 < k5 <= GAIN_LIMIT):
+        return STATUS["E_GAINS"]
+    return STATUS["OK"]
+
+
+def law_arguments(code, t, q, dq, fe, inp, e, W, origin=None, gains=None) -> dict:
+    """Arguments of the exported law Functions (``code.tau``, ``code.both``, ``code.eval_fn``).
+
+    Parameters
+    ----------
+    code : ControllerCode
+    t, q, dq, fe
+        Time and measurements.
+    inp : dict
+        Runtime inputs ``{field: array}`` (:func:`reference_inputs`).
+    e, W : array_like
+        Admittance error and weights (the state).
+    origin : array_like, optional
+        Task origin; default ``code.origin``.
+    gains : dict, optional
+        Runtime gains; default the scenario's.
+
+    Returns
+    -------
+    dict
+        Keyword arguments by input name.
+    """
+    args = {"t": t, "q": q, "dq": dq, "fe": fe, "e": e, "W": W,
+            "origin": code.origin if origin is None else origin}
+    for k in code.input_names:
+        args["in_" + k] = inp[k]
+    g = code.default_gains if gains is None else gains
+    for k in code.gain_names:
+        args["g_" + k] = g[k]
+    return args
+
+
+def _precheck(code, t, q, dq, fe, inp, e, W, origin, gains) -> int:
+    g = code.default_gains if gains is None else gains
+    o = code.origin if origin is None else origin
+    vals = [t, q, dq, fe, e, W, o, *(inp[k] for k in code.input_names)]
+    vals += [g[k] for k in code.gain_names]
+    if not _finite(*vals):
+        return STATUS["E_NONFINITE_INPUT"]
+    st = _gains_status(code, g)
+    if st != STATUS["OK"]:
+        return st
+    if np.any(np.abs(np.asarray(W, float)) > code.w_limit):
+        return STATUS["E_W_LIMIT"]
+    return STATUS["OK"]
+
+
+def torque_status(code, tau) -> tuple:
+    """``(status, tau)`` of the torque checks (``torque_status`` in C).
+
+    Parameters
+    ----------
+    code : ControllerCode
+    tau : array_like
+        The law's torque.
+
+    Returns
+    -------
+    tuple
+        ``E_NONFINITE_OUTPUT``; with ``--tau-max`` ``SATURATED`` and the clipped torque; else
+        ``E_TAU_LIMIT`` above :data:`fxtsym.codegen.TAU_LIMIT`; or ``OK``.
+    """
+    from fxtsym.codegen._functions import TAU_LIMIT
+
+    tau = np.asarray(tau, float).copy()
+    if not _finite(tau):
+        return STATUS["E_NONFINITE_OUTPUT"], tau
+    tm = code.options.tau_max
+    if tm is not None:
+        tm = np.asarray(tm, float)
+        clipped = np.clip(tau, -tm, tm)
+        return (STATUS["SATURATED"] if np.any(clipped != tau) else STATUS["OK"]), clipped
+    if np.any(np.abs(tau) > TAU_LIMIT):
+        return STATUS["E_TAU_LIMIT"], tau
+    return STATUS["OK"], tau
+
+
+def _valid(st) -> bool:
+    return st in (STATUS["OK"], STATUS["SATURATED"])
+
+
+def reference_step(code, t, q, dq, fe, inp, e, W, origin=None, gains=None) -> tuple:
     """Python twin of ``<prefix>_step``.
 
     Parameters
     ----------
     code : ControllerCode
-    t, q, dq, fe, xa, W
-        Time and measurements, admittance state and weights (the step's inputs).
+    t, q, dq, fe, inp, e, W, origin, gains
+        As :func:`law_arguments`.
 
     Returns
     -------
     tuple
-        ``(status, tau)``; ``tau = 0`` unless the status is OK.
+        ``(status, tau)``; ``tau = 0`` unless the status is OK or SATURATED.
     """
-    if not _finite(t, q, dq, fe, xa, W):
-        return STATUS["E_NONFINITE_INPUT"], np.zeros(code.n)
-    tau, x, xr, lo, hi, detj = _vectors(code.tau(t, q, dq, fe, xa, W))
+    st = _precheck(code, t, q, dq, fe, inp, e, W, origin, gains)
+    if st != STATUS["OK"]:
+        return st, np.zeros(code.n)
+    out = code.tau.call(law_arguments(code, t, q, dq, fe, inp, e, W, origin, gains))
+    tau, x, xr, lo, hi, detj = _vectors(out[k] for k in code.tau.name_out())
     st = guard_status(code, x, xr, lo, hi, detj[0])
-    if st == STATUS["OK"] and not _finite(tau):
-        st = STATUS["E_NONFINITE_OUTPUT"]
-    return st, (tau if st == STATUS["OK"] else np.zeros(code.n))
+    if st == STATUS["OK"]:
+        st, tau = torque_status(code, tau)
+    return st, (tau if _valid(st) else np.zeros(code.n))
 
 
-def reference_update(code, t, q, dq, fe, xa, W) -> tuple:
-    """Python twin of ``<prefix>_update``.
+def zoh_matrices(code, dt: float) -> tuple:
+    """Per-axis exact ZOH ``(Ad, Bd)`` of (eq10) in ``e`` over ``dt`` (mpmath, 50 digits).
 
     Parameters
     ----------
     code : ControllerCode
-    t, q, dq, fe, xa, W
-        As :func:`reference_step`.
+    dt : float
+        Sample time [s].
 
     Returns
     -------
-    tuple
-        ``(status, xa_next, W_next)``; on failure ``W`` is held and ``xa`` advances only when
-        ``t, fe, xa`` are finite.
+    tuple of numpy.ndarray
+        Shapes ``(m, 2, 2)``, ``(m, 2)``.
     """
-    xa, W = np.asarray(xa, dtype=float).ravel(), np.asarray(W, dtype=float).ravel()
-    if not _finite(t, fe, xa):
-        return STATUS["E_NONFINITE_INPUT"], xa, W
-    xa1, W1, x, xr, lo, hi, detj = _vectors(code.update(t, q, dq, fe, xa, W))
-    if not _finite(t, q, dq, fe, xa, W):
-        st = STATUS["E_NONFINITE_INPUT"]
-    else:
-        st = guard_status(code, x, xr, lo, hi, detj[0])
-        if st == STATUS["OK"] and not _finite(W1):
-            st = STATUS["E_NONFINITE_OUTPUT"]
-    if not _finite(xa1):
-        return (STATUS["E_NONFINITE_OUTPUT"] if st == STATUS["OK"] else st), xa, W
-    return st, xa1, (W1 if st == STATUS["OK"] else W)
+    from fxtsym.codegen._functions import _zoh
+
+    if dt == code.dt:
+        return code.Ad, code.Bd
+    adm = code.scenario.admittance
+    pairs = [_zoh(adm.km[i], adm.kb[i], adm.kk[i], dt) for i in range(code.m)]
+    return np.array([a for a, _ in pairs]), np.array([b for _, b in pairs])
 
 
-def reference_step_update(code, t, q, dq, fe, xa, W) -> tuple:
+def _advance(code, dt, fe, e) -> np.ndarray:
+    e = np.asarray(e, float).copy()
+    fe = np.asarray(fe, float)
+    if not _finite(fe, e):
+        return e
+    Ad, Bd = zoh_matrices(code, dt)
+    m = code.m
+    out = e.copy()
+    for i in range(m):
+        out[i] = Ad[i, 0, 0] * e[i] + Ad[i, 0, 1] * e[m + i] + Bd[i, 0] * fe[i]
+        out[m + i] = Ad[i, 1, 0] * e[i] + Ad[i, 1, 1] * e[m + i] + Bd[i, 1] * fe[i]
+    return out
+
+
+def reference_step_update(code, t, dt, q, dq, fe, inp, e, W, origin=None, gains=None) -> tuple:
     """Python twin of ``<prefix>_step_update``.
 
     Parameters
     ----------
     code : ControllerCode
-    t, q, dq, fe, xa, W
-        As :func:`reference_step`.
+    t, dt
+        Time and sample time [s].
+    q, dq, fe, inp, e, W, origin, gains
+        As :func:`law_arguments`.
 
     Returns
     -------
     tuple
-        ``(status, tau, xa_next, W_next)`` with the rules of :func:`reference_step` and
-        :func:`reference_update`.
+        ``(status, tau, e_next, W_next)``: ``E_DT`` leaves the state; otherwise ``e`` advances when
+        ``fe`` and ``e`` are finite, ``W`` only when the status is OK or SATURATED.
     """
-    xa, W = np.asarray(xa, dtype=float).ravel(), np.asarray(W, dtype=float).ravel()
+    e, W = np.asarray(e, dtype=float).ravel(), np.asarray(W, dtype=float).ravel()
     zero = np.zeros(code.n)
-    if not _finite(t, fe, xa):
-        return STATUS["E_NONFINITE_INPUT"], zero, xa, W
-    tau, xa1, W1, x, xr, lo, hi, detj = _vectors(code.both(t, q, dq, fe, xa, W))
-    if not _finite(t, q, dq, fe, xa, W):
-        st = STATUS["E_NONFINITE_INPUT"]
-    else:
+    o = code.options
+    if not (o.dt_min <= dt <= o.dt_max):
+        return STATUS["E_DT"], zero, e, W
+    st = _precheck(code, t, q, dq, fe, inp, e, W, origin, gains)
+    tau, W1 = zero, W
+    if st == STATUS["OK"]:
+        out = code.both.call(law_arguments(code, t, q, dq, fe, inp, e, W, origin, gains))
+        tau, dW, x, xr, lo, hi, detj = _vectors(out[k] for k in code.both.name_out())
         st = guard_status(code, x, xr, lo, hi, detj[0])
-        if st == STATUS["OK"] and not (_finite(tau) and _finite(W1)):
-            st = STATUS["E_NONFINITE_OUTPUT"]
-    if not _finite(xa1):
-        return (STATUS["E_NONFINITE_OUTPUT"] if st == STATUS["OK"] else st), zero, xa, W
-    ok = st == STATUS["OK"]
-    return st, (tau if ok else zero), xa1, (W1 if ok else W)
+        if st == STATUS["OK"]:
+            st, tau = torque_status(code, tau)
+        if _valid(st):
+            W1 = W + dt * dW
+            if not _finite(W1):
+                st, W1 = STATUS["E_NONFINITE_OUTPUT"], W
+    return st, (tau if _valid(st) else zero), _advance(code, dt, fe, e), W1
+
+
+def reference_update(code, t, dt, q, dq, fe, inp, e, W, origin=None, gains=None) -> tuple:
+    """Python twin of ``<prefix>_update``.
+
+    Parameters
+    ----------
+    code : ControllerCode
+    t, dt, q, dq, fe, inp, e, W, origin, gains
+        As :func:`reference_step_update`.
+
+    Returns
+    -------
+    tuple
+        ``(status, e_next, W_next)``.
+    """
+    st, _, e1, W1 = reference_step_update(code, t, dt, q, dq, fe, inp, e, W, origin, gains)
+    return st, e1, W1
 
 
 def reference_loop(code, rows: np.ndarray) -> np.ndarray:
@@ -171,19 +314,18 @@ def reference_loop(code, rows: np.ndarray) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        Columns ``t, step_status, update_status, tau (n), xa (n_xa)``.
+        Columns ``t, step_status, update_status, tau (n), e (2 m)`` (``e`` after the update).
     """
     rows = np.atleast_2d(np.asarray(rows, dtype=float))
     n, m = code.n, code.m
     out = []
-    xa = W = None
-    for k, r in enumerate(rows):
+    _, e, W, _, _ = reference_init(code)
+    for r in rows:
         t, q, dq, fe = r[0], r[1:1 + n], r[1 + n:1 + 2 * n], r[1 + 2 * n:1 + 2 * n + m]
-        if k == 0:
-            _, xa, W = reference_init(code, t)
-        s1, tau = reference_step(code, t, q, dq, fe, xa, W)
-        s2, xa, W = reference_update(code, t, q, dq, fe, xa, W)
-        out.append(np.concatenate([[t, s1, s2], tau, xa]))
+        inp = reference_inputs(code, t)
+        s1, tau = reference_step(code, t, q, dq, fe, inp, e, W)
+        s2, e, W = reference_update(code, t, code.dt, q, dq, fe, inp, e, W)
+        out.append(np.concatenate([[t, s1, s2], tau, e]))
     return np.array(out)
 
 
