@@ -1,23 +1,23 @@
-"""C benchmark of the exported controllers (``fxtsym export-c``); writes ``reports/bench_c.md``.
+"""C benchmark of the exported controllers (``fxtsym export-c``); writes ``reports/bench_c.md`` (and ``--json``).
 
-For each of the six controllers:
+For each of the six controllers, measured in ``--rounds`` interleaved rounds (every round visits every
+controller and every measurement once, so a load change on the machine hits all alike); each figure is
+the median over the rounds, with min and max:
 
-* per-call time of ``<prefix>_step`` (the torque), ``_update`` and the fused
-  ``_step_update`` in C (``fxtsym/codegen/templates/bench_step.c.in``: CLOCK_MONOTONIC
-  read once per batch of 100 calls, median over the batches, >= 1e6 calls,
-  1000 valid states visited cyclically), compiled with ``-O2`` and the
-  strict flags (no warning switched off);
-* the same ``casadi.Function`` (``<prefix>_tau``, and the controller's full
-  ``step``) called from Python, median per call, and the ratio;
+* per-call time of ``<prefix>_step`` (the torque), ``_update`` and the fused ``_step_update`` in C
+  (``fxtsym/codegen/templates/bench_step.c.in``: CLOCK_MONOTONIC read once per batch of 100 calls, median
+  over the batches of a round, 1000 valid states visited cyclically), compiled with ``-O2`` and the strict
+  flags, the CasADi-generated files also with ``GENERATED_CFLAGS`` (``fxtsym/codegen/_build.py``);
+* the same ``casadi.Function`` (``<prefix>_tau``) called from Python with NumPy arguments, median per call,
+  and the ratio to the C step;
 * SX instruction counts and flops per call (:func:`fxtsym.codegen.sx_op_counts`);
-* the whole 60-s, 1 kHz scenario in C (``bench_scenario.c.in``: generated plant
-  RK4 + ``_step_update`` + human force), median and best wall time of 10 runs
-  and the real-time factors; where the sampled loop itself leaves the valid set
-  (a status != OK), the first such time is reported.
+* the whole 60-s, 1 kHz scenario in C (``bench_scenario.c.in``: scenario inputs and force + ``_step_update``
+  + generated plant RK4), its real-time factor; where the sampled loop itself leaves the valid set (a status
+  other than OK/SATURATED), the first such time is reported.
 
 Run from the repository root::
 
-    /tmp/venv/bin/python -m bench.bench_c [--calls 1000000] [--controllers fxt-nn ...]
+    python -m bench.bench_c [--json reports/bench_c.json] [--rounds 5] [--calls 1000000] [--controllers fxt-nn ...]
 """
 from __future__ import annotations
 
@@ -32,28 +32,44 @@ from pathlib import Path
 import numpy as np
 
 from fxtsym import codegen, config, registry
+from fxtsym._io import write_json, write_text
+from fxtsym.codegen._build import GENERATED_CFLAGS
+from fxtsym.codegen._twins import law_arguments, reference_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "codegen" / "build" / "bench"
 REPORT = ROOT / "reports" / "bench_c.md"
 GOAL_STEP_NS = 300.0
+GOAL_IBLF_NS = 120.0
 GOAL_RT = 2000.0
+GOAL_RATIO = 100.0
+#: the IBLF laws keep a constant bound taken from the scenario: their runtime bounds would be refused
+SCENARIO_BOUNDS = ("iblf", "iblf-nn")
 
 
-def _states(code, n_states: int = 1000, seed: int = 0) -> np.ndarray:
-    """Valid states (status OK) along the scenario: arm near x_d(t), x_r near x_d, random W."""
+def _states(code, n_states: int = 1000, seed: int = 0) -> tuple:
+    """Valid states (status OK) along the scenario: arm near x_d(t), x_r near x_d, random W.
+
+    Returns the rows ``t q dq fe xa W`` of ``bench_step`` (``xa = [x_d; dx_d] + e``) and, per row, the
+    positional arguments of ``code.tau`` (for the Python call).
+    """
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, 59.9, n_states)
-    rows = codegen.measured_rows(code, t)
-    out = []
-    for r in rows:
-        xa = np.asarray(code.init(r[0])[0]).ravel() + rng.normal(0, 0.005, code.n_xa)
+    rows, calls = [], []
+    n, m = code.n, code.m
+    for r in codegen.measured_rows(code, t):
+        tt, q, dq, fe = r[0], r[1:1 + n], r[1 + n:1 + 2 * n], r[1 + 2 * n:1 + 2 * n + m]
+        e = rng.normal(0, 0.005, code.n_xa)
         W = rng.normal(0, 0.5, code.n_W)
-        n, m = code.n, code.m
-        st, _ = codegen.reference_step(code, r[0], r[1:1 + n], r[1 + n:1 + 2 * n], r[1 + 2 * n:1 + 2 * n + m], xa, W)
-        if st == codegen.STATUS["OK"]:
-            out.append(np.concatenate([r, xa, W]))
-    return np.array(out)
+        inp = reference_inputs(code, tt)
+        st, _ = codegen.reference_step(code, tt, q, dq, fe, inp, e, W)
+        if st != codegen.STATUS["OK"]:
+            continue
+        xd, dxd = (np.asarray(v, float).ravel() for v in code.desired(tt)[:2])
+        rows.append(np.concatenate([r[:1 + 2 * n + m], np.concatenate([xd, dxd]) + e, W]))
+        args = law_arguments(code, tt, q, dq, fe, inp, e, W)
+        calls.append([args[nm] for nm in code.tau.name_in()])
+    return np.array(rows), calls
 
 
 def _run(cmd, cwd) -> str:
@@ -69,12 +85,9 @@ def _parse(text: str) -> dict:
     return out
 
 
-def _python_ns(f, states: np.ndarray, n: int, m: int, n_xa: int, calls: int = 20000, batch: int = 100) -> float:
-    """Median per-call time [ns] of ``f(t, q, dq, fe, xa, W)`` called from Python with NumPy rows."""
-    args = []
-    a = 1 + 2 * n + m  # start of xa in a row t, q (n), dq (n), fe (m), xa, W
-    for r in states[:200]:
-        args.append((float(r[0]), r[1:1 + n], r[1 + n:1 + 2 * n], r[1 + 2 * n:a], r[a:a + n_xa], r[a + n_xa:]))
+def _python_ns(f, calls_args: list, calls: int = 20000, batch: int = 100) -> float:
+    """Median per-call time [ns] of ``f(*args)`` (``code.tau``) called from Python with NumPy arguments."""
+    args = calls_args[:200]
     per = []
     j = 0
     for _ in range(calls // batch):
@@ -86,45 +99,66 @@ def _python_ns(f, states: np.ndarray, n: int, m: int, n_xa: int, calls: int = 20
     return float(np.median(per))
 
 
-def bench_one(name: str, calls: int, repeats: int) -> dict:
-    d = BUILD / name
-    res = codegen.export_c(name, config.paper_scenario(), d, force=True, bench=True)
-    code, p = res.code, res.prefix
-    objs = codegen.compile_objects(d, [f"{p}_casadi.c", f"{p}.c", f"{p}_plant_casadi.c", "bench_step.c",
-                                       "bench_scenario.c"], opt="-O2", pic=False)
-    o = {Path(x).stem: Path(x).name for x in objs}
-    cc = codegen.find_compiler()
-    _run([*cc, "-o", "bench_step", o["bench_step"], o[p], o[f"{p}_casadi"], "-lm"], d)
-    _run([*cc, "-o", "bench_scenario", o["bench_scenario"], o[p], o[f"{p}_casadi"], o[f"{p}_plant_casadi"], "-lm"], d)
-    states = _states(code)
-    np.savetxt(d / "states.txt", states, fmt="%.17g")  # bench_step reads bare numbers
-    c_ns = {}
-    for mode in ("step", "update", "step_update"):
-        r = _parse(_run([d / "bench_step", mode, "states.txt", calls, 100], d))
-        assert int(r["nonok"]) == 0, (name, mode, r)
-        c_ns[mode] = float(r["median_ns"])
-    py_tau = _python_ns(code.tau, states, code.n, code.m, code.n_xa)
-    py_step = _python_ns(code.step, states, code.n, code.m, code.n_xa)
-    scen = _parse(_run([d / "bench_scenario", 60, repeats, "traj.txt"], d))
-    traj = np.loadtxt(d / "traj.txt")
-    bad = np.flatnonzero(traj[:, 1] != 0)
-    sim_diff = None
-    if not bad.size:  # the C loop against fxtsym.sim's rk/zoh run (which integrates f_e(t) inside the sample)
-        from fxtsym import sim
+def _stats(values) -> dict:
+    v = [float(x) for x in values]
+    return {"median": float(np.median(v)), "min": min(v), "max": max(v)}
 
-        ref = sim.simulate(None, name)
-        dq_ = np.max(np.abs(traj[:, 2:2 + code.n] - ref.q[:-1]), axis=1)
-        before = traj[:, 0] < config.paper_scenario().admittance.t_on
-        sim_diff = (float(np.max(dq_[before])), float(np.max(dq_)))
+
+def build_one(name: str) -> dict:
+    """Export ``name`` with the benchmark harnesses, compile them, write the states; no timing."""
+    d = BUILD / name
+    bounds = "scenario" if name in SCENARIO_BOUNDS else "runtime"
+    res = codegen.export_c(name, config.paper_scenario(), d, force=True, bench=True, bounds=bounds)
+    code, p = res.code, res.prefix
+    srcs = sorted(x.name for x in d.glob("*.c") if x.name not in ("main.c",))
+    objs = codegen.compile_objects(d, srcs, opt="-O2", pic=False)
+    o = {Path(x).stem: Path(x).name for x in objs}
+    lib = [o[k] for k in o if k not in ("bench_step", "bench_scenario")]
+    ctl_lib = [x for x in lib if "_plant_" not in x]
+    cc = codegen.find_compiler()
+    _run([*cc, "-o", "bench_step", o["bench_step"], *ctl_lib, "-lm"], d)
+    _run([*cc, "-o", "bench_scenario", o["bench_scenario"], *lib, "-lm"], d)
+    states, calls = _states(code)
+    np.savetxt(d / "states.txt", states, fmt="%.17g")  # bench_step reads bare numbers
     counts = {}
-    for key, f in (("tau", code.tau), ("update", code.update), ("both", code.both), ("step", code.step)):
+    for key, f in (("tau", code.tau), ("both", code.both)):
         counts[key] = {"instructions": int(f.n_instructions()), **codegen.sx_op_counts(f)}
-    return {"name": name, "prefix": p, "c_ns": c_ns, "py_tau_ns": py_tau, "py_step_ns": py_step,
-            "counts": counts, "rt": float(scen["realtime_factor"]), "wall": float(scen["median_wall_s"]),
-            "wall_min": float(scen["min_wall_s"]),
-            "nonok": int(scen["nonok"]), "first_bad": float(traj[bad[0], 0]) if bad.size else None,
-            "first_bad_status": int(traj[bad[0], 1]) if bad.size else None, "states": len(states),
-            "sim_diff": sim_diff}
+    return {"name": name, "prefix": p, "dir": d, "code": code, "calls": calls, "states": len(states),
+            "counts": counts, "bounds": bounds, "c_ns": {"step": [], "update": [], "step_update": []},
+            "py_ns": [], "rt": [], "nonok": 0, "first_bad": None, "first_bad_status": None}
+
+
+def measure_round(r: dict, calls: int) -> None:
+    """One round of every measurement of one controller (appended to ``r``)."""
+    d = r["dir"]
+    for mode in ("step", "update", "step_update"):
+        out = _parse(_run([d / "bench_step", mode, "states.txt", calls, 100], d))
+        if int(out["nonok"]) != 0:
+            raise RuntimeError(f"{r['name']} {mode}: {out['nonok']} benchmark states not OK")
+        r["c_ns"][mode].append(float(out["median_ns"]))
+    r["py_ns"].append(_python_ns(r["code"].tau, r["calls"]))
+    scen = _parse(_run([d / "bench_scenario", 60, 1], d))
+    r["rt"].append(float(scen["realtime_factor"]))
+    r["nonok"] = int(scen["nonok"])
+
+
+def finish(r: dict) -> dict:
+    """Medians with min and max over the rounds; the first non-OK sample of the loop (untimed run)."""
+    d = r["dir"]
+    _run([d / "bench_scenario", 60, 1, "traj.txt"], d)
+    traj = np.loadtxt(d / "traj.txt")
+    bad = np.flatnonzero((traj[:, 1] != 0) & (traj[:, 1] != codegen.STATUS.get("SATURATED", -1)))
+    if bad.size:
+        r["first_bad"], r["first_bad_status"] = float(traj[bad[0], 0]), int(traj[bad[0], 1])
+    c = {m: _stats(v) for m, v in r["c_ns"].items()}
+    py = _stats(r["py_ns"])
+    ratio = [p / s for p, s in zip(r["py_ns"], r["c_ns"]["step"])]
+    return {"controller": r["name"], "step_ns": c["step"], "step_update_ns": c["step_update"],
+            "update_ns": c["update"], "python_call_ns": py, "python_over_c_step": _stats(ratio),
+            "scenario_realtime_factor": _stats(r["rt"]), "scenario_nonok_samples": r["nonok"],
+            "scenario_first_bad": None if r["first_bad"] is None else
+            {"t": r["first_bad"], "status": r["first_bad_status"]},
+            "bounds": r["bounds"], "states": r["states"], "counts": r["counts"]}
 
 
 def _machine() -> str:
@@ -142,82 +176,100 @@ def _machine() -> str:
     return f"{cpu}, {os.cpu_count()} CPUs, load avg {load:.2f} at start; {ver}"
 
 
-def write_report(rows: list, calls: int, machine: str, wall: float, path: Path = REPORT, repeats: int = 5) -> Path:
+def _f(st: dict, fmt: str = "{:.0f}") -> str:
+    return f"{fmt.format(st['median'])} ({fmt.format(st['min'])}-{fmt.format(st['max'])})"
+
+
+def write_report(rows: list, calls: int, machine: str, wall: float, path: Path = REPORT, rounds: int = 5) -> Path:
+    """The markdown report of :func:`main`'s rows (as written to ``--json``)."""
     flags = " ".join(codegen.STRICT_CFLAGS) + " -O2"
+    gen = " ".join(GENERATED_CFLAGS)
     L = ["# C export benchmark (`python -m bench.bench_c`)", "",
          f"Machine: {machine}.", "",
-         f"Compiled with `{flags}`, every file including the CasADi-generated one (no warning switched off).",
-         f"C timings: median over batches of 100 calls, {calls:,} calls per entry, "
-         f"{rows[0]['states']} valid states visited cyclically. Python: the same `casadi.Function` called with "
-         "NumPy arguments (`f(t, q, dq, fe, xa, W)`), median over batches of 100, 20,000 calls.", "",
+         f"Compiled with `{flags}`, every file including the CasADi-generated ones (no warning switched off); "
+         f"the CasADi-generated files (`*_casadi.c`) also with `{gen}`, the wrapper and harnesses without.",
+         f"{rounds} interleaved rounds (each round runs every controller's every measurement once); every "
+         "figure is the median over the rounds, with (min-max). C timings: per round the median over batches "
+         f"of 100 calls, {calls:,} calls, {rows[0]['states']} valid states visited cyclically. Python: the same "
+         "`casadi.Function` (`<prefix>_tau`) called with NumPy arguments, median over batches of 100, 20,000 "
+         "calls per round. Runtime reference and bounds (the export default; IBLF laws: `--bounds scenario`).", "",
          "## Per-call cost", "",
-         "| controller | C step [ns] | C update [ns] | C step_update [ns] | Python `_tau` [ns] | ratio | "
-         "Python full `step` [ns] | SX instr. (tau) | flops (tau) | transc. / pow (tau) | flops (step_update) | "
-         "pow (step_update) |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "| controller | C step [ns] | C step_update [ns] | C update [ns] | Python `_tau` [ns] | Python / C step | "
+         "SX instr. (tau) | flops (tau) | transc. / pow (tau) | flops (step_update) | pow (step_update) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         c = r["counts"]
-        L.append(f"| {r['name']} | {r['c_ns']['step']:.0f} | {r['c_ns']['update']:.0f} | "
-                 f"{r['c_ns']['step_update']:.0f} | {r['py_tau_ns']:.0f} | {r['py_tau_ns'] / r['c_ns']['step']:.0f}x | "
-                 f"{r['py_step_ns']:.0f} | {c['tau']['instructions']} | {c['tau']['flops']} | "
-                 f"{c['tau']['transcendental']} / {c['tau']['pow']} | {c['both']['flops']} | {c['both']['pow']} |")
-    fx = next((r for r in rows if r["name"] == "fxt-nn"), None)
-    if fx is not None:
-        ok = fx["c_ns"]["step"] <= GOAL_STEP_NS
-        L += ["", f"Goal: FxTTVIBLF+NN step <= {GOAL_STEP_NS:.0f} ns at -O2: "
-                  f"**{'met' if ok else 'not met'}** ({fx['c_ns']['step']:.0f} ns)."]
-    L += ["", "flops = SX operations other than input/output/constant loads; transc. = those calling libm "
-              "(exp, log1p, sin, cos, pow); pow = real powers x^c (each a libm `pow` call in the C, "
-              "typically the dominant cost of the fixed-time terms).", "",
-          "## Whole scenario in C (60 s at 1 kHz)", "",
-          "Generated plant step (eq1) (classical RK4 over each 1 ms sample, tau and f_e held) + "
-          f"`_step_update` + the human force (fe); {repeats} timed runs (median and best: the best is the "
-          "estimate least disturbed by other load on the machine).", "",
-          "| controller | median wall [ms] | real-time factor (median) | best wall [ms] | real-time factor (best) | "
-          "samples with status != OK | first at t [s] (status) | max abs q diff vs `fxtsym.sim` [rad]: t < 20 s / all |",
-          "|---|---|---|---|---|---|---|---|"]
+        L.append(f"| {r['controller']} | {_f(r['step_ns'])} | {_f(r['step_update_ns'])} | {_f(r['update_ns'])} | "
+                 f"{_f(r['python_call_ns'])} | {_f(r['python_over_c_step'])}x | {c['tau']['instructions']} | "
+                 f"{c['tau']['flops']} | {c['tau']['transcendental']} / {c['tau']['pow']} | {c['both']['flops']} | "
+                 f"{c['both']['pow']} |")
+    L += ["", "Goals (issue 9):"]
     for r in rows:
-        fb = "-" if r["first_bad"] is None else f"{r['first_bad']:.3f} ({r['first_bad_status']})"
-        sd = "-" if r["sim_diff"] is None else f"{r['sim_diff'][0]:.1e} / {r['sim_diff'][1]:.1e}"
-        L.append(f"| {r['name']} | {1e3 * r['wall']:.1f} | {r['rt']:.0f}x | {1e3 * r['wall_min']:.1f} | "
-                 f"{60.0 / r['wall_min']:.0f}x | {r['nonok']} | {fb} | {sd} |")
-    L += ["", f"Goal: >= {GOAL_RT:.0f}x real time. A run whose sampled loop leaves the valid set (a status "
-              "!= OK: the law itself diverges at 1 kHz ZOH, as in `fxtsym.sim`'s rk/zoh run) is not a "
-              "meaningful real-time factor: after the first failure the step returns early with tau = 0. "
-              "The q difference to `fxtsym.sim` (rk, zoh, same grid) is rounding while f_e = 0 (t < 20 s); "
-              "after that it comes from the discretisation: the C loop holds f_e over each sample (exact ZOH "
-              "of (eq10), tau_e = J^T f_e held in the plant), the simulator evaluates f_e(t) inside the RK4 "
-              "stages.", "",
-          f"Total benchmark wall time {wall:.0f} s."]
+        goal = {"fxt-nn": GOAL_STEP_NS, "iblf": GOAL_IBLF_NS}.get(r["controller"])
+        if goal is not None:
+            v = r["step_ns"]["median"]
+            L.append(f"- {r['controller']} step <= {goal:.0f} ns: **{'met' if v <= goal else 'not met'}** "
+                     f"({v:.0f} ns{'' if v <= goal else f', {v / goal:.2f}x the goal'}).")
+    worst = min(rows, key=lambda r: r["python_over_c_step"]["median"])
+    L.append(f"- C step >= {GOAL_RATIO:.0f}x faster than the Python call: "
+             f"**{'met' if worst['python_over_c_step']['median'] >= GOAL_RATIO else 'not met'}** "
+             f"(lowest: {worst['controller']}, {worst['python_over_c_step']['median']:.0f}x).")
+    worst = min(rows, key=lambda r: r["scenario_realtime_factor"]["median"])
+    L.append(f"- whole scenario >= {GOAL_RT:.0f}x real time for every controller: "
+             f"**{'met' if worst['scenario_realtime_factor']['median'] >= GOAL_RT else 'not met'}** "
+             f"(lowest: {worst['controller']}, {worst['scenario_realtime_factor']['median']:.0f}x).")
+    L += ["", "flops = SX operations other than input/output/constant loads; transc. = those calling libm "
+              "(exp, log, log1p, sin, cos, pow); pow = real powers x^c (each a libm `pow` call in the C).", "",
+          "## Whole scenario in C (60 s at 1 kHz)", "",
+          "Per sample: `_scenario_inputs(t)` and `_scenario_force(t)` + `_step_update(t, DT, ...)` + the generated "
+          "plant step (eq1) (classical RK4 over the 1 ms sample, tau and f_e held); one timed run per round.", "",
+          "| controller | real-time factor | samples with status != OK | first at t [s] (status) |",
+          "|---|---|---|---|"]
+    for r in rows:
+        fb = r["scenario_first_bad"]
+        fb = "-" if fb is None else f"{fb['t']:.3f} ({fb['status']})"
+        L.append(f"| {r['controller']} | {_f(r['scenario_realtime_factor'])}x | {r['scenario_nonok_samples']} | {fb} |")
+    L += ["", "A run whose sampled loop leaves the valid set (the law itself diverges at 1 kHz ZOH, as in "
+              "`fxtsym.sim`'s rk/zoh run) is not a meaningful real-time factor: after the first failure the step "
+              "returns early with tau = 0.", "", f"Total benchmark wall time {wall:.0f} s."]
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(L) + "\n")
-    return path
+    return write_text(path, "\n".join(L) + "\n")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--calls", type=int, default=1_000_000, help="C calls per timing (>= 1e6 for the report)")
-    ap.add_argument("--repeats", type=int, default=10, help="timed runs of the 60-s scenario")
+    ap.add_argument("--calls", type=int, default=1_000_000, help="C calls per measurement and round")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (medians with min and max)")
     ap.add_argument("--controllers", nargs="+", default=list(registry.CONTROLLERS), metavar="NAME")
-    ap.add_argument("--report", default=str(REPORT))
+    ap.add_argument("--report", default=str(REPORT), help="markdown report")
+    ap.add_argument("--json", default=None, metavar="PATH", help="also write the rows as JSON")
     args = ap.parse_args(argv)
     bad = [c for c in args.controllers if c not in registry.CONTROLLERS]
     if bad:
         ap.error(f"--controllers must be among {', '.join(registry.CONTROLLERS)}, got {bad}")
-    if args.calls < 100 or args.repeats < 1:
-        ap.error("--calls must be >= 100 and --repeats >= 1")
+    if args.calls < 100 or args.rounds < 1:
+        ap.error("--calls must be >= 100 and --rounds >= 1")
     codegen.find_compiler()
     machine = _machine()
     t0 = time.perf_counter()
-    rows = []
-    for nm in args.controllers:
-        r = bench_one(nm, args.calls, args.repeats)
-        print(f"{nm:>10}: C step {r['c_ns']['step']:.0f} ns, update {r['c_ns']['update']:.0f} ns, "
-              f"fused {r['c_ns']['step_update']:.0f} ns; Python {r['py_tau_ns']:.0f} ns; scenario {r['rt']:.0f}x "
-              f"(non-OK {r['nonok']})", flush=True)
-        rows.append(r)
-    out = write_report(rows, args.calls, machine, time.perf_counter() - t0, Path(args.report), args.repeats)
+    built = [build_one(nm) for nm in args.controllers]
+    for k in range(args.rounds):
+        for r in built:
+            measure_round(r, args.calls)
+        print(f"round {k + 1}/{args.rounds} done", flush=True)
+    rows = [finish(r) for r in built]
+    for r in rows:
+        print(f"{r['controller']:>10}: C step {r['step_ns']['median']:.0f} ns, step_update "
+              f"{r['step_update_ns']['median']:.0f} ns; Python {r['python_call_ns']['median']:.0f} ns "
+              f"({r['python_over_c_step']['median']:.0f}x); scenario {r['scenario_realtime_factor']['median']:.0f}x "
+              f"(non-OK {r['scenario_nonok_samples']})", flush=True)
+    wall = time.perf_counter() - t0
+    out = write_report(rows, args.calls, machine, wall, Path(args.report), args.rounds)
     print(f"-> {out}")
+    if args.json:
+        doc = {"machine": machine, "rounds": args.rounds, "calls": args.calls, "wall_s": wall,
+               "generated_cflags": list(GENERATED_CFLAGS), "controllers": rows}
+        print(f"-> {write_json(Path(args.json), doc)}")
     return 0
 
 

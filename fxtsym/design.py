@@ -55,11 +55,59 @@ def _printed_omega_sx(z1, xr, k, order: int = 4, tau: float = 1e-3):
     return ca.if_else(near, nr, far)
 
 
+#: fuse the powers of each fixed-time term into one ``exp(e log B)`` (:func:`_power_product`);
+#: ``False`` builds the term power by power, as printed (kept for the equivalence tests)
+_FUSED_POWERS = True
+
+
+def _power_product(lead, factors):
+    """``lead * prod_i b_i^e_i`` (every ``b_i > 0``) with as few libm calls as exact algebra allows.
+
+    Factors whose exponents agree in magnitude share one base (``b^e c^-e = (b/c)^e``); an integer
+    exponent becomes multiplications; the rest is one ``exp(sum e log B)``, whose time derivative
+    (``dalpha``, forward AD) reuses the ``exp`` and needs no further power: a ``pow`` and its
+    derivative's ``pow`` per factor is what dominated the step (issue 9).
+    """
+    groups = {}
+    for b, e in factors:
+        # (2q-1-1)/2 and q-1 differ by an ulp in floating point: one exponent (|change| <= 1e-15 |log b|)
+        key = next((g for g in groups if abs(g - abs(e)) <= 1e-15 * abs(e)), abs(e))
+        num, den = groups.get(key, (1, 1))
+        groups[key] = (num * b, den) if e > 0 else (num, den * b)
+    out, logs = lead, 0
+    for e, (num, den) in groups.items():
+        base = num if isinstance(den, int) else (den if isinstance(num, int) else num / den)
+        inv = isinstance(num, int)  # only negative exponents: base^-e
+        if float(e).is_integer():
+            p = ca.constpow(base, int(e))
+            out = out / p if inv else out * p
+        else:
+            logs = logs + (-e if inv else e) * ca.log(base)
+    return out if isinstance(logs, int) else out * ca.exp(logs)
+
+
+def _fixed_term(theta, z1, r, eps, base, e, den=None, e_den=0.0):
+    """``theta sig(z1)^r base^e / den^e_den`` of (s3_9), fused (:func:`_power_product`) or as printed."""
+    th = ca.DM(list(theta))
+    if not _FUSED_POWERS:
+        out = th * signed_power(z1, r, eps) * ca.power(base, e)
+        return out if den is None else out / ca.power(den, e_den)
+    factors = [(base, e)] + ([] if den is None else [(den, -e_den)])
+    if r < 1 and eps > 0:  # sig(z1)^r regularised = z1 (z1^2 + eps^2)^((r-1)/2) (rbfnn.signed_power)
+        return th * _power_product(z1, [(z1 * z1 + eps * eps, (r - 1) / 2), *factors])
+    # an odd integer r is already a polynomial; a real r > 1 keeps sign(z1)|z1|^r (log 0 at z1 = 0)
+    return th * _power_product(signed_power(z1, r, eps), factors)
+
+
 def _fixed_time(z1, gain, D, theta1, theta2, p_c, q_c, eps, exponent):
     """``theta1 sig(z1)^(2p-1) g^(p-1) + theta2 sig(z1)^(2q-1) g^(q-1)``, over ``D^2`` if ``"printed"``."""
-    t1 = ca.DM(list(theta1)) * signed_power(z1, 2 * p_c - 1) * ca.power(gain, p_c - 1)
-    t2 = ca.DM(list(theta2)) * signed_power(z1, 2 * q_c - 1, eps) * ca.power(gain, q_c - 1)
-    return (t1 + t2) / (D * D) if exponent == "printed" else t1 + t2
+    if not _FUSED_POWERS:
+        t1 = _fixed_term(theta1, z1, 2 * p_c - 1, 0.0, gain, p_c - 1)
+        t2 = _fixed_term(theta2, z1, 2 * q_c - 1, eps, gain, q_c - 1)
+        return (t1 + t2) / (D * D) if exponent == "printed" else t1 + t2
+    d, e_d = (D, 2.0) if exponent == "printed" else (None, 0.0)
+    return (_fixed_term(theta1, z1, 2 * p_c - 1, 0.0, gain, p_c - 1, d, e_d)
+            + _fixed_term(theta2, z1, 2 * q_c - 1, eps, gain, q_c - 1, d, e_d))
 
 
 def _check(exponent, omega, barrier, asymmetric):
@@ -165,7 +213,7 @@ def design_function(m: int, theta1: tuple, theta2: tuple, kappa1: tuple, p_c: fl
         deriv = blf.barrier_derivation(barrier, asymmetric=asymmetric, order=blf_order, limits=False)
         build = _asymmetric if asymmetric else _user_symmetric
         return build(m, theta1, theta2, kappa1, p_c, q_c, exponent, eps, fixed_time, deriv, blf_tau)
-    # the paper's symmetric barrier: kept operation for operation (the C export is tested bit-for-bit)
+    # the paper's symmetric barrier, written out ((s3_9) with D = k^2 - eta1^2)
     syms = {nm: ca.SX.sym(nm, m) for nm in SYMMETRIC_INPUTS}
     eta1, xr, dxr, k, dk = (syms[nm] for nm in ("eta1", "x_r", "dx_r", "k_c", "dk_c"))
     z1 = eta1 - xr
@@ -181,10 +229,8 @@ def design_function(m: int, theta1: tuple, theta2: tuple, kappa1: tuple, p_c: fl
     if fixed_time:
         e1, e2 = (p_c - 1, q_c - 1) if exponent == "consistent" else (p_c + 1, q_c + 1)
         # k^(2p-2) written (k^2)^(p-1): real also for the literal (negative) k_c2
-        alpha = (alpha
-                 - ca.DM(list(theta1)) * signed_power(z1, 2 * p_c - 1) * ca.power(k2, p_c - 1) / ca.power(D, e1)
-                 - ca.DM(list(theta2)) * signed_power(z1, 2 * q_c - 1, eps) * ca.power(k2, q_c - 1)
-                 / ca.power(D, e2))
+        alpha = (alpha - _fixed_term(theta1, z1, 2 * p_c - 1, 0.0, k2, p_c - 1, D, e1)
+                 - _fixed_term(theta2, z1, 2 * q_c - 1, eps, k2, q_c - 1, D, e2))
     args = ca.vertcat(eta1, xr, dxr, k, dk)
     rates = ca.vertcat(syms["eta2"], dxr, syms["ddx_r"], dk, syms["ddk_c"])
     dalpha = ca.jtimes(alpha, args, rates)

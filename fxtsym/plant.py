@@ -324,13 +324,74 @@ def cartesian_coefficients(M, C, G, F, J, Jdot) -> dict:
     return {"Mx": JiT @ M @ Ji, "Cx": JiT @ (C - M @ Ji @ Jdot) @ Ji, "Gx": JiT @ G, "Fx": JiT @ F}
 
 
-def export_plant_model(arm: PlanarArm | None = None) -> PlantModel:
+#: evaluate every sin/cos of an integer combination of joint angles (``sin(q1 + q2)``, the
+#: ``cos(theta_a - theta_b)`` of the reduced ``M``) by angle addition from ``sin q_i, cos q_i``:
+#: two libm calls per joint instead of two per distinct angle (the plant step of the C scenario
+#: and every model-based step); ``False`` keeps one call per angle (for the equivalence tests)
+_ANGLE_ADDITION = True
+
+
+def _angle_coefficients(arg, qs) -> tuple | None:
+    """Integer coefficients of ``arg`` in the joint angles ``qs``, or ``None`` if it is not such a sum."""
+    coeffs = {}
+    for term in sp.Add.make_args(arg):
+        c, v = term.as_coeff_Mul()
+        if v not in qs or not c.is_Integer:
+            return None
+        coeffs[v] = coeffs.get(v, 0) + int(c)
+    return tuple(coeffs.get(qi, 0) for qi in qs)
+
+
+def _angle_table(qs, q):
+    """``coefficients -> (sin, cos)`` of ``sum_i c_i q_i`` in CasADi, memoised, by angle addition."""
+    memo = {}
+
+    def sc(c):
+        if c in memo:
+            return memo[c]
+        nz = [i for i, ci in enumerate(c) if ci]
+        if not nz:
+            out = (0.0, 1.0)
+        elif len(nz) == 1 and abs(c[nz[0]]) == 1:
+            out = (c[nz[0]] * ca.sin(q[nz[0]]), ca.cos(q[nz[0]]))
+        else:  # split off one unit of the last joint: the cumulative angles theta_k share the chain
+            i = nz[-1]
+            unit = tuple((1 if c[i] > 0 else -1) if j == i else 0 for j in range(len(c)))
+            (sa, ca_), (sb, cb) = sc(tuple(x - u for x, u in zip(c, unit))), sc(unit)
+            out = (sa * cb + ca_ * sb, ca_ * cb - sa * sb)
+        memo[c] = out
+        return out
+
+    return sc
+
+
+def _trig_substitutions(exprs, qs, q) -> tuple:
+    """``(xreplace map atom -> dummy, dummy -> CasADi value)`` for each ``sin``/``cos`` of an angle sum in ``exprs``."""
+    table, rep, vals = _angle_table(qs, q), {}, {}
+    for e in exprs:
+        for atom in e.atoms(sp.sin, sp.cos):
+            if atom in rep:
+                continue
+            c = _angle_coefficients(atom.args[0], qs)
+            if c is None:
+                continue
+            d = sp.Dummy(f"{atom.func.__name__}_{'_'.join(map(str, c))}")
+            rep[atom] = d
+            vals[d] = table(c)[0 if atom.func is sp.sin else 1]
+    return rep, vals
+
+
+def export_plant_model(arm: PlanarArm | None = None, *, angle_addition: bool | None = None) -> PlantModel:
     """Build the CasADi model of ``arm``.
 
     Parameters
     ----------
     arm : PlanarArm, optional
         The arm (default: Section IV's, :func:`paper_arm`).
+    angle_addition : bool, optional
+        Evaluate ``sin``/``cos`` of joint-angle sums by angle addition (fewer libm calls; default
+        :data:`_ANGLE_ADDITION`). ``False`` for interval arithmetic: one ``sin`` per angle encloses
+        tighter than ``s1 c2 + c1 s2``, whose factors vary independently in a box.
 
     Returns
     -------
@@ -348,12 +409,20 @@ def export_plant_model(arm: PlanarArm | None = None) -> PlantModel:
     sub.update({s["m"][i]: arm.masses[i] for i in range(arm.n)})
     sub.update({s["l"][i]: arm.lengths[i] for i in range(arm.n)})
 
+    Fs = paper_disturbance_sympy(s["q"]) if arm.disturbance == "paper" else None
+    rep = {}
+    if _ANGLE_ADDITION if angle_addition is None else angle_addition:
+        mats = [s["M"], s["C"], s["G"], s["fk"], s["J"]] + ([] if Fs is None else [Fs])
+        rep, vals = _trig_substitutions(mats, list(s["q"]), q)
+        sub.update(vals)
+
     def conv(mat):
+        mat = mat.xreplace(rep) if rep else mat
         rows = [[sympy_to_casadi(mat[i, j], sub) for j in range(mat.shape[1])] for i in range(mat.shape[0])]
         return ca.vertcat(*[ca.horzcat(*r) for r in rows])
 
     M, C, G = conv(s["M"]), conv(s["C"]), conv(s["G"])
-    F = conv(paper_disturbance_sympy(s["q"])) if arm.disturbance == "paper" else ca.SX.zeros(arm.n, 1)
+    F = conv(Fs) if Fs is not None else ca.SX.zeros(arm.n, 1)
     fk, J = conv(s["fk"]), conv(s["J"])
     Jdot = ca.jtimes(J, q, dq)
     fns = {

@@ -25,11 +25,17 @@ __all__ = ["signed_power", "rbf_features", "nn_output", "adaptive_law", "LAWS"]
 LAWS = ("fixed_time", "sigma")
 
 
-def signed_power(z, r: float, eps: float = 0.0):
+#: write the powers of :func:`signed_power` called with ``differentiated=False`` as ``exp(r log b)`` (one
+#: ``exp`` and one ``log`` cost less than glibc's ``pow``: issue 9); ``False`` keeps ``pow`` everywhere (the
+#: unmodified formulation, kept for the equivalence tests)
+_FAST_POWERS = True
+
+
+def signed_power(z, r: float, eps: float = 0.0, *, differentiated: bool = True):
     """``sig(z)^r = sign(z)|z|^r`` elementwise (Remark 3; the odd-ratio powers of (s3_9), (s3_14), (s3_22)).
 
-    For an odd integer ``r`` this is ``z^r`` (a polynomial). For ``r < 1`` and
-    ``eps > 0`` the regularised ``z (z^2 + eps^2)^((r - 1)/2)`` is returned:
+    For an odd integer ``r`` this is ``z^r`` (a polynomial; CasADi writes it as multiplications). For
+    ``r < 1`` and ``eps > 0`` the regularised ``z (z^2 + eps^2)^((r - 1)/2)`` is returned:
     smooth, odd, equal to ``sig(z)^r (1 + eps^2/z^2)^((r-1)/2)`` (relative
     change ``<= |r - 1|/2 * eps^2/z^2``) and with finite slope
     ``eps^(r-1)`` at 0 instead of the ``|z|^(r-1) -> inf`` of the exact power.
@@ -43,6 +49,12 @@ def signed_power(z, r: float, eps: float = 0.0):
         Exponent > 0.
     eps : float
         Regularisation length (same unit as ``z``); used only when ``r < 1``.
+    differentiated : bool
+        Whether the caller differentiates the result by AD (the stabilising function (s3_9) is). ``False``
+        (the weight law (s3_22), integrated only) writes a non-integer power ``b^c`` as
+        ``exp(c log b)``: the same value (relative change ``<= 2^-52 (|c log b| + 1)``, ``< 2e-13`` for
+        every normal result) for less work, and ``exp(c log 0) = exp(-inf) = 0`` exactly, so
+        ``z = 0`` still gives 0.
 
     Returns
     -------
@@ -59,9 +71,11 @@ def signed_power(z, r: float, eps: float = 0.0):
     fr = Fraction(r).limit_denominator(1000)
     if fr.denominator == 1 and abs(float(fr) - r) < 1e-14 and fr.numerator % 2 == 1:
         return ca.constpow(z, int(fr.numerator))
+    # exp(c log b) is kept out of differentiated expressions: their derivatives stay those of pow
+    power = ca.power if differentiated or not _FAST_POWERS else (lambda b, c: ca.exp(c * ca.log(b)))
     if r < 1 and eps > 0:
-        return z * ca.power(z * z + eps * eps, (r - 1) / 2)
-    return ca.sign(z) * ca.power(ca.fabs(z), r)
+        return z * power(z * z + eps * eps, (r - 1) / 2)
+    return ca.sign(z) * power(ca.fabs(z), r)
 
 
 def rbf_features(Z, centers, width: float):
@@ -172,4 +186,6 @@ def adaptive_law(W, S, z2, *, law: str, k4: float, k5: float, p_c: float, q_c: f
     drive = ca.vertcat(*[S * z2[i] for i in range(n)])
     if law == "sigma":
         return drive - k4 * W
-    return drive - k4 * signed_power(W, 2 * p_c - 1) - k5 * signed_power(W, 2 * q_c - 1, eps)
+    # dW_hat is integrated, never differentiated
+    return (drive - k4 * signed_power(W, 2 * p_c - 1, differentiated=False)
+            - k5 * signed_power(W, 2 * q_c - 1, eps, differentiated=False))

@@ -239,7 +239,7 @@ def _plant_problems(plant) -> list:
     return out
 
 
-def task_model(scenario: Scenario) -> TaskModel:
+def task_model(scenario: Scenario, *, angle_addition: bool | None = None) -> TaskModel:
     """Build the :class:`TaskModel` of the scenario's arm.
 
     Parameters
@@ -247,6 +247,8 @@ def task_model(scenario: Scenario) -> TaskModel:
     scenario : fxtsym.config.Scenario
         ``[plant]`` (masses, lengths, gravity, disturbance, redundancy, k_null), and ``sim.q0``
         with ``readings.x0`` for the task origin.
+    angle_addition : bool, optional
+        See :func:`fxtsym.plant.export_plant_model` (``False`` for interval arithmetic).
 
     Returns
     -------
@@ -266,7 +268,7 @@ def task_model(scenario: Scenario) -> TaskModel:
         raise ConfigError(problems)
     n = plant.n
     arm = PlanarArm.from_plant(plant)
-    pm = export_plant_model(arm)
+    pm = export_plant_model(arm, angle_addition=angle_addition)
     q, dq = pm.q, pm.dq
     pos = pm.fk - ca.DM(list(task_origin(scenario)))
     if n == 2:

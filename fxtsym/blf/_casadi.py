@@ -7,9 +7,11 @@ would poison CasADi's derivatives.
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Callable, Mapping, Sequence
 
 import casadi as ca
+import numpy as np
 import sympy as sp
 
 from fxtsym.blf._asymmetric import K_L, K_U, AsymmetricDerivation, derive_asymmetric_default
@@ -92,6 +94,108 @@ def _horner(coeffs: Sequence, x):
     return out
 
 
+#: Taylor coefficients from the partial fractions of ``g`` (:func:`_pole_form`) where ``g`` has them;
+#: ``False`` evaluates the derivation's coefficient expressions one by one (kept for the equivalence tests)
+_POLE_TAYLOR = True
+
+
+@lru_cache(maxsize=32)
+def _pole_form(gain: sp.Expr):
+    """``g = sum_i A_i (c_i + s_i z1)^(-p_i) + A_0`` (``A``, ``c`` free of ``z1``, ``s_i`` numbers), or ``None``.
+
+    For the paper's (s3_2) ``g = k_c/2 (1/(k_c - eta1) + 1/(k_c + eta1))``: the Taylor coefficients are then
+    ``sum_i A_i (-s_i)^j C(p_i + j - 1, j) c_i^(-p_i - j)``, one shared chain of powers of ``1/c_i``
+    instead of a separate rational function per coefficient (what dominated the core's operations).
+    """
+    try:
+        if not gain.is_rational_function(Z1):
+            return None
+        parts = sp.Add.make_args(sp.apart(sp.together(gain), Z1))
+    except (sp.PolynomialError, NotImplementedError, TypeError, ValueError):
+        return None
+    const, poles = sp.Integer(0), []
+    for term in parts:
+        if not term.has(Z1):
+            const += term
+            continue
+        A, base, p = sp.Integer(1), None, 0
+        for f in sp.Mul.make_args(term):
+            b, e = f.as_base_exp()
+            if not f.has(Z1):
+                A *= f
+            elif base is None and e.is_Integer and e < 0 and sp.degree(b, Z1) == 1:
+                base, p = b, -int(e)
+            else:
+                return None
+        slope = sp.diff(base, Z1)
+        if not slope.is_Number or slope == 0:
+            return None
+        poles.append((A, sp.expand(base.subs(Z1, 0)), float(slope), p))
+    return const, tuple(poles)
+
+
+def _pole_coefficients(form, order: int, params: tuple):
+    """Scalar ``casadi.Function`` ``(*params) -> g_j, dg_j/dparam...`` (``j < order``) of :func:`_pole_form`."""
+    from math import comb
+
+    const, poles = form
+    syms = [ca.SX.sym(str(p)) for p in params]
+    sub = dict(zip(params, syms))
+    g = [sympy_to_casadi(const, sub) if j == 0 else 0 for j in range(order)]
+    for A, c, slope, p in poles:
+        a, inv = sympy_to_casadi(A, sub), 1 / sympy_to_casadi(c, sub)
+        pw = inv ** p if p > 1 else inv
+        for j in range(order):  # pw = c^-(p + j)
+            g[j] = g[j] + a * ((-slope) ** j * comb(p + j - 1, j)) * pw
+            pw = pw * inv
+    g = ca.vertcat(*g)
+    return ca.Function("taylor", syms, ca.cse([g] + [ca.jacobian(g, x) for x in syms]))
+
+
+#: (x_r, bounds...) inside the domain where the pole form is compared with the derivation's coefficients
+_CHECK_POINTS = {2: ((0.1, 0.7), (-0.35, 1.3), (0.0, 0.4)),
+                 3: ((0.1, -0.8, 0.6), (-0.3, -0.5, 1.1), (0.0, -0.4, 0.4))}
+
+
+@lru_cache(maxsize=32)
+def _checked_pole_coefficients(gain: sp.Expr, lists: tuple, params: tuple):
+    """:func:`_pole_coefficients` if it reproduces the derivation's coefficient ``lists``, else ``None``.
+
+    The laws' core must evaluate *the derivation's* Taylor branch (the verifier plants wrong coefficients
+    and expects the core to carry them): the pole form is used only where it equals every coefficient at
+    :data:`_CHECK_POINTS` to 1e-9 of the largest of its list, and the derivation's expressions otherwise.
+    """
+    form = _pole_form(gain)
+    if form is None:
+        return None
+    f = _pole_coefficients(form, len(lists[0]), params)
+    for pt in _CHECK_POINTS[len(params)]:
+        sub = {p: ca.DM(v) for p, v in zip(params, pt)}
+        got = [np.asarray(v, float).ravel() for v in f(*pt)]
+        for g, cs in zip(got, lists):
+            want = np.array([float(sympy_to_casadi(c, sub)) for c in cs])
+            if not (np.all(np.isfinite(want)) and np.all(np.abs(g - want) <= 1e-9 * np.max(np.abs(want)))):
+                return None
+    return f
+
+
+def _taylor_coefficients(d, pars: tuple, names: tuple) -> tuple:
+    """The Taylor coefficient lists ``names`` of ``d`` (``g_j`` and ``dg_j/dp`` for each parameter) in CasADi.
+
+    ``pars`` pairs each parameter symbol (``x_r`` first, then the bounds) with its CasADi value; ``names``
+    are the derivation's attributes in the same order (``taylor_gain``, then one per parameter).
+    """
+    lists = tuple(tuple(getattr(d, nm)) for nm in names)
+    f = _checked_pole_coefficients(d.gain, lists, tuple(p for p, _ in pars)) if _POLE_TAYLOR else None
+    if f is None:
+        sub = dict(pars)
+        return tuple([sympy_to_casadi(c, sub) for c in cs] for cs in lists)
+    vals = [v for _, v in pars]
+    n = vals[0].numel() if hasattr(vals[0], "numel") else 1
+    cols = [f(*[v[i] for v in vals]) if n > 1 else f(*vals) for i in range(n)]
+    return tuple([ca.vertcat(*[c[q][j] for c in cols]) for j in range(d.order)] for q in range(len(names)))
+
+
 def tviblf_sx(z1, x_r, k_c, deriv: BLFDerivation | None = None, *, tau: float = 0.05) -> dict:
     """CasADi expressions of V, dV/dz1, dV/dx_r, dV/dk_c, rho, omega (elementwise).
 
@@ -130,10 +234,7 @@ def tviblf_sx(z1, x_r, k_c, deriv: BLFDerivation | None = None, *, tau: float = 
     z_far = ca.if_else(near, radius, z1)
     far_subs = {Z1: z_far, X_R: x_r, K_C: k_c}
     cl = {name: sympy_to_casadi(getattr(d, name), far_subs) for name in ("V", "dV_dxr", "dV_dkc", "rho", "omega")}
-    sub = {X_R: x_r, K_C: k_c}
-    gj = [sympy_to_casadi(c, sub) for c in d.taylor_gain]
-    gxr = [sympy_to_casadi(c, sub) for c in d.taylor_dxr]
-    gkc = [sympy_to_casadi(c, sub) for c in d.taylor_dkc]
+    gj, gxr, gkc = _taylor_coefficients(d, ((X_R, x_r), (K_C, k_c)), ("taylor_gain", "taylor_dxr", "taylor_dkc"))
     w = [1.0 / (j + 2) for j in range(d.order)]
     gain = sympy_to_casadi(d.gain, {Z1: z1, X_R: x_r, K_C: k_c})
     V_n = z1 * z1 * _horner([c * wj for c, wj in zip(gj, w)], z1)
@@ -216,16 +317,17 @@ def tviblf_asym_sx(z1, x_r, k_l, k_u, deriv: AsymmetricDerivation | None = None,
     z_far = ca.if_else(near, radius, z1)
     names = ("V", "dV_dxr", "dV_dkl", "dV_dku", "rho", "omega_l", "omega_u")
     cl = {nm: sympy_to_casadi(getattr(d, nm), {Z1: z_far, X_R: x_r, K_L: k_l, K_U: k_u}) for nm in names}
-    sub = {X_R: x_r, K_L: k_l, K_U: k_u}
     w = [1.0 / (j + 2) for j in range(d.order)]
+    coeffs = _taylor_coefficients(d, ((X_R, x_r), (K_L, k_l), (K_U, k_u)),
+                                  ("taylor_gain", "taylor_dxr", "taylor_dkl", "taylor_dku"))
 
-    def series(coeffs):
-        return _horner([sympy_to_casadi(c, sub) * wj for c, wj in zip(coeffs, w)], z1)
+    def series(cs):
+        return _horner([c * wj for c, wj in zip(cs, w)], z1)
 
     full = {Z1: z1, X_R: x_r, K_L: k_l, K_U: k_u}
     gain = sympy_to_casadi(d.gain, full)
-    s_xr, s_kl, s_ku = (z1 * series(c) for c in (d.taylor_dxr, d.taylor_dkl, d.taylor_dku))
-    near_val = {"V": z1 * z1 * series(d.taylor_gain), "dV_dxr": z1 * s_xr, "dV_dkl": z1 * s_kl,
+    s_xr, s_kl, s_ku = (z1 * series(c) for c in coeffs[1:])
+    near_val = {"V": z1 * z1 * series(coeffs[0]), "dV_dxr": z1 * s_xr, "dV_dkl": z1 * s_kl,
                 "dV_dku": z1 * s_ku, "rho": gain - s_xr, "omega_l": s_kl, "omega_u": s_ku}
     out = {nm: ca.if_else(near, near_val[nm], cl[nm]) for nm in names}
     out["dV_dz1"] = sympy_to_casadi(d.dV_dz1, full)

@@ -35,7 +35,9 @@ def task_function(scenario: Scenario):
     """
     from fxtsym.task import task_model
 
-    return task_model(scenario).function()
+    # no angle addition: the branch and bound evaluates this Function in ball arithmetic, where
+    # sin(q1 + q2) encloses far tighter than s1 c2 + c1 s2 (the 3-link certification fails with it)
+    return task_model(scenario, angle_addition=False).function()
 
 
 @lru_cache(maxsize=32)
