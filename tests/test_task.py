@@ -230,8 +230,11 @@ def test_eq4_square_task_functions_equal_Jinv_T_M_Jinv(n):
         for k, w in want.items():
             np.testing.assert_allclose(r[k], w, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(w).max()), err_msg=k)
         u = rng.normal(size=n)
-        np.testing.assert_array_equal(np.asarray(torque(q, dq, u)).ravel(),
-                                      np.asarray(ca.Function("t", [tm.q], [tm.J.T @ u])(q)).ravel())
+        # to rounding, not bitwise: the angle-addition form of J (fxtsym.plant) is evaluated in a different
+        # order inside the torque Function than in this one
+        want_tau = np.asarray(ca.Function("t", [tm.q], [tm.J.T @ u])(q)).ravel()
+        np.testing.assert_allclose(np.asarray(torque(q, dq, u)).ravel(), want_tau, rtol=1e-14,
+                                   atol=1e-15 * np.abs(want_tau).max())
     if n == 2:  # Section IV's F, and the plant module's own (eq4)
         pm = plant_mod.export_plant_model()
         r = _eval(tm, q, dq)

@@ -6,6 +6,11 @@ import sys
 __all__ = ["register_cli"]
 
 
+
+def _num(x, unit: str) -> str:
+    """``x`` with 4 significant digits and its unit, or ``n/a`` (a loop that did not run)."""
+    return "n/a" if x is None else f"{x:.4g} {unit}"
+
 def _cmd_design(args) -> int:
     from fxtsym._io import writable_dir
     from fxtsym.config import ConfigError, load
@@ -29,8 +34,9 @@ def _cmd_design(args) -> int:
     c, lp = res.certified, res.loop
     print(f"{res.verdict}: {targets.bound} bound {c['T_bound']:.6g} s (T_max {c['T_max']:.6g} s, T_tight "
           f"{c['T_tight']:.6g} s), |z1| bound {c['z1_bound']:.4g} m (E = {res.E:.4g} m), simulated max |u| "
-          f"{lp.get('max_abs_u', float('nan')):.4g} N (U = {targets.u_max:g} N), settles to 1 mm at "
-          f"{lp.get('t_settle_1mm')} s; {res.wall_s:.1f} s")
+          f"{_num(lp.get('max_abs_u'), 'N')} (U = {targets.u_max:g} N), settles to 1 mm "
+          f"{'at ' + _num(lp.get('t_settle_1mm'), 's') if lp.get('t_settle_1mm') is not None else 'never'}; "
+          f"{res.wall_s:.1f} s")
     for b in res.binding:
         print("binding: " + b)
     print(f"-> {paths['toml']}, {paths['md']}, {paths['json']}" + (f", {paths['png']}" if paths["png"] else ""))

@@ -24,6 +24,11 @@ _T_SAFETY = 1 - 1e-7  # the NLP aims this far below T so that rounding never bre
 _U_SAFETY = 0.97  # a tightened proxy bound aims this far below U
 
 
+
+def _fmt(x) -> str:
+    """4 significant digits, or ``n/a``."""
+    return "n/a" if x is None else f"{x:.4g}"
+
 @dataclass
 class DesignResult:
     """Everything ``fxtsym design`` reports (see :meth:`to_json`)."""
@@ -358,5 +363,5 @@ def _pareto(ctx: _Ctx, residual: bool, simulate, say) -> list:
         out.append({"T_target": float(Tk), "feasible": True, "T_bound": ctx.bound_of(c), "p_c": g.p_c,
                     "q_c": str(qq), "proxy_u": list(sol.proxy), "sim_max_abs_u": loop.get("max_abs_u"),
                     "sim_ok": loop.get("ok"), "t_settle_1mm": loop.get("t_settle_1mm")})
-        say(f"pareto: T = {Tk:.3g} s -> T_bound {ctx.bound_of(c):.4g} s, max |u| = {loop.get('max_abs_u')}")
+        say(f"pareto: T = {Tk:.3g} s -> T_bound {ctx.bound_of(c):.4g} s, max |u| = {_fmt(loop.get('max_abs_u'))} N")
     return out
