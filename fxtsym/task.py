@@ -304,9 +304,20 @@ def task_origin(scenario: Scenario) -> tuple:
     """
     if scenario.readings.x0 != "origin_at_q0":
         return (0.0, 0.0)
-    angle, x, y = 0.0, 0.0, 0.0
-    for qi, li in zip(scenario.sim.q0, scenario.lengths):
-        angle += qi
-        x += li * math.cos(angle)
-        y += li * math.sin(angle)
+    from fxtsym import plant
+
+    # the cumulative angles by the plant's own angle-addition recurrence (fxtsym.plant._angle_table:
+    # sin(a + q) = s_a c_q + c_a s_q), so that x(0) = fk(q0) - origin is exactly 0, not an ulp: the
+    # unregularised law's sig(z1)^(2 q_c - 1) is singular exactly there (reports/reproduction.md)
+    addition = plant._ANGLE_ADDITION
+    angle, s, c, x, y = 0.0, 0.0, 1.0, 0.0, 0.0
+    for k, (qi, li) in enumerate(zip(scenario.sim.q0, scenario.lengths)):
+        if addition:
+            sq, cq = math.sin(qi), math.cos(qi)
+            s, c = (sq, cq) if k == 0 else (s * cq + c * sq, c * cq - s * sq)
+        else:
+            angle += qi
+            s, c = math.sin(angle), math.cos(angle)
+        x += li * c
+        y += li * s
     return (x, y)

@@ -233,7 +233,7 @@ def _rel(a, b) -> float:
 @needs_cxx
 def test_cpp_client_reproduces_simulate_backend_c_over_60_s(cpp_loop, tmp_path):
     """The client (own arm model, RK4 with tau held and f_e at the stage times, rk4 admittance) and
-    `fxtsym simulate --backend c` (the symbolic plant of fxtsym.plant, CasADi's RK4) agree to 1e-6."""
+    `fxtsym simulate --backend c` (the symbolic plant of fxtsym.plant, CasADi's RK4) agree to 1e-10."""
     traj = tmp_path / "traj.txt"
     r = _run([cpp_loop, "--t-final", "60", "--admittance", "rk4", "--trajectory", traj, "--every", "100"])
     got = _parse(r.stdout)
@@ -247,7 +247,8 @@ def test_cpp_client_reproduces_simulate_backend_c_over_60_s(cpp_loop, tmp_path):
                    _rel(rows[:, 9:11], npz["tau"][k]), _rel(rows[:, 5:7], npz["x"][k]))
     print(f"\ncpp_loop rk4 vs simulate --backend c: rmse {got['rmse']} vs {summary['rmse']}, rel "
           f"{rmse_rel.max():.2e}; final state rel {state_rel:.2e}; trajectory (q, x, x_r, tau) rel {traj_rel:.2e}")
-    assert rmse_rel.max() <= 1e-6 and state_rel <= 1e-6 and traj_rel <= 1e-6
+    # the issue asks 1e-6; measured ~1e-14 (the same scheme): 1e-10 catches a model that drifts
+    assert rmse_rel.max() <= 1e-10 and state_rel <= 1e-10 and traj_rel <= 1e-10
     # the deployment loop (the library's exact ZOH of (eq10), f_e held over the sample) differs from the
     # simulator's RK4 of (eq10) by the force's variation within a sample only
     lib = _parse(_run([cpp_loop, "--t-final", "60"]).stdout)

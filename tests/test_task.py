@@ -403,3 +403,14 @@ def test_numpydoc_sections_of_public_callables(name, obj):
         assert set(params) <= documented, f"{name}: undocumented parameters {set(params) - documented}"
     if sig.return_annotation not in (inspect.Signature.empty, None, "None"):
         assert parsed["Returns"], f"{name} returns something but has no Returns section"
+
+
+def test_table_i_x0_is_exactly_zero_under_origin_at_q0():
+    """Table I's x(0) = [0, 0] at its q(0), exactly (not an ulp): the unregularised sig(z1)^(2 q_c - 1) of
+    (s3_9) is singular exactly at z1 = 0, so the eps = 0 reading of reproduce depends on it."""
+    from fxtsym.config import paper_scenario
+
+    sc = paper_scenario()
+    tm = task_model(sc)
+    x = np.asarray(ca.Function("x", [tm.q], [tm.x])(np.asarray(sc.sim.q0))).ravel()
+    assert np.array_equal(x, np.zeros(2))

@@ -87,6 +87,14 @@ def _plot(res, path: Path) -> None:
     ax.axvline(res.targets.t_max, color="tab:gray", ls=":", lw=1, label=f"T = {res.targets.t_max:g} s")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
+
+    # a sweep spans about a decade: the swept bounds as the x ticks, plain numbers, no crowded minor labels
+    if pts:
+        ax.set_xticks(sorted({p["T_bound"] for p in pts} | {res.targets.t_max}))
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(FormatStrFormatter("%.3g"))
+        axis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(f"certified {res.targets.bound} bound [s]")
     ax.set_ylabel("simulated max |u| [N]")
     ax.set_title(f"{res.targets.controller}: certified settling bound vs simulated effort", fontsize=9)
