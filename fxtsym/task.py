@@ -49,10 +49,10 @@ known function of ``q, dq`` (zero for n <= 3 and whenever ``dq_N = 0``), so it i
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from fxtsym.config import ConfigError, Scenario
 from fxtsym.plant import PlanarArm, cartesian_coefficients, export_plant_model
@@ -304,20 +304,9 @@ def task_origin(scenario: Scenario) -> tuple:
     """
     if scenario.readings.x0 != "origin_at_q0":
         return (0.0, 0.0)
-    from fxtsym import plant
-
-    # the cumulative angles by the plant's own angle-addition recurrence (fxtsym.plant._angle_table:
-    # sin(a + q) = s_a c_q + c_a s_q), so that x(0) = fk(q0) - origin is exactly 0, not an ulp: the
-    # unregularised law's sig(z1)^(2 q_c - 1) is singular exactly there (reports/reproduction.md)
-    addition = plant._ANGLE_ADDITION
-    angle, s, c, x, y = 0.0, 0.0, 1.0, 0.0, 0.0
-    for k, (qi, li) in enumerate(zip(scenario.sim.q0, scenario.lengths)):
-        if addition:
-            sq, cq = math.sin(qi), math.cos(qi)
-            s, c = (sq, cq) if k == 0 else (s * cq + c * sq, c * cq - s * sq)
-        else:
-            angle += qi
-            s, c = math.sin(angle), math.cos(angle)
-        x += li * c
-        y += li * s
-    return (x, y)
+    # the plant's own fk Function at q0 (not a float twin of it), so that x(0) = fk(q0) - origin is
+    # exactly 0, not an ulp, whatever form fk takes: the unregularised law's sig(z1)^(2 q_c - 1) is
+    # singular exactly there (reports/reproduction.md)
+    pm = export_plant_model(PlanarArm.from_plant(scenario.plant))
+    fk = ca.Function("fk", [pm.q], [pm.fk])
+    return tuple(float(v) for v in np.asarray(fk(np.asarray(scenario.sim.q0, dtype=float))).ravel())
