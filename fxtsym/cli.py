@@ -9,80 +9,16 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-import time
-from pathlib import Path
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
 #: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
-SUBCOMMANDS = ("fxtsym.cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen")
+SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen",
+               "fxtsym.campaign")
 
 
 class UsageError(ValueError):
     """Bad input: printed as ``fxtsym: error: ...`` with exit code 2."""
-
-
-def _cmd_verify(args) -> int:
-    from fxtsym import verify
-    from fxtsym.claims import all_claims, design_claims
-    from fxtsym.config import load
-
-    if args.samples < 10:
-        raise UsageError(f"--samples must be >= 10, got {args.samples}")
-    for opt, path in (("--report", args.report), ("--json", args.json)):
-        if path is not None and Path(path).is_dir():
-            raise UsageError(f"--{opt.lstrip('-')} {path} is a directory, not a file")
-    if args.config is not None and not Path(args.config).is_file():
-        raise UsageError(f"--config {args.config}: no such file")
-    scenario = load(args.config)  # ConfigError (a ValueError) names the table and key, before any work
-    claims = all_claims() + design_claims()
-    t0 = time.perf_counter()
-
-    def progress(c, r):
-        if not args.quiet:
-            print(f"  {c.id:<26} {r.status:<12} {r.method}", file=sys.stderr)
-
-    try:
-        results = verify.run(claims, samples=args.samples, seed=args.seed, only=args.only, progress=progress,
-                             scenario=scenario)
-    except verify.UnknownClaimError as exc:
-        raise UsageError(str(exc.args[0] if exc.args else exc)) from None
-    wall = time.perf_counter() - t0
-    out = Path(args.report)
-    verify.write_markdown(results, out, samples=args.samples, seed=args.seed, wall=wall, scenario=args.config)
-    if args.json:
-        verify.write_json(results, Path(args.json), scenario=args.config)
-    counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in verify.STATUSES}
-    print(f"{len(results)} claims: " + ", ".join(f"{n} {s}" for s, n in counts.items())
-          + f" in {wall:.1f} s -> {out}")
-    errors = verify.count_errors(results)
-    if errors:
-        print(f"fxtsym: {errors} check(s) could not run (status unchecked, method 'error')", file=sys.stderr)
-        return 1
-    return 0
-
-
-def register_cli(sub) -> None:
-    """Add ``verify`` to the ``fxtsym`` command line.
-
-    Parameters
-    ----------
-    sub : argparse._SubParsersAction
-        The ``fxtsym`` parser's subcommands.
-    """
-    v = sub.add_parser("verify", help="check every formula of the paper, and the design claims of a scenario, "
-                                      "against an independent computation")
-    v.add_argument("--samples", type=int, default=100_000, help="samples per numeric claim (default 1e5)")
-    v.add_argument("--seed", type=int, default=0, help="seed of the samplers")
-    v.add_argument("--config", metavar="FILE", default=None,
-                   help="scenario TOML whose design (barrier, stabilising function, arm) the design.* claims "
-                        "check (default: the paper's); the paper's claims are checked as printed either way")
-    v.add_argument("--json", metavar="PATH", help="also write the results as JSON")
-    v.add_argument("--only", nargs="+", metavar="ID",
-                   help="claim ids (or label prefixes) to run; 'design' runs the design claims only")
-    v.add_argument("--report", default="reports/derivations.md", help="Markdown report path")
-    v.add_argument("--quiet", action="store_true", help="no per-claim progress lines")
-    v.set_defaults(func=_cmd_verify)
 
 
 def build_parser() -> argparse.ArgumentParser:
