@@ -141,6 +141,27 @@ class SimResult:
         """
         return np.minimum(self.x - self.lower, self.upper - self.x)
 
+    def law_margin(self) -> np.ndarray:
+        """Margin against the bound the *law* runs on, per axis.
+
+        The IBLF family runs on a constant bound (``[controller] iblf_bound``, e.g. ``min_t k_c(t)``), not on
+        the scenario's ``k_c(t)`` that :meth:`margin` measures; the law's barrier is singular at its own
+        bound, so this is the margin that says how close a run came to breaking the law. For the
+        time-varying laws both margins are the same.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(N+1, m)``.
+        """
+        kd = self.meta.get("k_c_design")
+        if kd is None:
+            return self.margin()
+        kd = np.asarray(kd, dtype=float)
+        if kd.ndim == 2:  # asymmetric: (lower, upper) per axis
+            return np.minimum(self.x - kd[0], kd[1] - self.x)
+        return kd - np.abs(self.x)
+
     def truncated(self, k: int) -> "SimResult":
         """The first ``k`` samples.
 
@@ -159,7 +180,8 @@ class SimResult:
         """JSON-able summary: RMSE per axis (of ``x - x_r``), RMSE after ``t0``, safety margin, effort.
 
         ``settling_time``: the first sample time after which ``max_i |x_i - x_r_i| <= settle_tol``
-        for the rest of the run (``None`` if never).
+        for the rest of the run (``None`` if never). ``min_margin`` is measured against the scenario's
+        bound (:meth:`margin`), ``min_margin_law`` against the bound the law runs on (:meth:`law_margin`).
 
         Parameters
         ----------
@@ -178,6 +200,7 @@ class SimResult:
         # no sample after t0 (a run shorter than t0): None, so that the summary is strict JSON
         rmse_after = np.sqrt(np.mean(e[after] ** 2, axis=0)).tolist() if after.any() else [None] * e.shape[1]
         marg = self.margin()
+        lmarg = self.law_margin()
         kmin = np.unravel_index(np.argmin(marg), marg.shape)
         bad = np.flatnonzero((marg <= 0).any(axis=1))
         emax = np.abs(e).max(axis=1)
@@ -197,6 +220,9 @@ class SimResult:
             "min_margin_axis": int(kmin[1]) + 1,
             "min_margin_t": float(self.t[kmin[0]]),
             "min_margin_per_axis": marg.min(axis=0).tolist(),
+            "min_margin_law": float(lmarg.min()),
+            "min_margin_law_t": float(self.t[np.unravel_index(np.argmin(lmarg), lmarg.shape)[0]]),
+            "min_margin_law_per_axis": lmarg.min(axis=0).tolist(),
             "left_constraints": bool(bad.size),
             "left_constraints_t": float(self.t[bad[0]]) if bad.size else None,
             "max_abs_u": float(np.abs(self.u).max()),
