@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["ControllerSpec", "REGISTRY", "CONTROLLERS", "spec", "register"]
+__all__ = ["ControllerSpec", "REGISTRY", "CONTROLLERS", "spec", "register", "inert_paths"]
 
 
 @dataclass(frozen=True)
@@ -110,3 +110,38 @@ def spec(name: str) -> ControllerSpec:
         return REGISTRY[name]
     except KeyError:
         raise KeyError(f"controller must be one of {', '.join(REGISTRY)}, got {name!r}") from None
+
+
+def inert_paths(name: str, scenario=None) -> tuple:
+    """Scenario paths that cannot change the runs of controller ``name`` (a campaign runs them once).
+
+    Read from the laws in :func:`fxtsym.controllers.build_controller`: a model-based law has no network
+    (``nn.*``, ``readings.nn_gain``); an NN law never uses ``readings.model_based_known`` (it adds no
+    ``F_x``); the traditional law ignores ``nn.gamma`` and ``readings.nn_gain``, the fixed-time law of
+    (s3_22) ignores ``nn.sigma_gamma`` and ``nn.sigma``; a time-varying law ignores
+    ``controller.iblf_bound``. ``tests/test_registry.py`` checks each against a run.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`REGISTRY`.
+    scenario : fxtsym.config.Scenario, optional
+        Gives ``[controller] nn_law`` (default ``"auto"``).
+
+    Returns
+    -------
+    tuple of str
+        Dotted ``table.key`` paths.
+    """
+    s = spec(name)
+    law = "auto" if scenario is None else scenario.controller.nn_law
+    out = []
+    if not s.nn:
+        out += ["nn.nodes", "nn.centers", "nn.width", "nn.gamma", "nn.sigma_gamma", "nn.sigma", "readings.nn_gain"]
+    else:
+        out.append("readings.model_based_known")
+        law = law if law != "auto" else ("fixed_time" if s.fixed_time else "sigma")
+        out += ["nn.gamma", "readings.nn_gain"] if law == "sigma" else ["nn.sigma_gamma", "nn.sigma"]
+    if s.time_varying:
+        out.append("controller.iblf_bound")
+    return tuple(out)

@@ -11,20 +11,21 @@ Writes into ``--out`` (default ``reports/``):
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from fxtsym import config, plots
-from fxtsym._io import writable_dir, write_json, write_text
-from fxtsym.registry import CONTROLLERS, REGISTRY
+from fxtsym._io import report_set, write_json, write_text
+from fxtsym._reproduce_report import chattering, reproduction_md, table2_md
+from fxtsym.registry import CONTROLLERS
 
-__all__ = ["reproduce", "register_cli", "chattering", "VARIANTS"]
+__all__ = ["reproduce", "register_cli", "chattering", "VARIANTS", "with_params"]
 
-#: alternative readings run beside the defaults:
-#: (name, controller, readings overrides, options overrides, why[, simulate() keyword arguments])
+#: alternative readings run beside the defaults: (name, controller, readings overrides, options
+#: overrides, why[, simulate() keyword arguments[, [nn] overrides]])
 VARIANTS = (
     ("x0=from_q0", "fxt", {"x0": "from_q0"}, {},
      "task origin at the base: x(0) = fk(q0) = [0, 0.3], Table I's x(0) = [0, 0] violated"),
@@ -46,37 +47,23 @@ VARIANTS = (
      {"integrator": "cvodes", "control": "continuous"}),
     ("eps=1e-4, cvodes continuous, x0=from_q0", "fxt", {"x0": "from_q0"}, {},
      "default regularisation, same setting as the row above", {"integrator": "cvodes", "control": "continuous"}),
+    # the NN controllers that stop: does the sampling or the integrator decide when? (measured, see _nn_stops)
+    *((*v[:2], {}, {}, v[2], v[3]) for c in ("iblf-nn", "tviblf-nn") for v in (
+        ("10 kHz ZOH", c, "sampling at 10x the default rate", {"dt": 1e-4}),
+        ("continuous, RK4 0.25 ms", c, "no sampling: the law in the ODE, 4 RK4 steps per ms", {"control": "continuous"}),
+        ("continuous, CVODES", c, "no sampling, variable-step BDF (abstol 1e-10, reltol 1e-9)",
+         {"control": "continuous", "integrator": "cvodes"}))),
+    ("continuous, RK4 25 us", "iblf-nn", {}, {}, "no sampling, 4 RK4 steps per 0.1 ms",
+     {"control": "continuous", "dt": 1e-4}),
+    # the adaptation gains the paper does not print ([nn] gamma, sigma_gamma; Table II search: --search)
+    ("nn.gamma=100", "fxt-nn", {}, {}, "adaptation gain 100 on S z2 of (s3_22)", {}, {"gamma": 100.0}),
+    ("nn.sigma_gamma=100", "iblf-nn", {}, {}, "sigma-modification gain Gamma_s = 100", {}, {"sigma_gamma": 100.0}),
+    ("nn.sigma_gamma=100", "tviblf-nn", {}, {}, "sigma-modification gain Gamma_s = 100", {}, {"sigma_gamma": 100.0}),
 )
 
-CHATTER_WINDOWS = ((19.5, 21.5), (29.5, 31.5))
-
-
-def chattering(res, windows=CHATTER_WINDOWS, calm=(5.0, 19.0)) -> dict:
-    """Total variation per second of ``u`` inside the force-switch windows vs a calm window.
-
-    Parameters
-    ----------
-    res : fxtsym.sim.SimResult
-    windows : sequence of (float, float)
-        The force-switch windows [s].
-    calm : (float, float)
-        A window without force changes [s].
-
-    Returns
-    -------
-    dict
-        ``{"switch_tv_rate": .., "calm_tv_rate": .., "ratio": ..}`` (summed over axes).
-    """
-    def rate(a, b):
-        m = (res.t >= a) & (res.t <= b)
-        if m.sum() < 3:
-            return float("nan")
-        return float(np.abs(np.diff(res.u[m], axis=0)).sum() / (b - a))
-
-    sw = float(np.mean([rate(a, b) for a, b in windows]))
-    cl = rate(*calm)
-    return {"switch_tv_rate": sw, "calm_tv_rate": cl, "ratio": sw / cl if cl > 0 else float("inf")}
-
+#: variants whose Lyapunov diagnostics are reported beside the defaults': F known tests whether the unknown
+#: F is what breaks (s3_37) for the model-based law
+LYAPUNOV_VARIANTS = ("model_based_known=all",)
 
 def _run(scenario, name, **kw):
     from fxtsym import sim
@@ -89,38 +76,49 @@ def _run(scenario, name, **kw):
         return None, exc
 
 
-def _fmt(x, spec=".3g"):
-    return "—" if x is None or (isinstance(x, float) and not np.isfinite(x)) else format(x, spec)
+def with_params(scenario: config.Scenario, params: dict) -> config.Scenario:
+    """``scenario`` with each ``"table.key"`` of ``params`` set (validated by the table as usual).
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+    params : dict
+        Dotted path -> value (a campaign record's ``params``); lists become tuples.
+
+    Returns
+    -------
+    fxtsym.config.Scenario
+
+    Raises
+    ------
+    fxtsym.config.ConfigError
+        A path that is not ``table.key`` of the scenario, or a value the table refuses.
+    """
+    tables = {}
+    for path, v in params.items():
+        table, _, key = path.partition(".")
+        sub = getattr(scenario, table, None)
+        if not key or sub is None or not dataclasses.is_dataclass(sub) or key not in {f.name for f in dataclasses.fields(sub)}:
+            raise config.ConfigError([f"{path}: not a table.key of the scenario"])
+        tables.setdefault(table, {})[key] = tuple(v) if isinstance(v, list) else v
+    return dataclasses.replace(scenario, **{t: dataclasses.replace(getattr(scenario, t), **kv)
+                                            for t, kv in tables.items()})
 
 
-def _table2(results, failed, source=None) -> str:
-    from fxtsym.sim import RMSE_ERROR
-
-    lines = ["# Table II, reproduced", "",
-             "Generated by `fxtsym reproduce`; do not edit by hand.", "",
-             f"Error: **{RMSE_ERROR}** (the paper labels its rows \"Joint\" but tracks x_r in task space; "
-             "the joint-space error is not defined by the paper's design, whose reference is Cartesian).", "",
-             f"Scenario: {('`' + source + '`') if source else 'the paper (Section IV / Table I)'}.", "",
-             "| controller | axis | ours | paper | ours / paper | min margin: distance to the nearest bound |",
-             "|---|---|---|---|---|---|"]
-    for name, r in results.items():
-        s = r.summary()
-        for i, v in enumerate(s["rmse"]):
-            p = (REGISTRY[name].paper_rmse or (None,) * len(s["rmse"]))[i] if len(s["rmse"]) == 2 else None
-            ratio = v / p if p else None
-            stop = f" (**run stopped at t = {failed[name].t:g} s**: RMSE of the part before)" if name in failed else ""
-            lines.append(f"| {plots.label(name)} | {i + 1} | {v:.3g}{stop} | {_fmt(p)} | {_fmt(ratio)} | "
-                         f"{_margin_cell(s['min_margin_per_axis'][i])} |")
-    return "\n".join(lines) + "\n"
-
-
-def _margin_cell(m) -> str:
-    return f"{m:.3g}" if m > 0 else f"**🔴 {m:.3g} (left the constraint set)**"
+def _jobs(variants: bool) -> list:
+    jobs = [(n, n, {}, {}, "", {}, {}) for n in CONTROLLERS]
+    if variants:
+        jobs += [tuple(v) + ({},) * (7 - len(v)) for v in VARIANTS]
+    return jobs
 
 
 def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: float | None = None,
-              variants: bool = True, progress: bool = True, source: str | None = None) -> dict:
+              variants: bool = True, progress: bool = True, source: str | None = None,
+              search: dict | None = None) -> dict:
     """Run every registered controller (and the alternative readings) and write the reports.
+
+    The reports are written as one set (:func:`fxtsym._io.report_set`): a reader of ``out`` never sees
+    files of two runs, and an interrupted run leaves the previous set as it was.
 
     Parameters
     ----------
@@ -136,6 +134,9 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
         Show a progress bar.
     source : str, optional
         The scenario file, named in the reports (``None``: the paper's Section IV).
+    search : dict, optional
+        A Table II search's findings (:func:`fxtsym.table2_search.analyse`): its best common setting is
+        run beside the defaults and shown in ``table2.md``.
 
     Returns
     -------
@@ -145,196 +146,138 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
     Raises
     ------
     ValueError
-        If ``out`` is not a writable directory.
+        If ``out`` is not a writable directory or another run writes into it.
     """
-    scenario = scenario or config.paper_scenario()
-    out = writable_dir(out)
-    jobs = [(n, n, {}, {}, "", {}) for n in CONTROLLERS]
-    if variants:
-        jobs += [v if len(v) == 6 else (*v, {}) for v in VARIANTS]
-    bar = tqdm(jobs, desc="reproduce", unit="run", disable=not progress)
+    from fxtsym.diagnostics import lyapunov
 
-    main, alt, failed = {}, {}, {}
-    t0 = time.perf_counter()
-    for job in bar:
-        label, name, rd, opt, why, kw = job
-        bar.set_postfix_str(label)
-        try:
-            sc = dataclasses.replace(scenario, readings=dataclasses.replace(scenario.readings, **rd),
-                                     controller=dataclasses.replace(scenario.controller, **opt))
-        except config.ConfigError as exc:  # a reading this scenario does not admit
-            alt[f"{label} ({name})"] = (name, why, None, exc)
-            continue
-        kw = dict(kw, allow_infeasible=True) if rd.get("kc_sign") == "literal" else dict(kw)
-        res, err = _run(sc, name, t_final=t_final, **kw)
-        if label in CONTROLLERS:
-            if isinstance(err, config.ConfigError):  # refused before its run: bad input, exit 2
-                raise err
-            if res is None or len(res) < 2:
-                raise RuntimeError(f"the default reading of {name} did not run: {err}")
-            main[name] = res
-            if err is not None:  # a finding, reported, not hidden
-                failed[name] = err
-        else:
-            alt[f"{label} ({name})"] = (name, why, res, err)
-    wall = time.perf_counter() - t0
-    figs = {
-        "fig5_model_based.png": plots.trajectories([main[n] for n in ("iblf", "tviblf", "fxt")],
-                                                   out / "fig5_model_based.png",
-                                                   "Fig. 5: model-based controllers (without NNs)"),
-        "fig6_nn.png": plots.trajectories([main[n] for n in ("iblf-nn", "tviblf-nn", "fxt-nn")],
-                                          out / "fig6_nn.png", "Fig. 6: controllers with NNs"),
-        "fig7_tracking_errors.png": plots.tracking_errors(list(main.values()), out / "fig7_tracking_errors.png"),
-        "fig8_nn_weights.png": plots.nn_weights(main["fxt-nn"], out / "fig8_nn_weights.png"),
-        "fig9_control_effort.png": plots.control_effort(list(main.values()), out / "fig9_control_effort.png"),
-        "fig_forces.png": plots.forces(main["fxt"], out / "fig_forces.png"),
-        "fig_xr_xd.png": plots.reference_vs_desired(main["fxt"], out / "fig_xr_xd.png"),
-    }
-    write_text(out / "table2.md", _table2(main, failed, source))
-    summaries = {n: r.summary() for n, r in main.items()}
-    for n, e in failed.items():
-        summaries[n]["stopped"] = {"t": float(e.t), "why": str(e).split(";")[0]}
-    write_text(out / "reproduction.md", _reproduction_md(scenario, main, alt, summaries, figs, wall, source))
-    write_json(out / "reproduce.json", {"scenario": source or "paper", "runs": summaries, "variants": {
-        k: {"controller": v[0], "error": str(v[3]) if v[3] else None,
-            "summary": v[2].summary() if v[2] is not None and len(v[2]) > 1 else None}
-        for k, v in alt.items()}})
+    scenario = scenario or config.paper_scenario()
+    out = Path(out)
+    best_sc = with_params(scenario, search["best"]["params"]) if search else None
+    _preflight(scenario, t_final)
+    jobs = _jobs(variants)
+    if best_sc is not None:
+        jobs += [(f"search best ({n})", n, {}, {}, "", {}, {}) for n in CONTROLLERS]
+    with report_set(out, "reproduce"):
+        bar = tqdm(jobs, desc="reproduce", unit="run", disable=not progress)
+        main, alt, failed, best, alt_lyap = {}, {}, {}, {}, {}
+        t0 = time.perf_counter()
+        for job in bar:
+            label, name, rd, opt, why, kw, nn = job
+            bar.set_postfix_str(label)
+            try:
+                sc = best_sc if label.startswith("search best") else dataclasses.replace(
+                    scenario, readings=dataclasses.replace(scenario.readings, **rd),
+                    controller=dataclasses.replace(scenario.controller, **opt),
+                    nn=dataclasses.replace(scenario.nn, **nn))
+            except config.ConfigError as exc:  # a reading this scenario does not admit
+                alt[f"{label} ({name})"] = (name, why, None, exc)
+                continue
+            kw = dict(kw, allow_infeasible=True) if rd.get("kc_sign") == "literal" else dict(kw)
+            res, err = _run(sc, name, t_final=t_final, **kw)
+            if label in CONTROLLERS:
+                if isinstance(err, config.ConfigError):  # refused before its run: bad input, exit 2
+                    raise err
+                if res is None or len(res) < 2:
+                    raise RuntimeError(f"the default reading of {name} did not run: {err}")
+                main[name] = res
+                if err is not None:  # a finding, reported, not hidden
+                    failed[name] = err
+            elif label.startswith("search best"):
+                best[name] = (res, err)
+            else:
+                alt[f"{label} ({name})"] = (name, why, res, err)
+                if label in LYAPUNOV_VARIANTS and res is not None and len(res) > 1:
+                    alt_lyap[f"{label} ({name})"] = lyapunov(res, sc, rate=True)
+        wall = time.perf_counter() - t0
+        figs = {
+            "fig5_model_based.png": plots.trajectories([main[n] for n in ("iblf", "tviblf", "fxt")],
+                                                       out / "fig5_model_based.png",
+                                                       "Fig. 5: model-based controllers (without NNs)"),
+            "fig6_nn.png": plots.trajectories([main[n] for n in ("iblf-nn", "tviblf-nn", "fxt-nn")],
+                                              out / "fig6_nn.png", "Fig. 6: controllers with NNs"),
+            "fig7_tracking_errors.png": plots.tracking_errors(list(main.values()), out / "fig7_tracking_errors.png"),
+            "fig8_nn_weights.png": plots.nn_weights(main["fxt-nn"], out / "fig8_nn_weights.png"),
+            "fig9_control_effort.png": plots.control_effort(list(main.values()), out / "fig9_control_effort.png"),
+            "fig_forces.png": plots.forces(main["fxt"], out / "fig_forces.png"),
+            "fig_xr_xd.png": plots.reference_vs_desired(main["fxt"], out / "fig_xr_xd.png"),
+        }
+        summaries = {n: r.summary() for n, r in main.items()}
+        for n, e in failed.items():
+            summaries[n]["stopped"] = {"t": float(e.t), "why": str(e).split(";")[0]}
+        for n, r in main.items():
+            summaries[n]["lyapunov"] = lyapunov(r, scenario, rate=True)
+        best_s = {n: _stopped_summary(r, e) for n, (r, e) in best.items()}
+        write_text(out / "table2.md", table2_md(main, failed, source, best_s, search))
+        write_text(out / "reproduction.md", reproduction_md(scenario, main, alt, summaries, figs, wall, source,
+                                                             alt_lyap))
+        write_json(out / "reproduce.json", {"scenario": source or "paper", "runs": summaries, "variants": {
+            k: {"controller": v[0], "error": str(v[3]) if v[3] else None,
+                "summary": v[2].summary() if v[2] is not None and len(v[2]) > 1 else None}
+            for k, v in alt.items()},
+            "search_best": None if not search else {"params": search["best"]["params"], "runs": best_s}})
     return summaries
 
 
+def _preflight(scenario, t_final) -> None:
+    """Every default run's input checked before the output directory is touched (all problems at once)."""
+    from fxtsym.controllers import build_controller
+    from fxtsym.sim import check_feasible
 
-def _claims(main, summaries) -> list:
-    """The paper's qualitative claims of Section IV, each measured: (claim, holds, evidence)."""
-    r = {n: np.array(s["rmse"]) if "stopped" not in s else np.full(len(s["rmse"]), np.inf)
-         for n, s in summaries.items()}  # a run that stopped did not track: infinite RMSE
-    out = []
-    fx_best = bool((r["fxt"] < r["iblf"]).all() and (r["fxt"] < r["tviblf"]).all())
-    out.append(("FxTTVIBLF has lower RMSE than IBLF and TVIBLF (model-based)", fx_best,
-                f"RMSE fxt {r['fxt'].round(6).tolist()} vs iblf {r['iblf'].round(6).tolist()}, "
-                f"tviblf {r['tviblf'].round(6).tolist()}"))
-    fxnn_best = bool((r["fxt-nn"] < r["iblf-nn"]).all() and (r["fxt-nn"] < r["tviblf-nn"]).all())
-    out.append(("FxTTVIBLF+NN has lower RMSE than IBLF+NN and TVIBLF+NN", fxnn_best,
-                f"RMSE fxt-nn {r['fxt-nn'].round(6).tolist()} vs iblf-nn {r['iblf-nn'].round(6).tolist()}, "
-                f"tviblf-nn {r['tviblf-nn'].round(6).tolist()}"))
-    for base in ("iblf", "tviblf", "fxt"):
-        helps = bool((r[base + "-nn"] < r[base]).all())
-        out.append((f"the NN improves {plots.label(base)} (RMSE with NN < without)", helps,
-                    f"{r[base + '-nn'].round(6).tolist()} vs {r[base].round(6).tolist()}"))
-    similar = bool(np.all(np.abs(r["iblf"] - r["tviblf"]) <= 0.1 * np.maximum(r["iblf"], r["tviblf"])))
-    out.append(("IBLF and TVIBLF perform similarly (within 10 %)", similar,
-                f"{r['iblf'].round(6).tolist()} vs {r['tviblf'].round(6).tolist()}"))
-    margins = {n: s["min_margin"] for n, s in summaries.items()}
-    stopped = {n: s["stopped"]["t"] for n, s in summaries.items() if "stopped" in s}
-    out.append(("the bounds are never crossed (every run keeps its distance to the nearest bound > 0 to the end)",
-                all(m > 0 for m in margins.values()) and not stopped,
-                ", ".join(f"{n}: {m:.3g} m" for n, m in margins.items())
-                + "".join(f"; {n} stopped at t = {t:g} s" for n, t in stopped.items())))
-    ch = chattering(main["fxt"]) if main["fxt"].t[-1] > 32 else {"ratio": float("nan")}
-    ch_others = max(chattering(main[n])["ratio"] for n in ("iblf", "tviblf"))
-    out.append(("FxTTVIBLF chatters when the force is applied/removed (u's variation rate in the "
-                "switch windows >> calm rate, and more than IBLF/TVIBLF)", ch["ratio"] > 2 and ch["ratio"] > ch_others,
-                f"fxt switch/calm TV-rate ratio {ch['ratio']:.3g} (IBLF/TVIBLF max {ch_others:.3g})"))
-    return out
+    t_final = scenario.sim.t_final if t_final is None else t_final
+    problems = []
+    for n in CONTROLLERS:
+        problems += [f"{n}: {p}" for p in check_feasible(build_controller(n, scenario), t_final, scenario.sim.dt)]
+    if problems:
+        raise config.ConfigError(problems)
 
 
-def _reproduction_md(scenario, main, alt, summaries, figs, wall, source=None) -> str:
-    rd = scenario.readings
-    paper = scenario == config.paper_scenario()
-    first = next(iter(summaries.values()))
-    m = len(first["rmse"])
-    L = ["# Reproduction of Section IV" if paper else f"# Closed loop of `{source}`", "",
-         "Generated by `fxtsym reproduce`; do not edit by hand.", "",
-         f"Scenario: {('`' + source + '`') if source else 'the paper (Section IV / Table I)'}; "
-         f"{len(summaries)} controllers, {first.get('t_final', scenario.sim.t_final):g} s at "
-         f"{1 / first.get('dt', scenario.sim.dt):g} Hz, integrator "
-         f"{first.get('integrator')}, control {first.get('control')}; "
-         f"all runs took {wall:.1f} s wall.", "",
-         "## Readings chosen (defaults)" if paper else "## Readings", "",
-         "| reading | value | why |", "|---|---|---|"]
-    docs = config.field_docs(config.Readings)
-    for f in dataclasses.fields(rd):
-        L.append(f"| `{f.name}` | `{getattr(rd, f.name)}` | {docs.get(f.name, '')} |")
-    if paper:
-        L += ["", "The simulated plant uses the Christoffel Coriolis matrix: Section IV's printed C does not "
-              "reproduce its own printed τ equations and violates Property 2 (see `reports/derivations.md`, "
-              "`sec4.C`, `sec4.prop2`). IBLF uses the constant bound min_t k_c_i(t) = 0.38 m on both axes (the "
-              "largest constant bound that implies the time-varying one)."]
-    axes = " | ".join(f"RMSE axis {i + 1}" for i in range(m))
-    L += ["", "## Our RMSE against Table II" if paper else "## RMSE per controller", "",
-          "See `table2.md`.", "",
-          f"| controller | {axes} | paper axis 1 | paper axis 2 | min margin to the nearest bound | "
-          "max abs u | settling time [s] | wall [s] |", "|---" * (m + 7) + "|"]
-    for n, s in summaries.items():
-        p = s.get("paper_rmse") or [None, None]
-        stop = f" (stopped at t = {s['stopped']['t']:g} s: {s['stopped']['why']})" if "stopped" in s else ""
-        L.append(f"| {plots.label(n)}{stop} | " + " | ".join(f"{v:.3g}" for v in s["rmse"]) +
-                 f" | {_fmt(p[0])} | {_fmt(p[1])} | {_margin_cell(s['min_margin'])} | {s['max_abs_u']:.3g} | "
-                 f"{_fmt(s['settling_time'])} | {_fmt(s.get('wall_s'))} |")
-    if alt:
-        L += ["", "## Alternative readings", "",
-              "Each alternative is run where it runs at all; a run that stops (NaN/inf, solver failure) or "
-              "leaves the constraint set is reported, not hidden.", "",
-              "| variant | controller | what | outcome | RMSE | min margin [m] | max abs u [N] |",
-              "|---|---|---|---|---|---|---|"]
-    for label, (name, what, res, err) in alt.items():
-        if err is not None and res is None:
-            L.append(f"| `{label}` | {name} | {what} | refused: {str(err).splitlines()[-1]} | — | — | — |")
-            continue
-        s = res.summary() if res is not None and len(res) > 1 else None
-        outcome = "ran" if err is None else f"**stopped**: {str(err).split(';')[0]}"
-        if s is None:
-            L.append(f"| `{label}` | {name} | {what} | {outcome} | — | — | — |")
-        else:
-            L.append(f"| `{label}` | {name} | {what} | {outcome} | "
-                     f"{', '.join(f'{v:.3g}' for v in s['rmse'])} | {_margin_cell(s['min_margin'])} | "
-                     f"{s['max_abs_u']:.3g} |")
-    a, b = alt.get("eps=0, cvodes continuous, x0=from_q0 (fxt)"), alt.get("eps=1e-4, cvodes continuous, x0=from_q0 (fxt)")
-    if a and b and a[3] is None and b[3] is None:
-        sa, sb = a[2].summary(), b[2].summary()
-        drm = max(abs(x - y) / abs(y) for x, y in zip(sa["rmse"], sb["rmse"]))
-        du = abs(sa["max_abs_u"] - sb["max_abs_u"]) / sb["max_abs_u"]
-        effort = [float(np.sqrt(np.mean(r.u ** 2))) for r in (a[2], b[2])]
-        L += ["", f"Regularisation sig_eps(z)^r = z (z^2 + eps^2)^((r-1)/2), eps = 1e-4, against the unregularised "
-              f"law where that one runs (FxTTVIBLF, CVODES, continuous control, x0=from_q0): RMSE differs by "
-              f"{drm:.2g} (relative, worst axis), max abs u by {du:.2g}, RMS control effort "
-              f"{effort[0]:.6g} vs {effort[1]:.6g} N. With x0=origin_at_q0, z1_2(0) = 0 exactly and the "
-              "unregularised derivative |z1|^(2q_c-2) is infinite at t = 0 (the eps=0 row above)."]
-    L += ["", "## The paper's qualitative claims" + ("" if paper else ", measured on this scenario"), "",
-          "| claim | holds? | evidence |", "|---|---|---|"]
-    for claim, holds, ev in _claims(main, summaries):
-        L.append(f"| {claim} | {'yes' if holds else '**no**'} | {ev} |")
-    if paper:
-        L += _paper_differences()
-    L += ["", "## Figures", ""]
-    for fname in figs:
-        L.append(f"- ![{fname}]({fname})")
-    return "\n".join(L) + "\n"
-
-
-def _paper_differences() -> list:
-    """Why the numbers of Section IV differ from the paper's (each a reading measured above)."""
-    return ["", "## Where our numbers differ from the paper's, and why", "",
-          "- The paper does not state g, the NN input scaling, the traditional adaptive law's gains, the IBLF "
-          "bound, or what \"dynamics known except F\" means for the printed C; each is a named reading above.",
-          "- The paper's printed (s3_7) omega and (s3_9) exponent are inconsistent with its own proof "
-          "(`reports/derivations.md`); we simulate the consistent forms by default and the printed ones as "
-          "variants.",
-          "- Table I's x(0) = [0, 0] contradicts its q(0) if x is measured from the base (fk(q0) = [0, 0.3] m, "
-          "and x = 0 is the singular configuration q2 = pi). The default reading `x0=origin_at_q0` measures x "
-          "from fk(q0), so both printed values hold; with the origin at the base (`x0=from_q0`) the fixed-time "
-          "law's k2 z2^5 term is ~3e6 N at t = 0 and the 1 kHz loop diverges (variant above).",
-          "- The traditional-law NN controllers (IBLF+NN, TVIBLF+NN) start from W = 0 with no gravity "
-          "compensation; the arm falls, reaches the barrier at speed and the sampled loop steps over it: "
-          "the paper's claim that all bounds hold is not reproduced for them."]
+def _stopped_summary(res, err) -> dict | None:
+    if res is None or len(res) < 2:
+        return None
+    s = res.summary()
+    if err is not None:
+        s["stopped"] = {"t": float(err.t), "why": str(err).split(";")[0]}
+    return s
 
 
 def _cmd(args) -> int:
+    import json
+
     sc = config.load(args.config)
     if args.t_final is not None and not args.t_final > 0:
         raise ValueError(f"--t-final must be > 0 s, got {args.t_final}")
-    reproduce(Path(args.out), sc, t_final=args.t_final, variants=not args.no_variants, progress=not args.quiet,
-              source=args.config)
-    print(f"wrote {Path(args.out) / 'table2.md'}, {Path(args.out) / 'reproduction.md'} and figures")
+    for opt in ("workers", "limit"):
+        v = getattr(args, opt)
+        if v is not None and v < (0 if opt == "workers" else 1):
+            raise ValueError(f"--{opt} must be >= {0 if opt == 'workers' else 1}, got {v}")
+    if (args.search or args.robustness) and args.config is not None:
+        raise ValueError("--search and --robustness run the paper's campaigns: they take no --config")
+    out = Path(args.out)
+    search = None
+    if args.search:
+        from fxtsym import table2_search
+
+        search = table2_search.run_search(out, workers=args.workers, limit=args.limit, quiet=args.quiet)
+        table2_search.write_reports(out, search)
+        print(f"wrote {out / 'table2_search.md'} and {out / 'table2_search.json'}")
+    elif args.config is None and (out / "table2_search.json").is_file():
+        try:  # a search of an earlier `reproduce --search` into the same directory: shown beside the defaults
+            search = json.loads((out / "table2_search.json").read_text())
+            search["best"]["params"]
+        except (ValueError, KeyError, TypeError):
+            print(f"fxtsym: warning: {out / 'table2_search.json'} is not a Table II search; ignored", file=sys.stderr)
+            search = None
+    if args.robustness:
+        from fxtsym import robustness
+
+        path = robustness.run_robustness(out, workers=args.workers, limit=args.limit, quiet=args.quiet)
+        print(f"wrote {path}")
+    if args.search or args.robustness:
+        if args.no_defaults:
+            return 0
+    reproduce(out, sc, t_final=args.t_final, variants=not args.no_variants, progress=not args.quiet,
+              source=args.config, search=search)
+    print(f"wrote {out / 'table2.md'}, {out / 'reproduction.md'} and figures")
     return 0
 
 
@@ -351,5 +294,14 @@ def register_cli(sub) -> None:
     p.add_argument("--config", metavar="FILE", help="scenario TOML (default: the paper's Section IV)")
     p.add_argument("--t-final", type=float, default=None, help="override the 60-s horizon")
     p.add_argument("--no-variants", action="store_true", help="skip the alternative readings")
+    p.add_argument("--search", action="store_true",
+                   help="first run the Table II search (fxtsym/data/campaigns/table2_search.toml, resumed if "
+                        "OUT/campaigns/table2_search has it) and write table2_search.md/.json")
+    p.add_argument("--robustness", action="store_true",
+                   help="run the robustness campaign (fxtsym/data/campaigns/robustness.toml) and write robustness.md")
+    p.add_argument("--no-defaults", action="store_true",
+                   help="with --search/--robustness: only the campaigns, not the default runs")
+    p.add_argument("--workers", type=int, default=None, help="campaign processes (default: the core count)")
+    p.add_argument("--limit", type=int, default=None, help="campaigns: only the first N runs (a smoke run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd)

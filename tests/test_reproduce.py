@@ -36,6 +36,18 @@ def test_reproduce_short_horizon_matches_independent_runs(tmp_path):
     assert table.count("| FxTTVIBLF |") == 2 and f"{ref['rmse'][1]:.3g}" in table
     text = (tmp_path / "reproduction.md").read_text()
     assert "x0` | `origin_at_q0`" in text and "## The paper's qualitative claims" in text
+    # both margins, each against an independent run; the law's is the IBLF's own constant bound
+    r_iblf = sim.simulate(None, "iblf", t_final=2.0)
+    assert runs["iblf"]["min_margin_law"] == pytest.approx(float(r_iblf.law_margin().min()), rel=1e-12)
+    assert runs["iblf"]["min_margin_law"] < runs["iblf"]["min_margin"]
+    # the Lyapunov diagnostics of each run, against the diagnostics of an independent run
+    from fxtsym.diagnostics import lyapunov
+
+    d = lyapunov(sim.simulate(None, "fxt", t_final=2.0), rate=True)
+    assert runs["fxt"]["lyapunov"]["rate_violations"] == d["rate_violations"]
+    row = next(ln for ln in text.splitlines() if ln.startswith("| FxTTVIBLF | ") and "of 2001" in ln)
+    assert f"{d['rate_violations']} of 2001" in row
+    assert (tmp_path / "reproduce.manifest.json").is_file()  # the set is committed with its manifest
 
 
 def test_reproduce_rejects_a_bad_config(tmp_path, capsys):
@@ -53,6 +65,6 @@ def test_reproduce_refuses_an_infeasible_scenario_before_the_runs(tmp_path, caps
     assert main(["reproduce", "--config", str(cfg), "--out", str(tmp_path / "o"), "--no-variants", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "the bound crosses the reference" in err and "Traceback" not in err
-    assert not any((tmp_path / "o").iterdir())
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())  # nothing written
     assert main(["reproduce", "--t-final", "-1", "--out", str(tmp_path / "o")]) == 2
     assert "--t-final must be > 0" in capsys.readouterr().err
