@@ -36,7 +36,8 @@ import numpy as np
 from fxtsym.config import Admittance, ConfigError, OrientationRef, Scenario, Trajectory
 
 __all__ = ["OrientationRef", "human_force_sx", "human_force", "desired_sx", "desired",
-           "admittance_accel", "admittance_function", "reference_trajectory"]
+           "admittance_accel", "admittance_function", "reference_trajectory", "reference_step", "spike_force_sx",
+           "spike_force", "spike_parameters"]
 
 
 def _force_profile(t, adm: Admittance, *, lib):
@@ -91,6 +92,74 @@ def human_force(t, adm: Admittance) -> np.ndarray:
     """
     s = _force_profile(np.atleast_1d(np.asarray(t, dtype=float)), adm, lib=np)
     return s[:, None] * np.asarray(adm.a)[None, :]
+
+
+def spike_parameters(spikes, m: int) -> np.ndarray:
+    """The force spikes of ``[perturbation] spikes`` as one flat vector ``[amp (m), start, duration]`` per spike.
+
+    Parameters
+    ----------
+    spikes : sequence of fxtsym.config.ForceSpike
+    m : int
+        Task axes.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(spikes) (m + 2),)``.
+    """
+    return np.array([v for sp in spikes for v in (*sp.amp[:m], sp.start, sp.duration)], dtype=float)
+
+
+def spike_force_sx(t, params, m: int):
+    """Sum of rectangular force pulses ``amp_j`` on ``start_j <= t < start_j + duration_j`` (CasADi).
+
+    Parameters
+    ----------
+    t : casadi.SX or float
+        Time [s].
+    params : casadi.SX or casadi.DM or array_like
+        :func:`spike_parameters` (numbers or symbols).
+    m : int
+        Task axes.
+
+    Returns
+    -------
+    casadi.SX
+        ``m`` entries [N] (zero without spikes).
+    """
+    k = m + 2
+    n_sp = int(params.shape[0] if hasattr(params, "shape") else len(params)) // k
+    out = ca.SX.zeros(m, 1) if n_sp == 0 else 0
+    for j in range(n_sp):
+        p = params[j * k:(j + 1) * k]
+        on = ca.logic_and(t >= p[m], t < p[m] + p[m + 1])
+        out = out + ca.if_else(on, p[:m], ca.DM.zeros(m))
+    return out
+
+
+def spike_force(t, spikes, m: int) -> np.ndarray:
+    """:func:`spike_force_sx` in NumPy (for the logged ``f_e``).
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s].
+    spikes : sequence of fxtsym.config.ForceSpike
+    m : int
+        Task axes.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(t), m)``.
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    out = np.zeros((t.size, m))
+    for sp in spikes:
+        on = (t >= sp.start) & (t < sp.start + sp.duration)
+        out[on] += np.asarray(sp.amp[:m], dtype=float)
+    return out
 
 
 def _orientation(traj: Trajectory, orientation: OrientationRef | None) -> OrientationRef:
@@ -235,8 +304,51 @@ def admittance_function(scenario: Scenario, m: int = 2, orientation: Orientation
                        ["t", "xa", "fe"], ["dxa", "x_d", "dx_d", "ddx_d", "ddx_r"])
 
 
+def reference_step(scenario: Scenario, dt: float, m: int = 2, orientation: OrientationRef | None = None,
+                   substeps: int = 4, n_spikes: int = 0) -> ca.Function:
+    """One sample of the RK4 of (eq10) alone, driven by (fe) plus ``n_spikes`` force spikes.
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+    dt : float
+        Sample time [s].
+    m : int
+        Task dimension.
+    orientation : fxtsym.config.OrientationRef, optional
+        As for :func:`desired_sx`.
+    substeps : int
+        RK4 steps per sample.
+    n_spikes : int
+        Number of force spikes whose :func:`spike_parameters` are the input ``sp``.
+
+    Returns
+    -------
+    casadi.Function
+        ``adm_step(xa, t, sp) -> xa_next``.
+    """
+    f = admittance_function(scenario, m, orientation)
+    t, xa = ca.SX.sym("t"), ca.SX.sym("xa", 2 * m)
+    spp = ca.SX.sym("sp", n_spikes * (m + 2))
+
+    def fe(s):
+        base = human_force_sx(s, scenario.admittance)[:m]
+        return base + spike_force_sx(s, spp, m) if n_spikes else base
+
+    rhs = lambda s, y: f(s, y, fe(s))[0]  # noqa: E731
+    h = dt / substeps
+    y, s = xa, t
+    for _ in range(int(substeps)):
+        k1 = rhs(s, y)
+        k2 = rhs(s + h / 2, y + h / 2 * k1)
+        k3 = rhs(s + h / 2, y + h / 2 * k2)
+        k4 = rhs(s + h, y + h * k3)
+        y, s = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), s + h
+    return ca.Function("adm_step", [xa, t, spp], [y], ["xa", "t", "sp"], ["xa_next"])
+
+
 def reference_trajectory(scenario: Scenario, t_final: float, dt: float, m: int = 2,
-                         orientation: OrientationRef | None = None, substeps: int = 4) -> tuple:
+                         orientation: OrientationRef | None = None, substeps: int = 4, spikes=()) -> tuple:
     """Reference ``x_r`` of (eq10) alone, by fixed-step RK4 from ``x_r(0) = x_d(0)`` (cheap pre-check).
 
     Used to refuse, before the closed loop is run, a bound that crosses the
@@ -257,6 +369,8 @@ def reference_trajectory(scenario: Scenario, t_final: float, dt: float, m: int =
         Overrides ``scenario.trajectory.orientation`` for ``m = 3``.
     substeps : int
         RK4 steps per sample, >= 1.
+    spikes : sequence of fxtsym.config.ForceSpike
+        Force spikes added to (fe) (``[perturbation] spikes``).
 
     Returns
     -------
@@ -281,19 +395,9 @@ def reference_trajectory(scenario: Scenario, t_final: float, dt: float, m: int =
         problems.append(f"substeps must be an integer >= 1, got {substeps}")
     if problems:
         raise ValueError("reference_trajectory: " + "; ".join(problems))
-    f = admittance_function(scenario, m, orientation)
+    f3 = reference_step(scenario, dt, m, orientation, substeps, len(spikes))
     t, xa = ca.SX.sym("t"), ca.SX.sym("xa", 2 * m)
-    fe = lambda s: human_force_sx(s, scenario.admittance)[:m]  # noqa: E731
-    rhs = lambda s, y: f(s, y, fe(s))[0]  # noqa: E731
-    h = dt / substeps
-    y, s = xa, t
-    for _ in range(int(substeps)):
-        k1 = rhs(s, y)
-        k2 = rhs(s + h / 2, y + h / 2 * k1)
-        k3 = rhs(s + h / 2, y + h / 2 * k2)
-        k4 = rhs(s + h, y + h * k3)
-        y, s = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), s + h
-    step = ca.Function("adm_step", [xa, t], [y])
+    step = ca.Function("adm_step", [xa, t], [f3(xa, t, ca.DM(spike_parameters(spikes, m)))])
     n = int(round(t_final / dt))
     grid = np.arange(n + 1) * dt
     xd0 = ca.Function("xd0", [t], list(desired_sx(t, scenario.trajectory, m, orientation)[:2]))(0.0)

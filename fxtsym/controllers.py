@@ -25,8 +25,10 @@ Design, per task axis ``i`` (conventions of the team notes):
   - 2^-p k2 sig(z2)^(2p-1) - 2^-q k3 sig(z2)^(2q-1)`` with ``g = k^2/(k^2 - eta1^2)``;
   ``F_x`` is added only for reading ``model_based_known="all"``; ``tau = J^T u`` (eq3).
 * NN ``u`` (s3_32): ``-W^T S(Z) - f_e - g z1 - k1 z2 [- fixed-time terms]``,
-  ``Z = [q, dq, alpha, dalpha]``; weights by (s3_22)+Remark 3 (FxT) or
-  ``S z2 - k4 W`` (traditional, IBLF+NN and TVIBLF+NN).
+  ``Z = [q, dq, alpha, dalpha]``; weights by (s3_22)+Remark 3 with the adaptation gain ``[nn] gamma``
+  (on the drive term or the whole law: ``[readings] nn_gain``) (FxT) or the sigma-modification
+  ``Gamma_s (S z2 - sigma_s W)`` (``[nn] sigma_gamma``, ``[nn] sigma``, default ``1 (S z2 - k4 W)``;
+  traditional, IBLF+NN and TVIBLF+NN).
 * TVIBLF = FxTTVIBLF without fixed-time terms (Remark 4): ``theta1 = theta2 = 0``, ``k2 = k3 = 0``.
 * IBLF = TVIBLF with a constant bound ``k_c_i = min_t |k_c_i(t)| = |offset_i| - amp_i``
   (0.38 m on both axes for (kc); ``[controller] iblf_bound``), ``dk_c = ddk_c = 0``.
@@ -73,7 +75,7 @@ from fxtsym.task import TaskModel, task_model
 
 __all__ = ["Controller", "build_controller", "stabilising_function", "validate", "bound_sx", "bounds_sx", "design_bound",
            "effective_theta", "law_function", "runtime_input_names", "STEP_INPUTS", "STEP_OUTPUTS", "RUNTIME_GAINS",
-           "REFERENCE_INPUTS"]
+           "REFERENCE_INPUTS", "RUNTIME_NN_GAINS", "runtime_law", "runtime_values"]
 
 
 STEP_INPUTS = ("t", "q", "dq", "fe", "xa", "W")
@@ -81,6 +83,8 @@ STEP_INPUTS = ("t", "q", "dq", "fe", "xa", "W")
 REFERENCE_INPUTS = ("x_d", "dx_d", "ddx_d")
 #: the gains that :func:`law_function` takes as inputs with ``gains="runtime"`` (``p_c``, ``q_c`` stay compiled)
 RUNTIME_GAINS = ("kappa1", "theta1", "theta2", "k1", "k2", "k3", "k4", "k5")
+#: the NN gains that :func:`runtime_law` takes as inputs besides :data:`RUNTIME_GAINS` (scalars)
+RUNTIME_NN_GAINS = ("gamma", "sigma_gamma", "sigma")
 STEP_OUTPUTS = ("tau", "u", "dxa", "dW", "z1", "z2", "alpha", "dalpha", "x", "dx", "x_r", "dx_r", "ddx_r",
                 "x_d", "k_c", "dk_c", "bound", "V1", "V2", "V3", "lower", "upper")
 
@@ -424,8 +428,10 @@ def _law(sp_, scenario, options, task, design, fe, xa, W, x, ref, b, gains, alph
         S = rbf_features(Z, scenario.nn.centers, scenario.nn.width)
         u = -nn_output(W, S, m) + fb
         nn_law = options.nn_law if options.nn_law != "auto" else ("fixed_time" if sp_.fixed_time else "sigma")
+        nn = scenario.nn
         dW = adaptive_law(W, S, z2, law=nn_law, k4=gains["k4"], k5=gains["k5"], p_c=g.p_c, q_c=g.q_c,
-                          eps=eps_rest)
+                          eps=eps_rest, gamma=gains.get("gamma", nn.gamma), gain_on=rd.nn_gain,
+                          sigma_gamma=gains.get("sigma_gamma", nn.sigma_gamma), sigma=gains.get("sigma", nn.sigma))
     else:
         u = task.Gx + task.Mx @ dalpha + task.Cx @ alpha + fb
         if rd.model_based_known == "all":
@@ -623,3 +629,74 @@ def law_function(ctl: Controller, *, reference: str = "runtime", bounds: str = "
                 *("g_" + k for k in (RUNTIME_GAINS if gains == "runtime" else ()))]
     return ca.Function(f"law_{ctl.name.replace('-', '_')}", ins, ca.cse([outs[o] for o in STEP_OUTPUTS]), in_names,
                        list(STEP_OUTPUTS))
+
+
+def runtime_values(scenario: Scenario) -> dict:
+    """The values of the inputs ``g_<name>`` of :func:`runtime_law` for ``scenario``.
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        :data:`RUNTIME_GAINS` (``theta`` under ``readings.theta``) and :data:`RUNTIME_NN_GAINS`
+        (``sigma`` resolved: ``[nn] sigma`` or ``k4``).
+    """
+    g, nn = scenario.gains, scenario.nn
+    th1, th2 = effective_theta(scenario)
+    vals = dict(kappa1=g.kappa1, theta1=th1, theta2=th2, k1=g.k1, k2=g.k2, k3=g.k3, k4=g.k4, k5=g.k5,
+                gamma=nn.gamma, sigma_gamma=nn.sigma_gamma, sigma=nn.sigma_of(g.k4))
+    return {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in vals.items()}
+
+
+def runtime_law(ctl: Controller, runtime=None) -> ca.Function:
+    """:attr:`Controller.step` with the gains and the task origin as inputs (one build for many gains).
+
+    The law of :func:`build_controller` over the scenario's reference and bounds, with
+    :data:`RUNTIME_GAINS` (``kappa1``, ``theta`` through the linear form of :func:`law_function`) and
+    :data:`RUNTIME_NN_GAINS` as inputs, and ``x = fk(q) - origin``. With :func:`runtime_values` and
+    :func:`fxtsym.task.task_origin` of the controller's scenario it equals :attr:`Controller.step` to
+    rounding.
+
+    Parameters
+    ----------
+    ctl : Controller
+        A built controller (its scenario fixes everything else).
+    runtime : iterable of str, optional
+        The gains that are inputs (default all); the others are the scenario's constants, as in
+        :attr:`Controller.step` (their inputs are then unused), so a law that varies no ``kappa1`` or
+        ``theta`` keeps the compiled (s3_9).
+
+    Returns
+    -------
+    casadi.Function
+        Inputs ``t, q, dq, fe, xa, W, origin``, then ``g_<name>`` for each of :data:`RUNTIME_GAINS` and
+        :data:`RUNTIME_NN_GAINS` (``m`` entries each, ``k4, k5`` and the NN gains scalars); outputs
+        :data:`STEP_OUTPUTS`.
+    """
+    from fxtsym.plant import export_plant_model
+
+    sc, task, m = ctl.scenario, ctl.task, ctl.m
+    names = RUNTIME_GAINS + RUNTIME_NN_GAINS
+    runtime = set(names if runtime is None else runtime)
+    t = ca.SX.sym("t")
+    fe, xa, W = ca.SX.sym("fe", m), ca.SX.sym("xa", 2 * m), ca.SX.sym("W", ctl.n_W)
+    origin = ca.SX.sym("origin", 2)
+    pm = export_plant_model(task.arm)
+    pos = ca.substitute(pm.fk, pm.q, task.q) - origin
+    x = pos if task.kind == "position" else ca.vertcat(pos, ca.sum1(task.q))
+    syms = {k: ca.SX.sym(k, 1 if k in ("k4", "k5") + RUNTIME_NN_GAINS else m) for k in names}
+    G = dict(_compiled_gains(sc.gains))
+    th1, th2 = effective_theta(sc)
+    G.update(kappa1=ca.DM(list(sc.gains.kappa1)), theta1=ca.DM(list(th1)), theta2=ca.DM(list(th2)),
+             gamma=sc.nn.gamma, sigma_gamma=sc.nn.sigma_gamma, sigma=sc.nn.sigma)
+    G.update({k: syms[k] for k in runtime})
+    alpha_fn = _runtime_alpha(ctl, G) if runtime & {"kappa1", "theta1", "theta2"} else None
+    ref = desired_sx(t, sc.trajectory, m)
+    b = bounds_sx(t, sc)
+    _, outs, _ = _law(ctl.spec, sc, ctl.options, task, ctl.design, fe, xa, W, x, ref, b, G, alpha_fn)
+    ins = [t, task.q, task.dq, fe, xa, W, origin, *(syms[k] for k in names)]
+    return ca.Function(f"rlaw_{ctl.name.replace('-', '_')}", ins, ca.cse([outs[o] for o in STEP_OUTPUTS]),
+                       ["t", "q", "dq", "fe", "xa", "W", "origin", *("g_" + k for k in names)], list(STEP_OUTPUTS))

@@ -22,7 +22,7 @@ import sympy as sp
 
 from fxtsym.blf import sympy_to_casadi
 
-__all__ = ["PlanarArm", "paper_arm", "cartesian_coefficients", "planar_arm_sympy", "paper_two_link_printed",
+__all__ = ["true_arm_function", "PlanarArm", "paper_arm", "cartesian_coefficients", "planar_arm_sympy", "paper_two_link_printed",
            "PlantModel", "export_plant_model", "paper_disturbance_sympy", "GRAVITY"]
 
 #: gravitational acceleration [m/s^2]; the paper does not print g, 9.81 is assumed
@@ -143,8 +143,73 @@ def paper_disturbance_sympy(q) -> sp.Matrix:
     return sp.Matrix([f, -f])
 
 
+def _derivation_cache(n: int, closed_form: bool):
+    """Path of the on-disk copy of a derivation, keyed by this module's source and SymPy's version (or None)."""
+    import hashlib
+
+    try:
+        from fxtsym.codegen._build import cache_dir
+
+        src = open(__file__, "rb").read()
+    except (OSError, ImportError):
+        return None
+    key = hashlib.sha256(src + f"|{sp.__version__}|{n}|{closed_form}".encode()).hexdigest()[:24]
+    return cache_dir() / "sympy" / f"planar_arm_{n}_{key}.pickle"
+
+
 @lru_cache(maxsize=8)
 def planar_arm_sympy(n: int, closed_form: bool | None = None) -> dict:
+    """Symbolic Euler-Lagrange model of an ``n``-link point-mass planar arm (see :func:`_planar_arm_sympy`).
+
+    The simplification takes seconds, so the result is also kept on disk (``cache_dir()/sympy``, keyed
+    by this module's source and SymPy's version; a damaged file is derived again).
+
+    Parameters
+    ----------
+    n : int
+        Number of links (>= 1).
+    closed_form : bool, optional
+        See :func:`_planar_arm_sympy`.
+
+    Returns
+    -------
+    dict
+        As :func:`_planar_arm_sympy`.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 1``.
+    """
+    import os
+    import pickle
+
+    if n < 1:
+        raise ValueError(f"n must be >= 1 links, got {n}")
+    closed_form = n > 3 if closed_form is None else bool(closed_form)
+    path = _derivation_cache(n, closed_form)
+    if path is not None and path.is_file():
+        try:
+            with open(path, "rb") as f:
+                out = pickle.load(f)
+            if isinstance(out, dict) and "tau" in out:
+                return out
+        except Exception:  # noqa: BLE001 -- a damaged copy: derive again
+            pass
+    out = _planar_arm_sympy(n, closed_form)
+    if path is not None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            part = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+            with open(part, "wb") as f:
+                pickle.dump(out, f)
+            os.replace(part, path)
+        except OSError:
+            pass
+    return out
+
+
+def _planar_arm_sympy(n: int, closed_form: bool | None = None) -> dict:
     """Symbolic Euler-Lagrange model of an ``n``-link point-mass planar arm.
 
     ``M = sum_k m_k J_k^T J_k`` (``J_k`` the Jacobian of the tip of link ``k``), ``G = dP/dq``
@@ -381,7 +446,8 @@ def _trig_substitutions(exprs, qs, q) -> tuple:
     return rep, vals
 
 
-def export_plant_model(arm: PlanarArm | None = None, *, angle_addition: bool | None = None) -> PlantModel:
+def export_plant_model(arm: PlanarArm | None = None, *, angle_addition: bool | None = None,
+                       scales: tuple | None = None) -> PlantModel:
     """Build the CasADi model of ``arm``.
 
     Parameters
@@ -392,6 +458,10 @@ def export_plant_model(arm: PlanarArm | None = None, *, angle_addition: bool | N
         Evaluate ``sin``/``cos`` of joint-angle sums by angle addition (fewer libm calls; default
         :data:`_ANGLE_ADDITION`). ``False`` for interval arithmetic: one ``sin`` per angle encloses
         tighter than ``s1 c2 + c1 s2``, whose factors vary independently in a box.
+    scales : tuple of casadi.SX, optional
+        ``(mass_scale, length_scale)``, ``n`` entries each: the masses and lengths of the model are
+        ``arm.masses[i] * mass_scale[i]``, ``arm.lengths[i] * length_scale[i]`` (a perturbed true arm
+        whose scales are inputs; see :func:`true_arm_function`).
 
     Returns
     -------
@@ -406,8 +476,12 @@ def export_plant_model(arm: PlanarArm | None = None, *, angle_addition: bool | N
     sub = {s["g"]: arm.gravity}
     sub.update({s["q"][i]: q[i] for i in range(arm.n)})
     sub.update({s["dq"][i]: dq[i] for i in range(arm.n)})
-    sub.update({s["m"][i]: arm.masses[i] for i in range(arm.n)})
-    sub.update({s["l"][i]: arm.lengths[i] for i in range(arm.n)})
+    if scales is None:
+        sub.update({s["m"][i]: arm.masses[i] for i in range(arm.n)})
+        sub.update({s["l"][i]: arm.lengths[i] for i in range(arm.n)})
+    else:
+        sub.update({s["m"][i]: arm.masses[i] * scales[0][i] for i in range(arm.n)})
+        sub.update({s["l"][i]: arm.lengths[i] * scales[1][i] for i in range(arm.n)})
 
     Fs = paper_disturbance_sympy(s["q"]) if arm.disturbance == "paper" else None
     rep = {}
@@ -425,6 +499,8 @@ def export_plant_model(arm: PlanarArm | None = None, *, angle_addition: bool | N
     F = conv(Fs) if Fs is not None else ca.SX.zeros(arm.n, 1)
     fk, J = conv(s["fk"]), conv(s["J"])
     Jdot = ca.jtimes(J, q, dq)
+    if scales is not None:  # the scales are free symbols: the caller builds its own Functions
+        return PlantModel(arm, q, dq, M, C, G, F, fk, J, Jdot, {})
     fns = {
         "dynamics": ca.Function("dynamics", [q, dq], [M, C, G, F], ["q", "dq"], ["M", "C", "G", "F"]),
         "kinematics": ca.Function("kinematics", [q, dq], [fk, J @ dq, J, Jdot], ["q", "dq"],
@@ -436,3 +512,34 @@ def export_plant_model(arm: PlanarArm | None = None, *, angle_addition: bool | N
         fns["cartesian"] = ca.Function("cartesian", [q, dq], [cart[k] for k in ("Mx", "Cx", "Gx", "Fx")],
                                        ["q", "dq"], ["Mx", "Cx", "Gx", "Fx"])
     return model
+
+
+def true_arm_function(arm: PlanarArm, kind: str = "position") -> ca.Function:
+    """The simulated arm of (eq1) with its masses and lengths scaled by inputs (``[perturbation]``).
+
+    ``ddq = M^-1 (tau + J^T f_e - C dq - G - F)`` of the arm with masses ``m_i s_m,i`` and lengths
+    ``l_i s_l,i``, where ``J`` is the Jacobian of the task coordinates (``fk`` for ``"position"``,
+    ``[fk; q_1 + ... + q_n]`` for ``"pose"``): the human force acts at the true tip.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        The nominal arm (the controller's model).
+    kind : {"position", "pose"}
+        The task of :func:`fxtsym.task.task_model`.
+
+    Returns
+    -------
+    casadi.Function
+        ``true_arm(q, dq, tau, fe, mass_scale, length_scale) -> ddq, pos`` (``pos`` the true tip position).
+    """
+    n = arm.n
+    ms, ls = ca.SX.sym("mass_scale", n), ca.SX.sym("length_scale", n)
+    pm = export_plant_model(arm, scales=(ms, ls))
+    q, dq = pm.q, pm.dq
+    x = pm.fk if kind == "position" else ca.vertcat(pm.fk, ca.sum1(q))
+    J = ca.jacobian(x, q)
+    tau, fe = ca.SX.sym("tau", n), ca.SX.sym("fe", x.shape[0])
+    ddq = ca.solve(pm.M, tau + J.T @ fe - pm.C @ dq - pm.G - pm.F)
+    return ca.Function("true_arm", [q, dq, tau, fe, ms, ls], [ddq, pm.fk],
+                       ["q", "dq", "tau", "fe", "mass_scale", "length_scale"], ["ddq", "pos"])

@@ -19,10 +19,12 @@ from fractions import Fraction
 
 import casadi as ca
 
-__all__ = ["signed_power", "rbf_features", "nn_output", "adaptive_law", "LAWS"]
+__all__ = ["signed_power", "rbf_features", "nn_output", "adaptive_law", "LAWS", "GAIN_ON"]
 
-#: adaptive laws: "fixed_time" = (s3_22) with Remark 3; "sigma" = traditional S z2 - k4 W ([RN103])
+#: adaptive laws: "fixed_time" = (s3_22) with Remark 3; "sigma" = traditional Gamma_s (S z2 - sigma_s W) ([RN103])
 LAWS = ("fixed_time", "sigma")
+#: where the adaptation gain of (s3_22) acts (``[readings] nn_gain``)
+GAIN_ON = ("drive", "whole")
 
 
 #: write the powers of :func:`signed_power` called with ``differentiated=False`` as ``exp(r log b)`` (one
@@ -139,13 +141,23 @@ def nn_output(W, S, n: int):
     return ca.vertcat(*[ca.dot(W[i * l:(i + 1) * l], S) for i in range(n)])
 
 
-def adaptive_law(W, S, z2, *, law: str, k4: float, k5: float, p_c: float, q_c: float, eps: float = 0.0):
+def _is_one(v) -> bool:
+    """A plain number equal to 1 (its product is skipped, so the default laws keep their exact expressions)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and float(v) == 1.0
+
+
+def adaptive_law(W, S, z2, *, law: str, k4: float, k5: float, p_c: float, q_c: float, eps: float = 0.0,
+                 gamma=1.0, gain_on: str = "drive", sigma_gamma=1.0, sigma=None):
     """Weight rate ``dW_hat`` for every axis.
 
-    ``law="fixed_time"``: (s3_22) with Remark 3,
-    ``dW_i = S z2_i - k4 sig(W_i)^(2p_c-1) - k5 sig(W_i)^(2q_c-1)``;
-    ``law="sigma"``: the traditional law (sigma-modification, [RN103]) ``dW_i = S z2_i - k4 W_i``.
-    ``eps`` regularises the ``2 q_c - 1 < 1`` power (see :func:`signed_power`).
+    ``law="fixed_time"``: (s3_22) with Remark 3 and the adaptation gain ``Gamma`` (the paper prints
+    none; ``gamma = 1`` is the printed law), ``gain_on="drive"``:
+    ``dW_i = Gamma S z2_i - k4 sig(W_i)^(2p_c-1) - k5 sig(W_i)^(2q_c-1)``, ``gain_on="whole"``:
+    ``dW_i = Gamma (S z2_i - k4 sig(W_i)^(2p_c-1) - k5 sig(W_i)^(2q_c-1))``;
+    ``law="sigma"``: the traditional law (sigma-modification, [RN103])
+    ``dW_i = Gamma_s (S z2_i - sigma_s W_i)`` (``sigma_s = k4`` when ``sigma`` is ``None``).
+    ``eps`` regularises the ``2 q_c - 1 < 1`` power (see :func:`signed_power`). Gains may be numbers or
+    CasADi symbols (runtime gains); a number equal to 1 multiplies nothing.
 
     Parameters
     ----------
@@ -167,6 +179,14 @@ def adaptive_law(W, S, z2, *, law: str, k4: float, k5: float, p_c: float, q_c: f
         Exponent ``q_c`` of (s3_22) (power ``2 q_c - 1``).
     eps : float
         Regularisation of the ``2 q_c - 1`` power (:func:`signed_power`); 0 = exact.
+    gamma : float or casadi.SX
+        ``Gamma`` of (s3_22) (``[nn] gamma``).
+    gain_on : {"drive", "whole"}
+        Where ``Gamma`` acts (``[readings] nn_gain``).
+    sigma_gamma : float or casadi.SX
+        ``Gamma_s`` of the sigma-modification (``[nn] sigma_gamma``).
+    sigma : float or casadi.SX, optional
+        ``sigma_s`` of the sigma-modification (``[nn] sigma``); ``None``: ``k4``.
 
     Returns
     -------
@@ -176,16 +196,22 @@ def adaptive_law(W, S, z2, *, law: str, k4: float, k5: float, p_c: float, q_c: f
     Raises
     ------
     ValueError
-        If ``law`` is unknown or ``W`` does not have ``n l`` entries.
+        If ``law`` or ``gain_on`` is unknown or ``W`` does not have ``n l`` entries.
     """
     if law not in LAWS:
         raise ValueError(f"NN law must be one of {LAWS}, got {law!r}")
+    if gain_on not in GAIN_ON:
+        raise ValueError(f"gain_on must be one of {GAIN_ON}, got {gain_on!r}")
     n = z2.shape[0]
     if W.shape[0] != n * S.shape[0]:
         raise ValueError(f"W has {W.shape[0]} entries, expected n*l = {n}*{S.shape[0]}")
     drive = ca.vertcat(*[S * z2[i] for i in range(n)])
     if law == "sigma":
-        return drive - k4 * W
+        rate = drive - (k4 if sigma is None else sigma) * W
+        return rate if _is_one(sigma_gamma) else sigma_gamma * rate
+    if gain_on == "drive" and not _is_one(gamma):
+        drive = gamma * drive
     # dW_hat is integrated, never differentiated
-    return (drive - k4 * signed_power(W, 2 * p_c - 1, differentiated=False)
+    rate = (drive - k4 * signed_power(W, 2 * p_c - 1, differentiated=False)
             - k5 * signed_power(W, 2 * q_c - 1, eps, differentiated=False))
+    return gamma * rate if gain_on == "whole" and not _is_one(gamma) else rate

@@ -6,7 +6,7 @@ build an export directory with :data:`STRICT_CFLAGS` (the generated CasADi
 file too: see :func:`fxtsym.codegen.generate_casadi`, no warning is switched
 off; the generated files also get :data:`GENERATED_CFLAGS`);
 :func:`jit` code-generates a ``casadi.Function``, compiles it once per
-machine (cache keyed by the SHA-256 of the source and the flags) and loads it
+machine (cache keyed by the SHA-256 of the source, the flags and the compiler) and loads it
 with ``casadi.external`` -- what :mod:`fxtsym.sim` uses for its compiled loop.
 """
 from __future__ import annotations
@@ -25,7 +25,7 @@ from fxtsym.codegen._errors import CompileError, CompilerNotFoundError
 
 __all__ = ["STRICT_CFLAGS", "GENERATED_CFLAGS", "GENERATED_SUFFIX", "CANDIDATES", "find_compiler",
            "compiler_available", "compile_objects",
-           "compile_shared", "build_example", "cache_dir", "jit"]
+           "compile_shared", "build_example", "cache_dir", "jit", "compiler_id"]
 
 #: flags every file of an export is compiled with, the CasADi-generated one included
 STRICT_CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -210,26 +210,38 @@ def build_example(out_dir, *, cc: str | None = None) -> Path:
 
 
 def cache_dir() -> Path:
-    """Where :func:`jit` keeps compiled libraries.
+    """The user cache of fxtsym: compiled libraries (``*.so``, :func:`jit`) and built simulators (``sim/``).
+
+    Created on demand; removing it (``rm -rf ~/.cache/fxtsym``) is always safe, everything is rebuilt.
 
     Returns
     -------
     pathlib.Path
-        ``$FXTSYM_CACHE_DIR`` if set, else ``<tmp>/fxtsym-jit-<uid>`` (per user: the
-        libraries are loaded into the process, another user's must not be).
+        ``$FXTSYM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/fxtsym``, else ``~/.cache/fxtsym`` (per user:
+        the libraries are loaded into the process, another user's must not be).
     """
     d = os.environ.get("FXTSYM_CACHE_DIR")
-    uid = os.getuid() if hasattr(os, "getuid") else "user"
-    return Path(d) if d else Path(tempfile.gettempdir()) / f"fxtsym-jit-{uid}"
+    if d:
+        return Path(d)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "fxtsym"
 
 
-def jit(fun: ca.Function, flags=("-O2", *GENERATED_CFLAGS), *, cc: str | None = None) -> ca.Function | None:
+def _load(name: str, lib: Path):
+    try:
+        return ca.external(name, str(lib))
+    except RuntimeError:  # a truncated or foreign file: rebuilt by the caller
+        return None
+
+
+def jit(fun: ca.Function, flags=("-O2", *GENERATED_CFLAGS), *, cc: str | None = None,
+        with_path: bool = False) -> ca.Function | None:
     """``fun`` code-generated to C, compiled to a shared library and loaded with ``casadi.external``.
 
     The library is cached in :func:`cache_dir` under the SHA-256 of the generated
-    source and the flags, so each distinct Function is compiled once per machine;
-    a library is moved into place with ``os.replace`` (concurrent processes never
-    load a half-written file).
+    source, the flags and the compiler command, so each distinct Function is compiled once per machine;
+    a library is moved into place with ``os.replace`` (concurrent processes never load a half-written
+    file), and one that does not load (corrupt) is rebuilt.
 
     Parameters
     ----------
@@ -240,36 +252,78 @@ def jit(fun: ca.Function, flags=("-O2", *GENERATED_CFLAGS), *, cc: str | None = 
         :data:`GENERATED_CFLAGS` (the file is CasADi-generated).
     cc : str, optional
         Compiler (see :func:`find_compiler`).
+    with_path : bool
+        Return ``(function, library path)``.
 
     Returns
     -------
     casadi.Function or None
         The compiled Function (same name, inputs and outputs), or ``None`` when there
-        is no compiler or the compilation failed (the caller keeps ``fun``).
+        is no compiler or the compilation failed (the caller keeps ``fun``); with ``with_path`` a
+        pair (``(None, None)`` on failure).
     """
+    fail = (None, None) if with_path else None
     try:
         argv = find_compiler(cc)
     except CompilerNotFoundError:
-        return None
+        return fail
     cache = cache_dir()
-    cache.mkdir(parents=True, exist_ok=True)
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return fail
     with tempfile.TemporaryDirectory() as tmp:
         cname = f"{fun.name()}.c"
         gen = ca.CodeGenerator(cname, {"with_header": False})
         gen.add(fun)
         gen.generate(tmp + os.sep)
         src = (Path(tmp) / cname).read_bytes()
-        key = hashlib.sha256(src + " ".join(flags).encode()).hexdigest()[:24]
+        key = hashlib.sha256(src + " ".join([*flags, "|", *argv]).encode()).hexdigest()[:24]
         lib = cache / f"{fun.name()}_{key}.so"
-        if not lib.exists():
+        out = _load(fun.name(), lib) if lib.exists() else None
+        if out is None:
             part = cache / f".{lib.name}.{os.getpid()}.tmp"
             cmd = [*argv, *flags, "-shared", "-fPIC", "-o", str(part), str(Path(tmp) / cname), "-lm"]
             try:
                 proc = subprocess.run(cmd, capture_output=True, text=True)
             except OSError:
-                return None
+                return fail
             if proc.returncode != 0:
                 part.unlink(missing_ok=True)
-                return None
+                return fail
             os.replace(part, lib)
-    return ca.external(fun.name(), str(lib))
+            out = _load(fun.name(), lib)
+    if out is None:
+        return fail
+    return (out, lib) if with_path else out
+
+
+def compiler_id(cc: str | None = None) -> str:
+    """The compiler command and its version (part of every cache key of compiled code).
+
+    Parameters
+    ----------
+    cc : str, optional
+        As for :func:`find_compiler`.
+
+    Returns
+    -------
+    str
+        ``"<argv> <version>"``, or ``"none"`` without a compiler.
+    """
+    try:
+        argv = find_compiler(cc)
+    except CompilerNotFoundError:
+        return "none"
+    key = " ".join(argv)
+    if key not in _COMPILER_IDS:
+        try:
+            v = subprocess.run([*argv, "-dumpfullversion", "-dumpversion"], capture_output=True, text=True,
+                               timeout=30).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            v = "?"
+        _COMPILER_IDS[key] = f"{shutil.which(argv[0])} {' '.join(argv[1:])} {v}"
+    return _COMPILER_IDS[key]
+
+
+_COMPILER_IDS: dict = {}

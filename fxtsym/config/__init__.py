@@ -29,13 +29,15 @@ from fxtsym.config._constraints import T, Constraints, parse_time_expression
 from fxtsym.config._controller import NN_LAWS, REG_SCOPES, ControllerSettings
 from fxtsym.config._gains import Gains
 from fxtsym.config._nn import NNConfig
+from fxtsym.config._perturbation import ForceSpike, Perturbation
 from fxtsym.config._plant import Plant
 from fxtsym.config._readings import READINGS, Readings
-from fxtsym.config._scenario import TABLES, Scenario, check, from_dict, load, paper_scenario
-from fxtsym.config._sim import SimSettings
+from fxtsym.config._scenario import TABLES, Scenario, check, from_dict, get_path, load, paper_scenario, with_paths
+from fxtsym.config._sim import CONTROL_MODES, SimSettings
 from fxtsym.config._trajectory import OrientationRef, Trajectory
 
 __all__ = ["ConfigError", "READINGS", "NN_LAWS", "REG_SCOPES", "TABLES", "Plant", "Gains", "Admittance", "NNConfig",
            "Constraints", "Trajectory", "OrientationRef", "Readings", "SimSettings", "ControllerSettings",
            "BoundsSettings", "Barrier", "Scenario", "check", "paper_scenario", "load", "read_toml", "from_dict",
-           "parse_number", "odd_ratio", "parse_time_expression", "parse_formula", "field_docs", "T"]
+           "parse_number", "odd_ratio", "parse_time_expression", "parse_formula", "field_docs", "T", "Perturbation",
+           "ForceSpike", "get_path", "with_paths", "CONTROL_MODES"]

@@ -28,7 +28,8 @@ class ControllerSettings:
     iblf_bound: object = "min"
     """IBLF constant bound: ``"min"`` = ``min_t |k_c_i(t)| = |offset_i| - amp_i``, or one value per axis [m]."""
     nn_law: str = "auto"
-    """``"auto"``: (s3_22) fixed-time law for fxt-nn, traditional ``S z2 - k4 W`` for iblf-nn/tviblf-nn;
+    """``"auto"``: (s3_22) fixed-time law for fxt-nn, the traditional sigma-modification
+    ``Gamma_s (S z2 - sigma_s W)`` (``[nn] sigma_gamma``, ``[nn] sigma``) for iblf-nn/tviblf-nn;
     or force ``"fixed_time"`` / ``"sigma"`` for every NN controller."""
     blf_order: int = 8
     """Taylor terms of the TVIBLF core's near-zero branch (see :func:`fxtsym.blf.tviblf_sx`)."""

@@ -15,6 +15,7 @@ READINGS = {
     "omega": ("derived", "printed"),
     "x0": ("origin_at_q0", "from_q0", "printed"),
     "model_based_known": ("all_but_F", "all"),
+    "nn_gain": ("drive", "whole"),
 }
 
 
@@ -47,6 +48,11 @@ class Readings:
     model_based_known: str = "all_but_F"
     """What the model-based law (s3_14) knows: ``"all_but_F"`` (M, C, G known; F unknown, as Section IV-A
     says) or ``"all"`` (F known too)."""
+    nn_gain: str = "drive"
+    """Where the adaptation gain ``[nn] gamma`` of (s3_22) acts (the paper prints no gain, so with
+    ``gamma = 1`` both readings are the printed law): ``"drive"`` (default) on the drive term ``S z2``
+    only, ``"whole"`` on the whole right-hand side of (s3_22). The traditional law of IBLF+NN /
+    TVIBLF+NN is always ``Gamma_s (S z2 - sigma_s W)`` (``[nn] sigma_gamma``, ``[nn] sigma``)."""
 
     def __post_init__(self):
         raise_if(type_problems("readings", self))

@@ -21,12 +21,14 @@ from fxtsym.config._constraints import T, Constraints
 from fxtsym.config._controller import ControllerSettings
 from fxtsym.config._gains import Gains
 from fxtsym.config._nn import NNConfig
+from fxtsym.config._perturbation import Perturbation
 from fxtsym.config._plant import Plant
 from fxtsym.config._readings import Readings
 from fxtsym.config._sim import SimSettings
 from fxtsym.config._trajectory import Trajectory
 
-__all__ = ["Scenario", "TABLES", "check", "from_dict", "load", "paper_scenario", "PAPER_TOML"]
+__all__ = ["Scenario", "TABLES", "check", "from_dict", "load", "paper_scenario", "PAPER_TOML", "get_path",
+           "with_paths", "PATH_SEP"]
 
 
 @with_field_docs
@@ -56,6 +58,8 @@ class Scenario:
     """``[bounds]``: assumptions of ``fxtsym tmax``."""
     barrier: Barrier = field(default_factory=Barrier)
     """``[barrier]``: the IBLF integrand (the paper's by default)."""
+    perturbation: Perturbation = field(default_factory=Perturbation)
+    """``[perturbation]``: the simulated arm against the controller's model (default: none)."""
 
     def __post_init__(self):
         raise_if(check(self))
@@ -154,6 +158,7 @@ def check(s: Scenario) -> list:
                                f"so that |k_c{i + 1}(t)| > 0 for all t")
     for name in ("q0", "dq0"):
         _count(out, f"[sim] {name}", getattr(s.sim, name), n, f"the arm has n = {n} joints")
+    out += s.perturbation.count_problems(n, m)
     if s.readings.theta == "per_axis" and m != 2:
         out.append("[readings] theta='per_axis' is a reading of Table I's 2 x 2 pairs (m = 2 axes only)")
     if s.readings.kc_sign == "literal" and c.asymmetric:
@@ -283,3 +288,74 @@ def paper_scenario() -> Scenario:
 
     text = resources.files("fxtsym").joinpath("data", PAPER_TOML).read_text()
     return from_dict(tomllib.loads(text), base=Scenario())
+
+
+#: separator of a dotted scenario path (``"gains.k1"`` = ``[gains] k1``)
+PATH_SEP = "."
+
+
+def _split(path: str) -> tuple:
+    if not isinstance(path, str) or path.count(PATH_SEP) != 1:
+        raise ConfigError([f"scenario path {path!r} must be 'table.key' (e.g. 'gains.k1')"])
+    table, key = path.split(PATH_SEP)
+    if table not in TABLES:
+        raise ConfigError([f"scenario path {path!r}: unknown table {table!r}; known: {', '.join(TABLES)}"])
+    names = {f.name for f in fields(TABLES[table])}
+    if key not in names:
+        raise ConfigError([f"scenario path {path!r}: [{table}] has no key {key!r}; known: {sorted(names)}"])
+    return table, key
+
+
+def get_path(scenario: Scenario, path: str):
+    """The value at a dotted path (``"nn.gamma"`` = ``[nn] gamma``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    path : str
+        ``"table.key"``.
+
+    Returns
+    -------
+    object
+        The stored (validated, coerced) value.
+
+    Raises
+    ------
+    ConfigError
+        If the path names no table or key.
+    """
+    table, key = _split(path)
+    return getattr(getattr(scenario, table), key)
+
+
+def with_paths(scenario: Scenario, values: dict) -> Scenario:
+    """``scenario`` with the values at dotted paths replaced, validated like a scenario file.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The base.
+    values : dict of str to object
+        ``{"gains.k1": [4, 20], "perturbation.seed": 3}`` (TOML-like values).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ConfigError
+        Listing every bad path and every violated condition.
+    """
+    data, bad = {}, []
+    for path, v in values.items():
+        try:
+            table, key = _split(path)
+        except ConfigError as exc:
+            bad += exc.problems
+            continue
+        data.setdefault(table, {})[key] = list(v) if isinstance(v, tuple) else v
+    if bad:
+        raise ConfigError(bad)
+    return from_dict(data, base=scenario)
