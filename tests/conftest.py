@@ -2,12 +2,17 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
-import sympy as sp
+# built simulators and compiled libraries go to one cache under the temp dir that the xdist workers share,
+# never to the user's ~/.cache/fxtsym (set before fxtsym is imported; a test may point it elsewhere)
+os.environ.setdefault("FXTSYM_CACHE_DIR", str(Path(tempfile.gettempdir()) / f"fxtsym-test-cache-{os.getuid()}"))
 
-from fxtsym.claims import all_claims
-from fxtsym.verify import mutations
+import sympy as sp  # noqa: E402
+
+from fxtsym.claims import all_claims  # noqa: E402
+from fxtsym.verify import mutations  # noqa: E402
 
 #: the claim modules of each section of the paper (``fxtsym.claims.<topic>``)
 SECTION_TOPICS = {

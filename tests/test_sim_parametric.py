@@ -7,6 +7,7 @@ import pytest
 
 from fxtsym import sim
 from fxtsym.config import ConfigError, paper_scenario, with_paths
+from fxtsym.codegen import compiler_available
 from fxtsym.controllers import build_controller
 
 T = 0.4
@@ -79,7 +80,7 @@ def test_sensor_noise_is_the_documented_sequence():
 
 
 def test_disk_cache_hit_and_corrupt_entry(tmp_path, monkeypatch):
-    if not sim.compiler_available():
+    if not compiler_available():
         pytest.skip("no C compiler")
     monkeypatch.setenv("FXTSYM_CACHE_DIR", str(tmp_path))
     sim.clear_cache(disk=False)

@@ -1,0 +1,268 @@
+"""Built loops cached in the process and on disk, keyed by everything that changes them."""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from collections import OrderedDict
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from fxtsym.config import TABLES, Scenario
+from fxtsym.controllers import (Controller, build_controller)
+from fxtsym.sim._common import CHUNK, RUNTIME_PATHS
+from fxtsym.sim._feasibility import _Feasibility, _REF_FUNS, _kin_function
+from fxtsym.sim._loop import Simulator, _initial_state, build_simulator
+
+
+@dataclass
+class _Info:
+    """What a result needs of the controller (all of it stored in a disk-cache entry)."""
+
+    name: str
+    n: int
+    m: int
+    l: int
+    n_W: int
+    nn_law: str | None
+    theta: tuple
+    k_c_design: tuple | None
+    xa0: tuple
+    scenario: Scenario = field(repr=False, default=None)
+
+    def initial_state(self) -> np.ndarray:
+        """``X(0)`` of :attr:`scenario` (with its ``[perturbation]`` offsets).
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return _initial_state(self.scenario, self.xa0, self.n_W)
+
+
+def _info(ctrl: Controller) -> _Info:
+    return _Info(ctrl.name, ctrl.n, ctrl.m, ctrl.l, ctrl.n_W, ctrl.nn_law, ctrl.theta, ctrl.k_c_design,
+                 tuple(float(v) for v in ctrl.initial_admittance()), ctrl.scenario)
+
+
+@dataclass
+class _Entry:
+    """A built loop as the caches keep it."""
+
+    sim: Simulator
+    info: _Info
+    kin: ca.Function
+    bound: ca.Function
+    ctrl: Controller | None = None
+    feas: dict = field(default_factory=dict)
+
+
+class _LRU(OrderedDict):
+    """A dict that keeps its ``maxsize`` most recently used entries (built loops are megabytes each)."""
+
+    def __init__(self, maxsize: int):
+        super().__init__()
+        self.maxsize = maxsize
+
+    def get(self, key, default=None):
+        if key in self:
+            self.move_to_end(key)
+            return self[key]
+        return default
+
+    def __setitem__(self, key, value):
+        super().__setitem__(key, value)
+        self.move_to_end(key)
+        while len(self) > self.maxsize:
+            self.popitem(last=False)
+
+
+#: the built loops of this process (most recently used)
+_MEMORY = _LRU(32)
+#: the parametric simulators of this process, by structure (:func:`fxtsym.sim.simulator_for`)
+_SIMULATORS = _LRU(32)
+_SOURCE_HASH: list = []
+
+
+def sim_cache_dir() -> Path:
+    """Where built simulators are cached on disk: ``fxtsym.codegen.cache_dir() / "sim"``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``$FXTSYM_CACHE_DIR/sim`` or ``~/.cache/fxtsym/sim``.
+    """
+    from fxtsym.codegen import cache_dir
+
+    return cache_dir() / "sim"
+
+
+def clear_cache(disk: bool = True) -> None:
+    """Forget the built simulators of this process and (``disk``) remove the on-disk cache.
+
+    Parameters
+    ----------
+    disk : bool
+        Also remove ``cache_dir()`` (compiled libraries and simulator entries).
+    """
+    from fxtsym.codegen import cache_dir
+
+    _MEMORY.clear()
+    _REF_FUNS.clear()
+    _SIMULATORS.clear()
+    if disk:
+        shutil.rmtree(cache_dir(), ignore_errors=True)
+
+
+#: what builds a loop (hashed into every disk-cache key): the modules that make the controller, the arm,
+#: the admittance model and the loop, the settings, the shipped scenario and the JIT driver
+_LOOP_SOURCES = ("admittance.py", "controllers.py", "design.py", "plant.py", "rbfnn.py", "registry.py", "sim",
+                 "task.py", "blf", "config", "codegen/_build.py", "data/paper.toml")
+
+
+def _source_hash() -> str:
+    """SHA-256 of the sources that build a loop (:data:`_LOOP_SOURCES`): a change of them invalidates the disk cache."""
+    if not _SOURCE_HASH:
+        root = Path(__file__).resolve().parent.parent  # the fxtsym package
+        h = hashlib.sha256()
+        for rel in _LOOP_SOURCES:
+            p = root / rel
+            files = sorted(p.rglob("*.py")) if p.is_dir() else [p]
+            for f in files:
+                if f.is_file():
+                    h.update(str(f.relative_to(root)).encode())
+                    h.update(f.read_bytes())
+        _SOURCE_HASH.append(h.hexdigest())
+    return _SOURCE_HASH[0]
+
+
+def _key(*parts) -> str:
+    import fxtsym
+    from fxtsym.codegen._build import GENERATED_CFLAGS, compiler_id
+
+    text = json.dumps([fxtsym.__version__, _source_hash(), ca.__version__, compiler_id(), list(GENERATED_CFLAGS),
+                       *[repr(p) for p in parts]])
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _structure(scenario: Scenario, paths=RUNTIME_PATHS) -> tuple:
+    """``scenario`` as ``(path, repr(value))`` pairs without ``paths`` (of spikes only their count is kept)."""
+    out = []
+    for t in TABLES:
+        obj = getattr(scenario, t)
+        for f in fields(obj):
+            p, v = f"{t}.{f.name}", getattr(obj, f.name)
+            if p == "perturbation.spikes" and p in paths:
+                out.append((p, f"{len(v)} spikes"))
+            elif p not in paths:
+                out.append((p, repr(v)))
+    return tuple(out)
+
+
+def _save_entry(key: str, e: _Entry) -> None:
+    """Write a disk-cache entry (compiled loops only), atomically; never fatal."""
+    if not e.sim.compiled or not e.sim.library:
+        return
+    root = sim_cache_dir()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
+        s = e.sim
+        meta = dict(integrator=s.integrator, control=s.control, dt=s.dt, N=s.N, n_sub=s.n_sub, nx=s.nx,
+                    log_sizes=s.log_sizes, chunk=s.chunk, abstol=s.abstol, reltol=s.reltol, rk_chunk=s.rk_chunk,
+                    n_par=s.n_par, noisy=s.noisy, library=s.library, run_name=s.run.name(),
+                    info={k: v for k, v in asdict(e.info).items() if k != "scenario"},
+                    feas={json.dumps(list(k)): v for k, v in e.feas.items()})
+        (tmp / "meta.json").write_text(json.dumps(meta))
+        s.log.save(str(tmp / "log.casadi"))
+        e.kin.save(str(tmp / "kin.casadi"))
+        e.bound.save(str(tmp / "bound.casadi"))
+        dest = root / key
+        if dest.exists():
+            shutil.rmtree(dest, ignore_errors=True)
+        os.replace(tmp, dest)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True) if "tmp" in locals() else None
+
+
+def _load_entry(key: str, scenario: Scenario) -> _Entry | None:
+    """A disk-cache entry, or ``None`` (missing, corrupt, or its library gone: the caller rebuilds)."""
+    d = sim_cache_dir() / key
+    if not (d / "meta.json").is_file():
+        return None
+    try:
+        meta = json.loads((d / "meta.json").read_text())
+        run = ca.external(meta["run_name"], meta["library"])
+        log = ca.Function.load(str(d / "log.casadi"))
+        kin = ca.Function.load(str(d / "kin.casadi"))
+        bound = ca.Function.load(str(d / "bound.casadi"))
+        i = meta["info"]
+        kd = i["k_c_design"]
+        if kd is not None:
+            kd = tuple(tuple(v) for v in kd) if isinstance(kd[0], list) else tuple(kd)
+        info = _Info(i["name"], i["n"], i["m"], i["l"], i["n_W"], i["nn_law"], tuple(tuple(v) for v in i["theta"]), kd,
+                     tuple(i["xa0"]), scenario)
+        sim = Simulator(info, meta["integrator"], meta["control"], meta["dt"], meta["N"], meta["n_sub"], log, run,
+                        True, 0.0, meta["nx"], meta["log_sizes"], meta["chunk"], meta["abstol"], meta["reltol"],
+                        meta["rk_chunk"], meta["n_par"], meta["noisy"], meta["library"])
+        feas = {tuple(json.loads(k)): v for k, v in meta["feas"].items()}
+        return _Entry(sim, info, kin, bound, None, feas)
+    except Exception:  # noqa: BLE001 -- any damage means: rebuild
+        shutil.rmtree(d, ignore_errors=True)
+        return None
+
+
+def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, integrator, control, dt, t_final, n_sub,
+           compile, abstol, reltol, struct_key, runtime_gains=None) -> tuple:
+    """The built loop for these arguments: from the process cache, the disk cache, or built (and stored).
+
+    The loop does not depend on the run's length (chunks of :data:`CHUNK` samples), so one entry serves
+    every ``t_final``.
+    """
+    from dataclasses import replace
+
+    dt_v = float(scenario.sim.dt if dt is None else dt)
+    rg = None if runtime_gains is None else sorted(runtime_gains)
+    key = _key(mode, struct_key, controller_name, repr(options), integrator, control, dt_v, n_sub, compile != False,  # noqa: E712
+               abstol, reltol, CHUNK, rg)
+    e = _MEMORY.get(key)
+    if e is None and integrator == "rk" and compile is not False:
+        e = _load_entry(key, scenario)
+        if e is not None:
+            _MEMORY[key] = e
+    if e is None:
+        ctrl = build_controller(controller_name, scenario, options)
+        sim = build_simulator(ctrl, integrator=integrator, control=control, dt=dt, t_final=t_final, n_sub=n_sub,
+                              compile=compile, abstol=abstol, reltol=reltol, mode=mode, runtime_gains=runtime_gains)
+        info = _info(ctrl)
+        # keep what a run needs, not the controller's symbolic graphs
+        e = _Entry(replace(sim, ctrl=info), info, _kin_function(ctrl), ctrl.bound)
+        _MEMORY[key] = e
+        _save_entry(key, e)
+    tf = float(scenario.sim.t_final if t_final is None else t_final)
+    N = int(round(tf / e.sim.dt))
+    if N != e.sim.N:
+        e = _Entry(replace(e.sim, N=N), e.info, e.kin, e.bound, e.ctrl, e.feas)
+    return key, e
+
+
+def _feasibility_problems(key: str, e: _Entry, scenario: Scenario, allow_infeasible: bool) -> list:
+    p = scenario.perturbation
+    fk = (e.sim.N, e.sim.dt, bool(allow_infeasible), repr(scenario.sim.q0), repr(p.q0_offset), repr(p.spikes))
+    if fk not in e.feas:
+        from fxtsym.task import task_origin
+
+        f = _Feasibility(scenario, e.info.m, e.kin, e.info.k_c_design, e.bound, e.sim.N * e.sim.dt, e.sim.dt,
+                         allow_infeasible)
+        q_true = np.asarray(scenario.sim.q0) + np.asarray(p.per_joint("q0_offset", scenario.n))
+        e.feas[fk] = f.problems(scenario.sim.q0, task_origin(scenario), p.spikes, q_true)
+        _save_entry(key, e)
+    return e.feas[fk]
+
+
+# ----------------------------------------------------------------------------- results
