@@ -19,6 +19,7 @@ does not; this module measures both on the run's samples:
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from functools import lru_cache
 
@@ -89,7 +90,8 @@ def bound_constants(scenario: Scenario, controller: str) -> dict | None:
     s = spec(controller)
     if not s.fixed_time:
         return None
-    r = _bounds(scenario)
+    # the bounds depend on the model, not on the perturbations of the true arm: one computation per model
+    r = _bounds(dataclasses.replace(scenario, perturbation=type(scenario.perturbation)()))
     if s.nn:
         return {"which": "model_free_nn", "alpha": r.alpha, "beta": r.beta, "p": r.p, "q": r.q,
                 "sigma": r.sigma_total, "residual_V": r.residual_V, "T_max": r.T_max}

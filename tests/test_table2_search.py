@@ -96,3 +96,23 @@ def test_robustness_report_counts_violations_and_stops():
     assert cells[7].split(" / ")[1] == "0.055"
     row = next(ln for ln in md.splitlines() if ln.startswith("| IBLF |"))
     assert [c.strip() for c in row.strip("|").split("|")][1:4] == ["10", "6", "4"]
+
+
+@pytest.mark.slow
+def test_reproduce_search_and_robustness_at_a_limit(tmp_path):
+    """The shipped campaigns through `fxtsym reproduce` (60-s runs, the first 6 runs = each controller once)."""
+    from fxtsym.cli import main
+
+    assert main(["reproduce", "--search", "--robustness", "--no-defaults", "--limit", "6", "--out", str(tmp_path),
+                 "--quiet", "--workers", "0"]) == 0
+    doc = json.loads((tmp_path / "table2_search.json").read_text())
+    recs = [json.loads(ln) for ln in (tmp_path / "campaigns" / "table2_search" / "runs.jsonl").read_text().splitlines()]
+    assert len(recs) == 6 and {r["controller"] for r in recs} == set(CONTROLLERS)
+    # one complete setting: it is the best common one, and its RMSE is the records'
+    assert doc["best"]["params"] == recs[0]["params"]
+    for r in recs:
+        assert doc["best"]["rmse"][r["controller"]] == (r["rmse"] if r["status"] == "ok" else None)
+    assert "lyapunov" in recs[0]
+    md = (tmp_path / "robustness.md").read_text()
+    rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in md.splitlines() if ln.startswith("| ")][1:]
+    assert len(rows) == 6 and all(r[1] == "1" for r in rows)  # one run per controller

@@ -1,0 +1,399 @@
+"""Running a campaign: tasks grouped by structure, a process pool or a Dask cluster, progress, interrupt.
+
+The records depend only on the spec: the scenarios (samples and Monte Carlo draws included) are
+made in this process before any run, each run is deterministic, and ``runs.jsonl`` is put in
+run order when the campaign completes; so the pool and Dask write the same records (up to
+``wall_s``).
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+
+from fxtsym.campaign._design import build_runs
+from fxtsym.campaign._execute import _worker_init, accepted_paths, run_task, runtime_paths
+from fxtsym.campaign._records import RUNS, RecordWriter, open_out, read_records, write_campaign_json
+from fxtsym.campaign._spec import CampaignSpec, split_path
+from fxtsym.registry import inert_paths
+
+__all__ = ["run_campaign", "CampaignResult", "make_tasks", "SCHEDULER_TIMEOUT"]
+
+#: seconds to reach a Dask scheduler before giving up
+SCHEDULER_TIMEOUT = 5.0
+
+
+@dataclass
+class CampaignResult:
+    """What :func:`run_campaign` did."""
+
+    out: object
+    """The output directory (:class:`pathlib.Path`)."""
+    records: list
+    """Every record in the directory, by run index."""
+    total: int
+    """Runs of the campaign (after ``limit``)."""
+    new: int
+    """Runs done by this call."""
+    interrupted: bool = False
+    """Stopped by Ctrl-C / SIGTERM before the end."""
+    failure: str | None = None
+    """Why the backend stopped (a worker process died), or ``None``."""
+    wall_s: float = 0.0
+    """Wall time of this call [s]."""
+    counts: dict = field(default_factory=dict)
+    """Runs by status."""
+
+
+def _settings(spec: CampaignSpec) -> dict:
+    return {"control": spec.run.control, "rmse_t0": spec.run.rmse_t0, "settle_tol": spec.run.settle_tol,
+            "lyapunov": spec.run.lyapunov}
+
+
+def _tk(path: str) -> str:
+    table, key, _ = split_path(path)
+    return f"{table}.{key}"
+
+
+def make_tasks(runs: list, spec: CampaignSpec, workers: int, chunk: int | None = None) -> tuple:
+    """Runs grouped by structure (what needs its own simulator), cut into tasks; inert repeats found.
+
+    Paths the parametric simulator accepts are inputs (``vary``); the others define the structure.
+    A run that differs from an earlier one only at paths inert for its controller
+    (:func:`fxtsym.sim.runtime_paths`: the NN gains for a model-based law; :func:`fxtsym.registry.inert_paths`:
+    the structural ones, e.g. ``readings.nn_gain`` for a model-based law) has the same result: it is
+    not run again but recorded as a copy (``same_as``).
+
+    Parameters
+    ----------
+    runs : list of fxtsym.campaign.Run
+    spec : CampaignSpec
+    workers : int
+        Used for the default task size (about four tasks per worker, at most 8 runs each).
+    chunk : int, optional
+        Runs per task.
+
+    Returns
+    -------
+    tuple
+        ``(tasks, copies)``: tasks for :func:`fxtsym.campaign._execute.run_task` in the order of their
+        first run; ``copies`` maps a run index to the index of the run whose result it repeats.
+    """
+    settings = _settings(spec)
+    acc = set(accepted_paths())
+    live, groups, first, copies = {}, {}, {}, {}
+    inert = {}
+    for r in runs:
+        if r.controller not in live:
+            live[r.controller] = set(runtime_paths(r.scenario, r.controller)) if acc else set()
+            inert[r.controller] = set(inert_paths(r.controller, r.scenario))
+        tks = {p: _tk(p) for p in r.params}
+        vary = tuple(sorted({tk for tk in tks.values() if tk in acc}))
+        fixed = tuple(sorted((p, repr(v)) for p, v in r.params.items() if tks[p] not in acc))
+        # a structural path the registry declares inert for this law (e.g. readings.nn_gain for a model-based
+        # law) cannot change the run either
+        effective = tuple(sorted((p, repr(v)) for p, v in r.params.items()
+                                 if tks[p] not in inert[r.controller]
+                                 and (tks[p] not in acc or tks[p] in live[r.controller])))
+        src = first.setdefault((r.controller, effective), r.index)
+        if src != r.index:
+            copies[r.index] = src
+            continue
+        groups.setdefault((r.controller, vary, fixed), []).append((r.index, r.scenario, r.controller, vary))
+    n = sum(len(g) for g in groups.values())
+    size = chunk or max(1, min(8, math.ceil(n / (4 * max(workers, 1)))))
+    tasks = [{"runs": g[a:a + size], "settings": settings} for g in groups.values() for a in range(0, len(g), size)]
+    return sorted(tasks, key=lambda t: t["runs"][0][0]), copies
+
+
+class _Stop:
+    """Ctrl-C / SIGTERM while the runs go: the first stops submitting, the second drops the running ones."""
+
+    def __init__(self):
+        self.count = 0
+        self.old = {}
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        self.count += 1
+        if self.count == 1:
+            print("\nfxtsym: interrupted: no new runs; finishing the running ones (Ctrl-C again to drop them)",
+                  file=sys.stderr)
+        else:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        import signal
+
+        for sig, h in self.old.items():
+            signal.signal(sig, h)
+        return False
+
+
+class _Local:
+    """``workers = 0``: every task in this process (debugging; the benchmark's reference)."""
+
+    def run(self, tasks, stop):
+        for t in tasks:
+            if stop.count:
+                return
+            yield t, run_task(t), None
+
+    def close(self, force=False):
+        pass
+
+
+class _Pool:
+    """A local process pool (spawn / forkserver: CasADi's state is never forked)."""
+
+    def __init__(self, workers: int, context: str):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        ctx = mp.get_context(context)
+        if context == "forkserver":
+            ctx.set_forkserver_preload(["fxtsym.campaign._execute", "fxtsym.sim"])
+        self.ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+
+    def run(self, tasks, stop):
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        futs = {self.ex.submit(run_task, t): t for t in tasks}
+        pending, cancelled = set(futs), False
+        while pending:
+            if stop.count and not cancelled:
+                for f in pending:
+                    f.cancel()  # the queued ones; the running ones finish and are recorded
+                cancelled = True
+            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for f in sorted(done, key=lambda f: futs[f]["runs"][0][0]):
+                if f.cancelled():
+                    continue
+                try:
+                    yield futs[f], f.result(), None
+                except BrokenProcessPool as exc:
+                    raise RuntimeError(f"a worker process died ({exc}); finished runs are kept, continue "
+                                       "with --resume") from None
+                except Exception as exc:
+                    yield futs[f], None, f"{type(exc).__name__}: {exc}"
+
+    def close(self, force=False):
+        if force:
+            for p in list((getattr(self.ex, "_processes", None) or {}).values()):
+                p.terminate()
+        self.ex.shutdown(wait=not force, cancel_futures=True)
+
+
+class _Dask:
+    """A Dask distributed cluster at ``address``."""
+
+    def __init__(self, address: str):
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ValueError("--scheduler needs Dask distributed: pip install 'fxtsym[dask]'") from None
+        try:
+            self.client = Client(address, timeout=SCHEDULER_TIMEOUT, set_as_default=False)
+        except Exception as exc:  # OSError, TimeoutError, or a malformed address
+            raise ValueError(f"--scheduler {address}: cannot reach a Dask scheduler within "
+                             f"{SCHEDULER_TIMEOUT:g} s ({type(exc).__name__}: {exc})") from None
+
+    def run(self, tasks, stop):
+        futs = {self.client.submit(run_task, t, pure=False): t for t in tasks}
+        pending, cancelled = set(futs), False
+        while pending:
+            if stop.count and not cancelled:
+                self.client.cancel([f for f in pending if f.status == "pending"])
+                cancelled = True
+            # polling the futures' states (kept current by the client's thread): distributed.wait and
+            # as_completed need a default client, which this one must not become
+            done = {f for f in pending if f.done()}
+            if not done:
+                time.sleep(0.02)
+                continue
+            pending -= done
+            for f in sorted(done, key=lambda f: futs[f]["runs"][0][0]):
+                if f.status == "cancelled":
+                    continue
+                try:
+                    yield futs[f], f.result(), None
+                except Exception as exc:  # KilledWorker and the like
+                    yield futs[f], None, f"{type(exc).__name__}: {exc}"
+
+    def close(self, force=False):
+        self.client.close(timeout=5)
+
+
+def _backend(workers: int, scheduler: str | None, context: str):
+    if scheduler:
+        return _Dask(scheduler)
+    return _Local() if workers == 0 else _Pool(workers, context)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))  # the cores this process may use (containers, taskset)
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def _record(run, outcome: dict) -> dict:
+    return {"index": run.index, "params": run.params, "controller": run.controller, "seed": run.seed,
+            **outcome}
+
+
+def _counts(records: list) -> dict:
+    from fxtsym.campaign._execute import STATUSES
+
+    c = {s: 0 for s in STATUSES}
+    for r in records:
+        c[r["status"]] = c.get(r["status"], 0) + 1
+    return c
+
+
+def run_campaign(spec: CampaignSpec, out, *, workers: int | None = None, scheduler: str | None = None,
+                 limit: int | None = None, resume: bool = False, quiet: bool = False, chunk: int | None = None,
+                 context: str | None = None, figures: bool = True) -> CampaignResult:
+    """Run a campaign into ``out`` (see :mod:`fxtsym.campaign`).
+
+    Every input is checked before any run: the spec, every generated scenario, the output
+    directory (another campaign's results are refused), the scheduler.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    out : str or pathlib.Path
+        Output directory.
+    workers : int, optional
+        Pool processes (default: the core count); 0 runs in this process. Ignored with ``scheduler``.
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:port``).
+    limit : int, optional
+        Only the first ``limit`` runs.
+    resume : bool
+        Continue the records in ``out`` of the same spec.
+    quiet : bool
+        No progress bar.
+    chunk : int, optional
+        Runs per task (see :func:`make_tasks`).
+    context : {"forkserver", "spawn"}, optional
+        Start method of the pool (default forkserver where it exists).
+    figures : bool
+        Write the figures besides ``summary.md``.
+
+    Returns
+    -------
+    CampaignResult
+
+    Raises
+    ------
+    ConfigError
+        A bad spec or generated scenario (all listed, with run indices).
+    ValueError
+        A bad option, an output directory with other results, an unreachable scheduler.
+    """
+    import multiprocessing as mp
+
+    from fxtsym.campaign._summary import write_summary
+
+    t_start = time.perf_counter()
+    if limit is not None and not (isinstance(limit, int) and limit >= 1):
+        raise ValueError(f"--limit must be an integer >= 1, got {limit!r}")
+    workers = _cores() if workers is None else workers
+    if not (isinstance(workers, int) and workers >= 0):
+        raise ValueError(f"--workers must be an integer >= 0, got {workers!r}")
+    context = context or ("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+    if context not in ("forkserver", "spawn"):
+        raise ValueError(f"context must be 'forkserver' or 'spawn' (CasADi is not fork-safe), got {context!r}")
+    runs = build_runs(spec, limit)
+    if not runs:
+        raise ValueError(f"{spec.source or spec.name}: the campaign has no runs")
+    d, done = open_out(out, spec.hash, spec.name, resume)
+    by_index = {r.index: r for r in runs}
+    finished = {r["index"]: r for r in done if r.get("index") in by_index}
+    todo = [r for r in runs if r.index not in finished]
+    backend = _backend(workers, scheduler, context) if todo else None
+    info = {"backend": "dask" if scheduler else ("local" if workers == 0 else f"pool/{context}"),
+            "workers": None if scheduler else workers, "limit": limit, "total": len(runs)}
+    write_campaign_json(d, spec, {"total": len(runs), "done": len(finished), **_counts(finished.values())}, info)
+    interrupted, failure, new = False, None, 0
+    if todo:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(todo), desc=spec.name, unit="run", file=sys.stderr, dynamic_ncols=True,
+                   disable=quiet or not sys.stderr.isatty())
+        writer = RecordWriter(d / RUNS)
+        tasks, copies = make_tasks(runs, spec, workers or 1, chunk)
+        tasks = [t for t in ({**t, "runs": [x for x in t["runs"] if x[0] not in finished]} for t in tasks)
+                 if t["runs"]]
+        copies_of, tally = {}, {}
+        for c, src in copies.items():
+            if c not in finished:
+                copies_of.setdefault(src, []).append(c)
+
+        def put(i, outcome):
+            nonlocal new
+            if i in finished:
+                return
+            rec = _record(by_index[i], outcome)
+            writer.append(rec)
+            finished[i] = rec
+            new += 1
+            tally[rec["status"]] = tally.get(rec["status"], 0) + 1
+            bar.set_postfix(tally, refresh=False)
+            bar.update(1)
+
+        def put_copies(src):
+            o = {k: v for k, v in finished[src].items() if k not in ("index", "params", "controller", "seed")}
+            for c in copies_of.pop(src, []):
+                put(c, {**o, "same_as": src, "wall_s": 0.0})
+
+        def take(task, outs, err):
+            got = dict(outs) if outs is not None else {}
+            for i, *_ in task["runs"]:
+                put(i, got.get(i) or {"status": "error", "message": f"task failed: {err}", "wall_s": None})
+                put_copies(i)
+
+        force = False
+        with _Stop() as stop:
+            try:
+                for src in [s for s in copies_of if s in finished]:  # resumed: the source ran before the kill
+                    put_copies(src)
+                for task, outs, err in backend.run(tasks, stop):
+                    take(task, outs, err)
+            except RuntimeError as exc:
+                failure = str(exc)
+            except KeyboardInterrupt:  # the second Ctrl-C: drop the running tasks
+                force = True
+            finally:
+                interrupted = stop.count > 0 or force
+                bar.close()
+                writer.close()
+                backend.close(force=force)
+    records = sorted(finished.values(), key=lambda r: r["index"])
+    complete = len(records) == len(runs) and not interrupted and failure is None
+    if complete and new:
+        import json
+
+        from fxtsym._io import write_text
+
+        # run order, so that the pool and Dask (any completion order) leave the same file
+        on_disk, _ = read_records(d / RUNS)
+        on_disk = sorted({r["index"]: r for r in on_disk}.values(), key=lambda r: r["index"])
+        write_text(d / RUNS, "".join(json.dumps(r, allow_nan=False) + "\n" for r in on_disk))
+    counts = _counts(records)
+    write_campaign_json(d, spec, {"total": len(runs), "done": len(records), **counts},
+                        {**info, "complete": complete, "interrupted": interrupted})
+    write_summary(d, spec, records, figures=figures)
+    return CampaignResult(d, records, len(runs), new, interrupted, failure, time.perf_counter() - t_start, counts)
