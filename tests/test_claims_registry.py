@@ -109,7 +109,7 @@ def test_nothing_in_fxtsym_imports_the_claims_except_the_verifier_cli():
     offenders = []
     for path in (ROOT / "fxtsym").rglob("*.py"):
         rel = path.relative_to(ROOT / "fxtsym").as_posix()
-        if rel.startswith("claims/") or rel in ("verify.py", "cli.py"):
+        if rel.startswith("claims/") or rel in ("verify/_cli.py", "cli.py"):
             continue
         for node in ast.walk(ast.parse(path.read_text())):
             mods = ([a.name for a in node.names] if isinstance(node, ast.Import)

@@ -36,7 +36,7 @@ import importlib
 
 from fxtsym.claims._registry import REGISTRY, SEP, DuplicateClaimError, claim
 
-__all__ = ["all_claims", "design_claims", "claim", "DuplicateClaimError", "SEP", "TOPICS"]
+__all__ = ["all_claims", "design_claims", "certificate_specs", "claim", "DuplicateClaimError", "SEP", "TOPICS"]
 
 #: the topic modules in the paper's order (registration order within each is definition order)
 TOPICS = ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "barrier_lemma",
@@ -48,6 +48,18 @@ for _topic in TOPICS:
     importlib.import_module(f"{__name__}.{_topic}")
 
 from fxtsym.claims.design import design_claims  # noqa: E402 -- after the paper's topics, as reported
+
+
+def certificate_specs() -> dict:
+    """The certification specs of the paper's claims (``@certificate`` beside each claim).
+
+    Returns
+    -------
+    dict
+        ``claim id -> spec(printed)`` returning the :class:`fxtsym.certify.Problem` (or list of them)
+        stating the claim on its domain, or a :class:`fxtsym.certify.NotApplicable`.
+    """
+    return REGISTRY.specs()
 
 
 def all_claims() -> list:

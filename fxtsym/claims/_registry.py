@@ -22,7 +22,7 @@ from typing import Any, Callable, Sequence
 
 from fxtsym.verify import Claim
 
-__all__ = ["SEP", "DuplicateClaimError", "Registry", "claim", "REGISTRY"]
+__all__ = ["SEP", "DuplicateClaimError", "Registry", "claim", "REGISTRY", "certificate", "not_applicable"]
 
 #: separates verbatim fragments of the .tex in ``Claim.latex``
 SEP = " ... "
@@ -52,6 +52,49 @@ class Registry:
 
     def __init__(self):
         self._entries: dict[str, _Entry] = {}
+        self._specs: dict[str, Callable] = {}
+
+    def certificate(self, claim_id: str) -> Callable:
+        """Decorator registering the certification spec of claim ``claim_id`` (beside its check).
+
+        The decorated function takes the printed object (or a planted error in its place) and returns
+        the :class:`fxtsym.certify.Problem` (or a list of them) stating the claim on its domain, or a
+        :class:`fxtsym.certify.NotApplicable` saying why branch and bound does not apply.
+
+        Parameters
+        ----------
+        claim_id : str
+            The claim's id (registered before or after: specs are looked up when certifying).
+
+        Returns
+        -------
+        callable
+            A decorator returning its argument unchanged.
+
+        Raises
+        ------
+        DuplicateClaimError
+            If ``claim_id`` already has a spec.
+        """
+        if claim_id in self._specs:
+            raise DuplicateClaimError(f"claim id {claim_id!r} has two certification specs")
+
+        def register(spec: Callable) -> Callable:
+            if not callable(spec):
+                raise TypeError(f"claim {claim_id!r}: @certificate decorates a spec function, got {spec!r}")
+            self._specs[claim_id] = spec
+            return spec
+
+        return register
+
+    def specs(self) -> dict:
+        """The certification specs, ``id -> spec(printed)``.
+
+        Returns
+        -------
+        dict
+        """
+        return dict(self._specs)
 
     def claim(self, claim_id: str, *, section: str, latex: str | Sequence[str], printed: Any,
               summary: str = "") -> Callable:
@@ -133,3 +176,21 @@ class Registry:
 REGISTRY = Registry()
 #: ``@claim(id, section=..., latex=..., printed=..., summary=...)`` on :data:`REGISTRY`
 claim = REGISTRY.claim
+#: ``@certificate(id)`` on :data:`REGISTRY`: the claim's certification spec
+certificate = REGISTRY.certificate
+
+
+def not_applicable(reason: str, *claim_ids: str) -> None:
+    """Register claims on which interval branch and bound does not apply, with the reason.
+
+    Parameters
+    ----------
+    reason : str
+        Why (a transcription, an ODE or quadrature statement, a simulation, ...).
+    *claim_ids : str
+        The claims.
+    """
+    from fxtsym.certify import NotApplicable
+
+    for cid in claim_ids:
+        certificate(cid)(lambda printed, _r=reason: NotApplicable(_r))

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.verify import Context, Result, compare, result_from_compare
 
 
@@ -278,3 +278,7 @@ def check_eq10_names(printed, ctx: Context) -> Result:
                   counterexample={k: f"text: {named[k]}, (eq10): {actual[k]}" for k in wrong},
                   corrected="k_b multiplies the velocity error (damping), k_k the position error (spring/stiffness)",
                   note="naming only; the model itself is a standard mass-spring-damper")
+
+
+not_applicable('an ODE of the admittance model (integrated by DOP853) and the names of its coefficients: no inequality or identity over a box of real variables',
+               'eq10', 'eq10.names')

@@ -11,7 +11,8 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import _axis_samples, _concat, _deriv, _equal_result, _ev, _first_failure, _ineq_result, _lemma4_groups, _sampled_equal, _signed, _sym_zero, _terms_scale, sig
-from fxtsym.claims._registry import claim
+from fxtsym.certify import Domain, Problem, coord
+from fxtsym.claims._registry import certificate, claim
 from fxtsym.claims._symbols import ALPHA, ARGS, CROSS, DEN, DKC, DXR, GAIN, K, KAP1, L1, L2, N, OMEGA, P, Q, RHO, TH1, TH2, V1, V1I, XR, Z, Z2
 from fxtsym.printed import printed_omega
 from fxtsym.verify import Context, Result, compare, evaluate, ill_conditioned, inequality, sample_blf, symbolic_zero
@@ -430,3 +431,43 @@ def check_s3_111_omega(printed, ctx: Context) -> Result:
     return Result("fail", "symbolic: sympy.limit(omega, z1 -> 0) of the omega defined by (s3_6); sampled mismatch",
                   c.max_abs, c.max_rel, c.worst, corrected=f"lim omega_i = {sp.latex(lim)}",
                   note=note + "; the true omega is O(z1)")
+
+
+def _limit_problem(name, printed, limit):
+    """``|printed - limit| <= tol`` over ``|x_r| < k_c`` (slice ``k_c = 1``; degree 0 in ``(x_r, k_c)``)."""
+    a = coord("a")
+    dom = Domain("k_c > 0, |x_r| < k_c; certified on the slice k_c = 1 (degree 0 in (x_r, k_c)), |x_r| <= 0.98 k_c",
+                 ((a, -0.98, 0.98),), subs={K: sp.Integer(1), XR: a})
+    return Problem(name, dom, printed - limit, "eq", 1e-9, 1 + sp.Abs(limit), cone=(XR, K))
+
+
+@certificate("s3_111.rho")
+def certify_s3_111_rho(printed):
+    """(s3_111) rho's limit against the ``z1``-coefficient of ``z1 rho`` (Taylor branch of :mod:`fxtsym.blf`).
+
+    Parameters
+    ----------
+    printed : object
+        The printed limit, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    return _limit_problem("lim rho", printed, _deriv().rho_limit)
+
+
+@certificate("s3_111.omega")
+def certify_s3_111_omega(printed):
+    """(s3_111) omega's limit against the limit of the omega defined by (s3_6).
+
+    Parameters
+    ----------
+    printed : object
+        The printed limit, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    return _limit_problem("lim omega", printed, _deriv().omega_limit)

@@ -5,7 +5,8 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import ITOL, gauss_legendre_integral
-from fxtsym.claims._registry import claim
+from fxtsym.claims._helpers._certify import blf_problem
+from fxtsym.claims._registry import certificate, claim
 from fxtsym.verify import Context, Result, compare, inequality, lambdify
 
 
@@ -83,3 +84,30 @@ def check_lemma2(printed, ctx: Context) -> Result:
     ok = c.max_rel <= ITOL and c.finite
     return Result("pass" if ok else "fail", method, None if ok else c.max_abs, c.max_rel,
                   None if ok else c.worst, note=note)
+
+
+@certificate("Lemma2")
+def certify_lemma2(printed):
+    """(Lemma2) on the TVIBLF slice: ``V_i/z1^2 - k^2/(k^2 - eta^2) <= 0``, ``V_i`` closed by SymPy from the
+    printed integrand (proven equal to the integral: ``dV/dz1`` = integrand, ``V(0) = 0``), the Taylor
+    branch at ``z1 = 0``.
+
+    Parameters
+    ----------
+    printed : object
+        ``(integrand, bound)``, or a planted error in their place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    from fxtsym import blf
+
+    integrand, bound = printed
+    ren = {DL: blf.DELTA, XDL: blf.X_R, KL: blf.K_C, ZL: blf.Z1}
+    f, b = sp.sympify(integrand).xreplace(ren), sp.sympify(bound).xreplace(ren)
+    V = blf.derive(f, limits=False).V
+    z, x, k = blf.Z1, blf.X_R, blf.K_C
+    if sp.simplify(sp.diff(V, z) - f.xreplace({blf.DELTA: z})) != 0 or V.xreplace({z: 0}) != 0:
+        raise ValueError("the closed form of V_i is not the integral of the printed integrand")
+    return blf_problem("V_i <= k^2 z1^2/(k^2 - eta1^2)", V / z**2 - b / z**2, z, x, k, order=2, part=V / z**2)

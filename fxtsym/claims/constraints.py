@@ -11,7 +11,7 @@ import sympy as sp
 
 from fxtsym import blf
 from fxtsym.claims._helpers import _t_grid, lambdify_real
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.claims._symbols import T
 from fxtsym.claims.admittance import admittance_error, xd_paper
 from fxtsym.claims.table1 import Q0_PRINTED, X0_PRINTED, _fk_num
@@ -253,3 +253,7 @@ def check_kc_even(printed, ctx: Context) -> Result:
                                 "the literal k_c, k_c^(2q_c-2) read as the real odd root |k_c|^(-4/101); "
                                 "checked on the samples", note=note)
     return Result("fail", method, worst.max_abs, worst.max_rel, worst.worst, note=note)
+
+
+not_applicable('the constraint k_c(t) against trajectories x_d(t), x_r(t) of the admittance ODE over time',
+               'kc.feasible', 'xd.inside', 'kc.even')

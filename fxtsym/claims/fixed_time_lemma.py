@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.verify import Context, Result, inequality, lambdify
 
 
@@ -223,3 +223,7 @@ def check_lemma1_set(printed, ctx: Context) -> Result:
     return Result("fail", method, float(max(on[i], above[i])), float(viol[i]),
                   {**{k: float(v[i]) for k, v in s.items()}, "V_set": float(vset[i])},
                   note="dV/dt >= 0 at or above the printed boundary: not invariant / not reached")
+
+
+not_applicable('a settling time of the comparison ODE (quadrature of the entry time): no pointwise inequality',
+               'Lemma1')

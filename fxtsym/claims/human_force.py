@@ -9,7 +9,7 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import _t_grid
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.claims._symbols import T
 from fxtsym.claims.admittance import admittance_error, integrate_eq10, printed_eq10, xd_paper
 from fxtsym.verify import Context, Result
@@ -117,3 +117,7 @@ def check_eq10_coincide(printed, ctx: Context) -> Result:
                   condition="exactly (x_r = x_d) for t <= 20 s (zero initial error, f_e = 0); for t >= 31 s only "
                             "asymptotically, |x_r - x_d| <= E exp(-(t - 31)/2) (checked on the grid)",
                   note=note + f"; max |x_r - x_d| on [0, 20] s = {worst_before:.2g} m (numerical)")
+
+
+not_applicable('statements about a piecewise time signal and ODE trajectories (one-sided values, coincidence along t): no inequality over a box of real variables',
+               'fe.continuity', 'eq10.coincide')

@@ -13,7 +13,9 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import ITOL, lambdify_real
-from fxtsym.claims._registry import claim
+from fxtsym.certify import Domain, Problem, coord
+from fxtsym.claims._helpers._certify import odd_real
+from fxtsym.claims._registry import certificate, claim
 from fxtsym.claims.fixed_time_lemma import PC, QC
 from fxtsym.verify import Context, Result, inequality, lambdify
 
@@ -317,3 +319,124 @@ def check_lemma5(printed, ctx: Context) -> Result:
     ok = c.max_rel <= ITOL and c.finite
     return Result("pass" if ok else "fail", f"sampled {n} points (b/a in (-1e3, 1), near 0 and near 1)",
                   None if ok else c.max_abs, c.max_rel, None if ok else c.worst, note=note)
+
+
+# ----------------------------------------------------------------------------- certification specs
+
+def _ray_slices(name, residual, u, v, *, u_range=(-1, 1), text=""):
+    """The four slices ``u = +-1, |v| <= 1`` and ``v = +-1, |u| <= 1`` of the plane's rays (the residual is
+    positively homogeneous in ``(u, v)``, proven when certifying): every ray from 0 meets one of them."""
+    t = coord("t")
+    out = []
+    for fix, free, val in ((u, v, 1), (u, v, -1), (v, u, 1), (v, u, -1)):
+        out.append(Problem(f"{name}, {fix} = {val}", Domain(text + f"; slice {fix} = {val}, |{free}| <= |{fix}|",
+                                                            ((t, -1.0, 1.0),), subs={fix: sp.Integer(val), free: t}),
+                           residual, cone=(u, v)))
+    return out
+
+
+#: the exponents certified for Lemma 3 (the paper's q_c = 99/101 first)
+LEMMA3_Q = (Fraction(99, 101), Fraction(1, 3), Fraction(3, 5), Fraction(5, 7))
+
+
+@certificate("Lemma3")
+def certify_lemma3(printed):
+    """(Lemma3) for all real ``W, W^`` (odd-root powers) at the paper's ``q_c = 99/101`` and at 1/3, 3/5, 5/7:
+    four ray slices of the plane, homogeneous of degree ``q_c + 1``.
+
+    Parameters
+    ----------
+    printed : object
+        ``(lhs, rhs)``, or a planted error in their place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    lhs, rhs = printed
+    out = []
+    for q in LEMMA3_Q:
+        qq = sp.Rational(q.numerator, q.denominator)
+        r = odd_real(sp.expand((lhs - rhs).xreplace({Q3: qq}), power_base=False))
+        out += _ray_slices(f"q_c = {q}", r, W_, WH_, text=f"W, W^ real (odd-root powers), q_c = {q}")
+    return out
+
+
+def _lemma4_problem(printed, expo, n, val):
+    lhs, rhs = printed
+    xs = X4[:n]
+    r = (lhs - rhs).xreplace({N4: n, (PC if expo == "p" else QC): val, **{x: 0 for x in X4[n:]}})
+    r = r.xreplace({(QC if expo == "p" else PC): 1})  # the other exponent does not occur
+    coords = [coord(f"s{i + 1}") for i in range(n - 1)]
+    # symmetric in the x_i (checked): the slice max_i x_i = x_n = 1 covers every ray; else one slice per index
+    symmetric = all(sp.expand(r.xreplace({xs[i]: xs[-1], xs[-1]: xs[i]}) - r) == 0 for i in range(n - 1))
+    out = []
+    for m in ([n - 1] if symmetric else range(n)):
+        others = [x for i, x in enumerate(xs) if i != m]
+        subs = {xs[m]: sp.Integer(1), **{x: c for x, c in zip(others, coords)}}
+        dom = Domain(f"x_i >= 0, n = {n}, {expo}_c = {val}; slice x_{m + 1} = max_i x_i = 1 (homogeneous"
+                     + (", symmetric in the x_i)" if symmetric else ")"), tuple((c, 0.0, 1.0) for c in coords),
+                     subs=subs)
+        # equality where all x_i are equal (p_c > 1): the corner s_i = 1 of the slice
+        touch = ({c: 1 for c in coords},) if expo == "p" else ()
+        out.append(Problem(f"n = {n}, x_{m + 1} = 1", dom, r, cone=tuple(xs), touch=touch))
+    return out
+
+
+@certificate("Lemma4.p")
+def certify_lemma4_p(printed):
+    """(Lemma4.p) at the paper's ``p_c = 3``, ``n = 2, 3``: ``x_n = max x_i = 1``, the others in [0, 1].
+
+    Parameters
+    ----------
+    printed : object
+        ``(lhs, rhs)``, or a planted error in their place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return [p for n in (2, 3) for p in _lemma4_problem(printed, "p", n, sp.Integer(3))]
+
+
+@certificate("Lemma4.q")
+def certify_lemma4_q(printed):
+    """(Lemma4.q) at the paper's ``q_c = 99/101``, ``n = 2, 3``: ``x_n = max x_i = 1``, the others in [0, 1].
+
+    Parameters
+    ----------
+    printed : object
+        ``(lhs, rhs)``, or a planted error in their place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return [p for n in (2, 3) for p in _lemma4_problem(printed, "q", n, sp.Rational(99, 101))]
+
+
+@certificate("Lemma5")
+def certify_lemma5(printed):
+    """(Lemma5) for ``a > 0, b < a`` at the paper's ``p_c = 3`` (and 5): slices ``a = 1, b in [-1, 1]`` and
+    ``b = -1, a in [0, 1]`` cover every ray of the cone (homogeneous of degree ``p_c + 1``).
+
+    Parameters
+    ----------
+    printed : object
+        ``(lhs, rhs)``, or a planted error in their place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    lhs, rhs = printed
+    t = coord("t")
+    out = []
+    for p in (3, 5):
+        r = (lhs - rhs).xreplace({P5: p})
+        text = f"a > 0, b < a, p_c = {p}"
+        out.append(Problem(f"p_c = {p}, a = 1", Domain(text + "; slice a = 1, b in [-1, 1]", ((t, -1.0, 1.0),),
+                                                          subs={A5: sp.Integer(1), B5: t}), r, cone=(A5, B5)))
+        out.append(Problem(f"p_c = {p}, b = -1", Domain(text + "; slice b = -1, a in [0, 1]", ((t, 0.0, 1.0),),
+                                                           subs={A5: t, B5: sp.Integer(-1)}), r, cone=(A5, B5)))
+    return out

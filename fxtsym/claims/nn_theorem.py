@@ -5,7 +5,8 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import _PARTS3, _axis_samples, _blf_axes, _combo_check, _combo_samples, _concat, _ev, _exponents, _identity, _ineq_result, _loguni, _signed, sig
-from fxtsym.claims._registry import claim
+from fxtsym.certify import Domain, Problem, coord
+from fxtsym.claims._registry import certificate, claim
 from fxtsym.claims._symbols import AL_C, BE_C, CA, CROSS, CROSS_I, DEN, EBAR2, EPS, FE, FX, GX, K, K1, K2, K3, L1, L2, L3, L4, L5, L6, MDA, NZ2, P, Q, QK1, SIGMA, U, V, V1, V2, V3, WHS, WS, Z, Z2, ZB, ZE, ZWS
 from fxtsym.claims.backstepping_v1 import printed_s3_11
 from fxtsym.claims.backstepping_v2 import printed_s3_13, printed_s3_14
@@ -422,3 +423,32 @@ def check_s3_38_beta(printed, ctx: Context) -> Result:
     fxtsym.verify.Result
     """
     return check_s3_38("beta")(printed, ctx)
+
+
+@certificate("s3_35")
+def certify_s3_35(printed):
+    """(s3_35) per axis (the vector inequality is the sum over the axes): ``-z2 eps <= printed`` with
+    ``z2tz2 = z2^2``, ``ebar2 = ebar^2``, ``|eps| <= ebar`` (Assumption 1); homogeneous of degree 2 in
+    ``(z2, eps, ebar)``: the slices ``ebar = 1, |z2| <= 1`` and ``z2 = +-1, ebar <= 1`` cover every ray.
+
+    Parameters
+    ----------
+    printed : object
+        The printed right-hand side, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    eb = sp.Symbol("ebar", nonnegative=True)
+    s_, t_ = coord("s"), coord("t")
+    r = -Z2 * EPS - sp.sympify(printed).xreplace({NZ2: Z2**2, EBAR2: eb**2})
+    text = "z2, eps real, |eps| <= ebar (Assumption 1), per axis"
+    return [Problem("ebar = 1", Domain(text + "; slice ebar = 1, |z2| <= 1, eps = s ebar",
+                                       ((t_, -1.0, 1.0), (s_, -1.0, 1.0)), subs={eb: sp.Integer(1), Z2: t_, EPS: s_}),
+                    r, cone=(Z2, EPS, eb), touch=({t_: 1, s_: -1}, {t_: -1, s_: 1}))] + [
+        Problem(f"z2 = {v}", Domain(text + f"; slice z2 = {v}, ebar = t in [0, 1], eps = s t",
+                                    ((t_, 0.0, 1.0), (s_, -1.0, 1.0)),
+                                    subs={Z2: sp.Integer(v), eb: t_, EPS: s_ * t_}), r, cone=(Z2, EPS, eb),
+                touch=({t_: 1, s_: -v},))
+        for v in (1, -1)]

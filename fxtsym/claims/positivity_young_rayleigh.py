@@ -11,7 +11,8 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import lambdify_real
-from fxtsym.claims._registry import claim
+from fxtsym.certify import Domain, Problem, coord
+from fxtsym.claims._registry import certificate, claim, not_applicable
 from fxtsym.verify import Context, Result, inequality, lambdify
 
 
@@ -233,3 +234,32 @@ def check_lemma8(printed, ctx: Context) -> Result:
                   condition="M real symmetric and x in R^n (printed: x in R, M unrestricted); both hold where the "
                             "paper uses it (M_x, Property 1)",
                   note=f"non-symmetric M with real eigenvalues violates it (worst rel {viol[j]:.3g})")
+
+not_applicable('invariance of x >= 0 along ODE trajectories: no pointwise inequality',
+               'Lemma6')
+
+
+@certificate("Lemma7")
+def certify_lemma7(printed):
+    """(Lemma7) at ``a = 2, 3`` (``b = a/(a-1)``) and ``varepsilon = 1/2, 1, 2`` on ``|x|, |y| <= 2`` (equality
+    holds on a curve inside: partial at best).
+
+    Parameters
+    ----------
+    printed : object
+        ``(lhs, rhs)``, or a planted error in their place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    lhs, rhs = printed
+    u, v = coord("x"), coord("y")
+    out = []
+    for a in (sp.Integer(2), sp.Integer(3)):
+        for e in (sp.Rational(1, 2), sp.Integer(1), sp.Integer(2)):
+            dom = Domain(f"x, y real, a = {a}, b = a/(a-1), varepsilon = {e}; bounded part |x|, |y| <= 2",
+                         ((u, -2.0, 2.0), (v, -2.0, 2.0)), subs={X7: u, Y7: v},
+                         fixed={A7: a, B7: a / (a - 1), E7: e})
+            out.append(Problem(f"a = {a}, varepsilon = {e}", dom, lhs - rhs))
+    return out

@@ -10,7 +10,7 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import _t_grid
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.claims.admittance import admittance_error, xd_paper
 from fxtsym.claims.two_link_arm import LS, Q, _printed
 from fxtsym.verify import Context, Result
@@ -217,3 +217,9 @@ def check_table1_nn(printed, ctx: Context) -> Result:
     ok = len(zs) == 4 * 2 and len(c) == l_ and len(set(zs)) == len(zs)
     return Result("pass" if ok else "fail", "count", note=f"dim Z = {len(zs)}, l = {l_}, |C| = {len(c)}; each "
                   "centre is c_j * (1, ..., 1) in R^8 (one scalar per node), width B = 40 for all nodes")
+
+
+not_applicable('values printed in Table I (exact checks, counts, notation)',
+               'table1.q0', 'table1.x0', 'table1.theta', 'table1.conditions', 'table1.nn')
+not_applicable('det J along the simulated reference trajectories x_d(t), x_r(t) (an ODE): no box domain',
+               'sec4.singular')

@@ -1,7 +1,7 @@
 """Claims on Table II (RMS errors): an unreadable entry, and the text's comparisons against the table."""
 from __future__ import annotations
 
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.verify import Context, Result
 
 
@@ -64,3 +64,7 @@ def check_table2_text(printed, ctx: Context) -> Result:
     return Result("pass" if ok else "fail", "comparison of the printed RMSE values (both readings of the typo)",
                   note=f"(IBLF ~ TVIBLF, NN smaller, FxT smallest) = {res[0]} / {res[1]} for the two readings; "
                        "rows are labelled 'Joint' but the tracked variables are Cartesian axes x_1, x_2")
+
+
+not_applicable("values printed in Table II (a typo and the text's numbers)",
+               'table2.typo', 'table2.text')

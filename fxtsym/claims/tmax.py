@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from fxtsym.claims._helpers import _equal_result, _ev, _exponents, _first_failure, _ineq_result, _loguni, lemma3_n2
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.claims._symbols import AL_C, BE_C, P, Q, VV
 from fxtsym.claims.backstepping_v1 import PRINTED_S3_1111
 from fxtsym.claims.backstepping_v2_bound import PRINTED_S3_17
@@ -203,3 +203,7 @@ def check_tmax(printed, ctx: Context) -> Result:
     note = (f"reach time / T_max <= {ratio.max():.3g} (median {np.median(ratio):.3g}); quadrature vs the exact "
             f"Gamma-function settling time at sigma = 0: max rel err {gerr:.2g}")
     return _first_failure([same, valid], method=valid.method, note=note)
+
+
+not_applicable('a settling time of an ODE (reach time of the residual set): no pointwise inequality',
+               'sec3.Tmax')

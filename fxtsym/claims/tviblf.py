@@ -12,7 +12,8 @@ import sympy as sp
 
 from fxtsym import blf
 from fxtsym.claims._helpers import _deriv, _evaluate, _sampled_equal, gauss_legendre_integral
-from fxtsym.claims._registry import claim
+from fxtsym.claims._helpers._certify import blf_problem
+from fxtsym.claims._registry import certificate, claim, not_applicable
 from fxtsym.claims._symbols import ARGS, ETA, K, XR, Z
 from fxtsym.printed import printed_omega
 from fxtsym.verify import Context, Result, compare, evaluate, ill_conditioned, inequality, result_from_compare, sample_blf, symbolic_zero
@@ -280,3 +281,126 @@ def check_s3_7(printed, ctx: Context) -> Result:
         res.note = (f"corrected form re-checked against SymPy: {ok.status} (max rel err {ok.max_rel_error:.2g}); "
                     "with the printed omega, (s3_9)'s omega term does not cancel dV/dk_c in (s3_8)")
     return res
+
+
+# ----------------------------------------------------------------------------- certification specs
+
+#: tolerance of the TVIBLF identities (relative to 1 + |reference|) where no symbolic proof closes
+ID_TOL = 1e-9
+
+
+def _closed_V(integrand):
+    """V1 closed by SymPy from ``integrand``, proven to be its integral (``dV/dz1 = f(z1)``, ``V(0) = 0``)."""
+    V = blf.derive(integrand, limits=False).V
+    if V.xreplace({Z: 0}) != 0 or sp.cancel(sp.diff(V, Z) - integrand.xreplace({blf.DELTA: Z})) != 0:
+        raise ValueError("the closed form of V1 is not the integral of the printed integrand")
+    return V
+
+
+def _identity(name, printed, reference, *, order=None):
+    return blf_problem(name, printed - reference, Z, XR, K, kind="eq", tol=ID_TOL, scale=1 + sp.Abs(reference),
+                       order=order)
+
+
+@certificate("s3_2.posdef")
+def certify_s3_2_posdef(integrand):
+    """(s3_2) positive definite: ``-V1/z1^2 < 0`` on the TVIBLF slice, Taylor branch at ``z1 = 0``.
+
+    Parameters
+    ----------
+    integrand : object
+        The printed integrand, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    V = _closed_V(integrand)
+    return blf_problem("V1 > 0 for z1 != 0", -V / Z**2, Z, XR, K, kind="lt", order=2)
+
+
+@certificate("s3_2.closed_form")
+def certify_s3_2_closed_form(integrand):
+    """(s3_2) closes: the SymPy closed form has ``dV/dz1`` = the integrand and ``V(0) = 0`` (identity).
+
+    Parameters
+    ----------
+    integrand : object
+        The printed integrand, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    V = blf.derive(integrand, limits=False).V
+    if V.xreplace({Z: 0}) != 0:
+        raise ValueError("V(0) != 0")
+    return _identity("dV/dz1 = integrand(z1)", sp.diff(V, Z), integrand.xreplace({blf.DELTA: Z}))
+
+
+@certificate("s3_3")
+def certify_s3_3(printed):
+    """(s3_3) against ``dV1/dz1`` of the closed form (identity on the TVIBLF slice).
+
+    Parameters
+    ----------
+    printed : object
+        The printed formula, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    return _identity("dV1/dz1", printed, sp.diff(_deriv().V, Z))
+
+
+@certificate("s3_4")
+def certify_s3_4(printed):
+    """(s3_4) against ``dV1/dx_r`` of the closed form (identity on the TVIBLF slice).
+
+    Parameters
+    ----------
+    printed : object
+        The printed formula, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    return _identity("dV1/dx_r", printed, _deriv().dV_dxr)
+
+
+@certificate("s3_5")
+def certify_s3_5(printed):
+    """(s3_5) rho against its definition ``g - (1/z1) dV1/dx_r`` (identity, Taylor branch at ``z1 = 0``).
+
+    Parameters
+    ----------
+    printed : object
+        The printed formula, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    return _identity("rho = g - (1/z1) dV1/dx_r", printed, _deriv().rho, order=1)
+
+
+@certificate("s3_7")
+def certify_s3_7(printed):
+    """(s3_7) omega against its definition ``(1/z1) dV1/dk_c + z1 g/k_c`` (identity, Taylor branch).
+
+    Parameters
+    ----------
+    printed : object
+        The printed formula, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    return _identity("omega = (1/z1) dV1/dk_c + z1 g/k_c", printed, _deriv().omega, order=1)
+
+
+not_applicable("differentiation under the integral sign (a theorem on the integral, checked by quadrature): "
+               "no pointwise inequality or identity", "s3_4.leibniz", "s3_6.leibniz")

@@ -12,7 +12,7 @@ import sympy as sp
 
 from fxtsym import plant
 from fxtsym.claims._helpers import arm_samples, euler_lagrange_tau, eval_matrix, eval_matrix_args, mx_spd, residual_result, skew_residual, transpose, trig_zero
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.claims.arm_model import cartesian_printed
 from fxtsym.verify import Context, Result, lambdify
 
@@ -351,3 +351,7 @@ def check_prop2(printed, ctx: Context) -> Result:
     worst = joint if joint.status == "fail" else cart  # joint space: well conditioned
     return Result("fail", method, worst.max_abs_error, worst.max_rel_error, worst.counterexample,
                   corrected=CHRISTOFFEL_TEX, note=f"joint space {joint.status}, Cartesian {cart.status}; " + note)
+
+
+not_applicable('a transcription of the friction model F of Section IV',
+               'sec4.F')

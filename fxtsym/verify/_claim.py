@@ -139,6 +139,41 @@ class Claim:
         return self.check(self.printed if printed is None else printed, ctx)
 
 
+def select(claims: Iterable[Claim], only: Sequence[str] | None = None) -> list:
+    """The claims that ``only`` names: an id, a label (``s3_111`` selects ``s3_111.rho``, ...) or a prefix
+    (``s3`` selects ``s3_*``); all of them if ``only`` is empty.
+
+    Parameters
+    ----------
+    claims : iterable of Claim
+        The catalogue.
+    only : sequence of str, optional
+        Ids, labels or prefixes.
+
+    Returns
+    -------
+    list of Claim
+        In catalogue order.
+
+    Raises
+    ------
+    UnknownClaimError
+        If an entry of ``only`` matches no claim.
+    """
+    claims = list(claims)
+    if not only:
+        return claims
+    ids = [c.id for c in claims]
+
+    def match(i, o):  # an id, a label's parts (s3_111 -> s3_111.rho) or a prefix (s3 -> s3_5)
+        return i == o or i.startswith(o + ".") or i.startswith(o + "_")
+
+    unknown = [o for o in only if not any(match(i, o) for i in ids)]
+    if unknown:
+        raise UnknownClaimError(f"unknown claim id(s): {', '.join(unknown)}; known ids: {', '.join(ids)}")
+    return [c for c in claims if any(match(c.id, o) for o in only)]
+
+
 def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
         only: Sequence[str] | None = None, progress: Callable | None = None, scenario: Any = None) -> list:
     """Run claims, each with a fresh seeded :class:`Context`.
@@ -177,15 +212,7 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
     """
     claims = list(claims)
     Context(samples, seed)  # validates the arguments before any work
-    if only:
-        ids = [c.id for c in claims]
-        def match(i, o):  # an id, a label's parts (s3_111 -> s3_111.rho) or a prefix (s3 -> s3_5)
-            return i == o or i.startswith(o + ".") or i.startswith(o + "_")
-
-        unknown = [o for o in only if not any(match(i, o) for i in ids)]
-        if unknown:
-            raise UnknownClaimError(f"unknown claim id(s): {', '.join(unknown)}; known ids: {', '.join(ids)}")
-        claims = [c for c in claims if any(match(c.id, o) for o in only)]
+    claims = select(claims, only)
     out = []
     for c in claims:
         ctx = Context(samples, seed, scenario)

@@ -12,11 +12,16 @@ __all__ = ["register_cli"]
 
 def _cmd_verify(args) -> int:
     from fxtsym import verify
-    from fxtsym.claims import all_claims, design_claims
+    from fxtsym.claims import all_claims, certificate_specs, design_claims
     from fxtsym.config import load
 
-    if args.samples < 10:
-        raise UsageError(f"--samples must be >= 10, got {args.samples}")
+    if args.samples < 10 and not (args.certify and args.samples == 0):
+        raise UsageError(f"--samples must be >= 10 (or 0 with --certify: certification alone), got {args.samples}")
+    if args.budget is not None and not args.certify:
+        raise UsageError("--budget needs --certify")
+    budget = 480.0 if args.budget is None else args.budget
+    if not budget > 0:
+        raise UsageError(f"--budget must be > 0 seconds, got {args.budget}")
     for opt, path in (("--report", args.report), ("--json", args.json)):
         if path is not None and Path(path).is_dir():
             raise UsageError(f"--{opt.lstrip('-')} {path} is a directory, not a file")
@@ -31,18 +36,42 @@ def _cmd_verify(args) -> int:
             print(f"  {c.id:<26} {r.status:<12} {r.method}", file=sys.stderr)
 
     try:
-        results = verify.run(claims, samples=args.samples, seed=args.seed, only=args.only, progress=progress,
-                             scenario=scenario)
+        if args.samples == 0:
+            results = [(c, verify.Result("unchecked", "not sampled (--samples 0)"), 0.0)
+                       for c in verify.select(claims, args.only)]
+        else:
+            results = verify.run(claims, samples=args.samples, seed=args.seed, only=args.only, progress=progress,
+                                 scenario=scenario)
     except verify.UnknownClaimError as exc:
         raise UsageError(str(exc.args[0] if exc.args else exc)) from None
+    certs = None
+    if args.certify:
+        def cprogress(c, cert):
+            if not args.quiet:
+                print(f"  {c.id:<26} {cert['status']:<15} {cert['method'][:40]} {cert['seconds']:.1f} s",
+                      file=sys.stderr)
+
+        sampled = None if args.samples == 0 else results
+        certs = verify.certify_results(sampled or [(c, None, 0.0) for c, _, _ in results], certificate_specs(),
+                                       budget=budget, progress=cprogress)
     wall = time.perf_counter() - t0
     out = Path(args.report)
-    verify.write_markdown(results, out, samples=args.samples, seed=args.seed, wall=wall, scenario=args.config)
+    verify.write_markdown(results, out, samples=args.samples, seed=args.seed, wall=wall, scenario=args.config,
+                          certificates=certs)
     if args.json:
-        verify.write_json(results, Path(args.json), scenario=args.config)
+        verify.write_json(results, Path(args.json), scenario=args.config, certificates=certs)
     counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in verify.STATUSES}
-    print(f"{len(results)} claims: " + ", ".join(f"{n} {s}" for s, n in counts.items())
-          + f" in {wall:.1f} s -> {out}")
+    line = f"{len(results)} claims: " + ", ".join(f"{n} {s}" for s, n in counts.items())
+    if certs is not None:
+        from fxtsym.certify import CERT_STATUSES
+
+        cc = {s: sum(1 for x in certs.values() if x["status"] == s) for s in CERT_STATUSES}
+        line += "; certificates: " + ", ".join(f"{n} {s}" for s, n in cc.items())
+        nodom = [i for i, x in certs.items() if x["status"] == "no-domain"]
+        if nodom:
+            print(f"fxtsym: {len(nodom)} claim(s) state no certification domain: {', '.join(nodom)}",
+                  file=sys.stderr)
+    print(line + f" in {wall:.1f} s -> {out}")
     errors = verify.count_errors(results)
     if errors:
         print(f"fxtsym: {errors} check(s) could not run (status unchecked, method 'error')", file=sys.stderr)
@@ -70,4 +99,11 @@ def register_cli(sub) -> None:
                    help="claim ids (or label prefixes) to run; 'design' runs the design claims only")
     v.add_argument("--report", default="reports/derivations.md", help="Markdown report path")
     v.add_argument("--quiet", action="store_true", help="no per-claim progress lines")
+    v.add_argument("--certify", action="store_true",
+                   help="also prove each inequality/identity claim on its stated domain by interval branch and "
+                        "bound in arb (certified / refuted / partial / not-applicable / no-domain); "
+                        "with --samples 0, certification alone")
+    v.add_argument("--budget", type=float, default=None, metavar="SECONDS",
+                   help="wall-time budget of --certify for all claims together (default 480); "
+                        "a claim whose share runs out is reported partial")
     v.set_defaults(func=_cmd_verify)

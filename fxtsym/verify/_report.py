@@ -59,23 +59,44 @@ def _counts(results) -> str:
     return f"{len(results)} claims: " + ", ".join(f"{counts[s]} {s}" for s in STATUSES)
 
 
-def _table(results) -> list:
-    lines = [
-        "| id | section | printed | status | method | max abs err | max rel err | counterexample | "
-        "condition / corrected | note |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
+def _cert_cell(cert) -> str:
+    if cert is None:
+        return ""
+    parts = [f"**{cert['status']}** ({cert['method']}"]
+    if cert.get("proven_fraction") is not None and cert["method"] != "symbolic":
+        parts.append(f"; {cert['proven_fraction']:.6g} of the volume proven, {cert['boxes']} boxes, depth "
+                     f"{cert['max_depth']}, {cert['seconds']:.1f} s")
+    parts.append(")")
+    if cert.get("counterexample"):
+        parts.append(f" counterexample: {_fmt(cert['counterexample'])}")
+    if cert.get("domain"):
+        parts.append(f" domain: {cert['domain']}")
+    if cert.get("note"):
+        parts.append(f" — {cert['note']}")
+    return "".join(parts)
+
+
+def _table(results, certificates=None) -> list:
+    head = ("| id | section | printed | status | method | max abs err | max rel err | counterexample | "
+            "condition / corrected | note |")
+    rule = "|---|---|---|---|---|---|---|---|---|---|"
+    if certificates is not None:
+        head, rule = head + " certificate |", rule + "---|"
+    lines = [head, rule]
     for c, r, _ in results:
         cond = r.condition or ""
         if r.corrected:
             cond = (cond + "; " if cond else "") + "corrected: " + r.corrected
-        lines.append("| " + " | ".join(_cell(x) for x in (
-            f"`{c.id}`", c.section, f"`{' '.join(c.latex.split())}`", f"**{r.status}**", r.method,
-            _fmt(r.max_abs_error), _fmt(r.max_rel_error), _fmt(r.counterexample), cond, r.note)) + " |")
+        cells = [f"`{c.id}`", c.section, f"`{' '.join(c.latex.split())}`", f"**{r.status}**", r.method,
+                 _fmt(r.max_abs_error), _fmt(r.max_rel_error), _fmt(r.counterexample), cond, r.note]
+        if certificates is not None:
+            cells.append(_cert_cell(certificates.get(c.id)))
+        lines.append("| " + " | ".join(_cell(x) for x in cells) + " |")
     return lines
 
 
-def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float, scenario: str | None = None) -> None:
+def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float, scenario: str | None = None,
+                   certificates: dict | None = None) -> None:
     """Write the Markdown report (``reports/derivations.md``): one row per claim.
 
     The paper's claims come first; the design claims (ids starting with :data:`DESIGN_PREFIX`)
@@ -95,9 +116,13 @@ def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float,
         Wall time of the run [s].
     scenario : str, optional
         The scenario file the design claims checked (``None``: the paper's scenario).
+    certificates : dict, optional
+        ``claim id -> certificate`` (``fxtsym verify --certify``): adds a ``certificate`` column.
     """
     paper, design = _split(results)
     config = f" --config {scenario}" if scenario else ""
+    if certificates is not None:
+        config += " --certify"
     lines = [
         "# Claims of the paper, checked",
         "",
@@ -112,8 +137,20 @@ def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float,
         "holds only under the stated, checked, condition; **unchecked** — with the reason.",
         "",
     ]
+    if certificates is not None:
+        from fxtsym.certify import CERT_STATUSES
+
+        cc = {s: sum(1 for x in certificates.values() if x["status"] == s) for s in CERT_STATUSES}
+        lines += [
+            "Certificates (interval branch and bound in arb ball arithmetic on each claim's stated domain): "
+            + ", ".join(f"{n} {s}" for s, n in cc.items()) + ". **certified** — proven on the whole stated "
+            "domain (or symbolically); **refuted** — a counterexample confirmed in ball arithmetic; **partial** — "
+            "the proven share of the domain's volume; **not-applicable** — no inequality or identity over a "
+            "domain; **no-domain** — the claim states no certification domain.",
+            "",
+        ]
     if paper or not design:
-        lines += _table(paper)
+        lines += _table(paper, certificates)
     if design:
         lines += [
             "",
@@ -123,7 +160,7 @@ def write_markdown(results, path: Path, *, samples: int, seed: int, wall: float,
             "asymmetric; its stabilising function; its arm), independently of the paper's printed "
             "formulas above.",
             "",
-            *_table(design),
+            *_table(design, certificates),
         ]
     write_text(path, "\n".join(lines) + "\n")
 
@@ -133,10 +170,12 @@ def _jsonable(x):
         return str(x)
     if isinstance(x, dict):
         return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
     return x
 
 
-def write_json(results, path: Path, *, scenario: str | None = None) -> None:
+def write_json(results, path: Path, *, scenario: str | None = None, certificates: dict | None = None) -> None:
     """Write ``{"claims": [...], "design": [...], "scenario": ...}``, one row per claim.
 
     ``claims`` holds the paper's claims, ``design`` the design claims (ids starting with
@@ -150,10 +189,19 @@ def write_json(results, path: Path, *, scenario: str | None = None) -> None:
         Where to write (atomically: a temporary file, then ``os.replace``).
     scenario : str, optional
         The scenario file the design claims checked (``None``: the paper's scenario).
+    certificates : dict, optional
+        ``claim id -> certificate``: each row gets ``"certificate": {"status", "method", "domain",
+        "boxes", "max_depth", "proven_fraction", "counterexample", "seconds", ...}``.
     """
     def rows(part):
-        return [_jsonable({"id": c.id, **asdict(r), "seconds": round(dt, 4)}) for c, r, dt in part]
+        out = []
+        for c, r, dt in part:
+            row = {"id": c.id, **asdict(r), "seconds": round(dt, 4)}
+            if certificates is not None:
+                row["certificate"] = certificates.get(c.id)
+            out.append(_jsonable(row))
+        return out
 
     paper, design = _split(results)
     doc = {"claims": rows(paper), "design": rows(design), "scenario": scenario or "paper"}
-    write_text(path, json.dumps(doc, indent=2) + "\n")
+    write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
