@@ -231,6 +231,11 @@ def validate(name: str, scenario: Scenario, options: ControllerSettings | None =
     list of str
         Messages naming the parameter and the broken condition.
     """
+    if not isinstance(scenario, Scenario):
+        return [f"scenario must be a fxtsym.config.Scenario (fxtsym.load(path) or fxtsym.paper_scenario()), "
+                f"got {scenario!r} ({type(scenario).__name__})"]
+    if options is not None and not isinstance(options, ControllerSettings):
+        return [f"options must be a fxtsym.config.ControllerSettings or None, got {type(options).__name__}"]
     out = []
     if name not in CONTROLLERS:
         out.append(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")

@@ -252,7 +252,15 @@ def _cmd(args) -> int:
             raise ValueError(f"--{opt} must be >= {0 if opt == 'workers' else 1}, got {v}")
     if (args.search or args.robustness) and args.config is not None:
         raise ValueError("--search and --robustness run the paper's campaigns: they take no --config")
-    out = Path(args.out)
+    from fxtsym._io import writable_dir
+    from fxtsym._preflight import check_work, work_estimate
+
+    t_final = sc.sim.t_final if args.t_final is None else args.t_final
+    # every run's trajectory is held until the figures are drawn: the estimate counts them at once
+    check_work(work_estimate(sc, "fxt-nn", t_final, sc.sim.dt, n_sub=4,
+                             runs=len(_jobs(not args.no_variants)) + len(CONTROLLERS), concurrent=True),
+               args.max_work, args.max_memory)
+    out = writable_dir(args.out)  # before any work: a directory that cannot be written is refused now
     search = None
     if args.search:
         from fxtsym import table2_search
@@ -289,6 +297,8 @@ def register_cli(sub) -> None:
     sub : argparse._SubParsersAction
         The ``fxtsym`` parser's subcommands.
     """
+    from fxtsym._preflight import add_work_options
+
     p = sub.add_parser("reproduce", help="run every registered controller, write Table II, Figs. 5-9, reproduction.md")
     p.add_argument("--out", default="reports", help="output directory (default reports/)")
     p.add_argument("--config", metavar="FILE", help="scenario TOML (default: the paper's Section IV)")
@@ -304,4 +314,5 @@ def register_cli(sub) -> None:
     p.add_argument("--workers", type=int, default=None, help="campaign processes (default: the core count)")
     p.add_argument("--limit", type=int, default=None, help="campaigns: only the first N runs (a smoke run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_work_options(p)
     p.set_defaults(func=_cmd)

@@ -70,7 +70,44 @@ def report(records: list, source: str = "fxtsym/data/campaigns/robustness.toml")
         ax = [_q([(r.get("rmse") or [None, None])[i] for r in ok]) for i in range(2)]
         L.append(f"| {plots.label(c)} | {len(rs)} | {len(ok)} | {nonfinite} | {other} | {left} | {left_law} | "
                  f"{ax[0]} | {ax[1]} | {_q([r.get('min_margin_law') for r in ok])} |")
+    L += _stops(records)
     return "\n".join(L) + "\n"
+
+
+def _entries(rec) -> dict:
+    """The scalar entries of a record's drawn parameters (``mass_scale[2]`` for entry 2 of a vector)."""
+    out = {}
+    for k, v in rec.get("params", {}).items():
+        if k.endswith(".seed"):
+            continue  # the noise seed: an identifier, not a magnitude
+        vals = v if isinstance(v, list) else [v]
+        for i, x in enumerate(vals):
+            if isinstance(x, (int, float)) and not isinstance(x, bool):
+                out[k.replace("perturbation.", "") + (f"[{i + 1}]" if len(vals) > 1 else "")] = float(x)
+    return out
+
+
+def _stops(records) -> list:
+    """Where the stopped runs' draws lie against the finished runs' (the same draws, per controller)."""
+    from fxtsym import plots
+
+    L = []
+    for c in CONTROLLERS:
+        rs = [r for r in records if r["controller"] == c]
+        stop = [r for r in rs if r["status"] == "diverged"]
+        ok = [r for r in rs if r["status"] == "ok"]
+        if not stop or not ok:
+            continue
+        ts = np.array([r["t_stop"] for r in stop if r.get("t_stop") is not None], dtype=float)
+        L += ["", f"### {plots.label(c)}: {len(stop)} of {len(rs)} runs stopped"
+              + (f" (at t = {ts.min():.3g} to {ts.max():.3g} s)" if ts.size else ""), "",
+              "Range of each drawn parameter over the stopped runs and over the finished ones:", "",
+              "| parameter | stopped: min – max | finished: min – max |", "|---|---|---|"]
+        es, eo = [_entries(r) for r in stop], [_entries(r) for r in ok]
+        for k in es[0]:
+            a, b = [e[k] for e in es if k in e], [e[k] for e in eo if k in e]
+            L.append(f"| `{k}` | {min(a):.4g} – {max(a):.4g} | {min(b):.4g} – {max(b):.4g} |")
+    return L
 
 
 def run_robustness(out, *, workers: int | None = None, limit: int | None = None, quiet: bool = False,

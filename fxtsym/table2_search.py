@@ -187,8 +187,9 @@ def _md(a: dict, source: str) -> str:
          "stops is at infinity).", "", "## Best common setting", "",
          "| parameter | value |", "|---|---|"]
     L += [f"| `{k}` | `{v}` |" for k, v in a["best"]["params"].items()]
-    L += ["", f"Mean distance {a['best']['distance']:.3g}." if a["best"]["distance"] is not None else
-          "", "| controller | RMSE (ours) | Table II |", "|---|---|---|"]
+    if a["best"]["distance"] is not None:
+        L += ["", f"Mean distance {a['best']['distance']:.3g}."]
+    L += ["", "| controller | RMSE (ours) | Table II |", "|---|---|---|"]
     for c in CONTROLLERS:
         L.append(f"| {plots.label(c)} | {cell(a['best']['rmse'][c])} | {cell(REGISTRY[c].paper_rmse)} |")
     L += ["", "### The paper's claims under the common setting", "", "| claim | holds? |", "|---|---|"]
@@ -202,11 +203,13 @@ def _md(a: dict, source: str) -> str:
     if not a["unreachable"]:
         L.append("Every number of Table II is reached (our RMSE as low as the paper's) by some setting.")
     else:
-        L += ["| controller | axis | paper | lowest searched | lower bound | how |", "|---|---|---|---|---|---|"]
+        L += ["| controller | axis | paper | lowest searched | lower bound (†) |", "|---|---|---|---|---|"]
         for u in a["unreachable"]:
-            lb = "—" if u["lower_bound"] is None else f"{u['lower_bound']:.3g}"
+            lb = "—" if u["lower_bound"] is None else f"{u['lower_bound']:.3g} ({base_law(u['controller'])}, F known)"
             low = "—" if u["best_searched"] is None else f"{u['best_searched']:.3g}"
-            L.append(f"| {plots.label(u['controller'])} | {u['axis']} | {u['paper']:.3g} | {low} | {lb} | {u['how']} |")
+            L.append(f"| {plots.label(u['controller'])} | {u['axis']} | {u['paper']:.3g} | {low} | {lb} |")
+        hows = sorted({u["how"].replace(base_law(u["controller"]), "<law>") for u in a["unreachable"]})
+        L += [""] + [f"† {h}" for h in hows]
     return "\n".join(L) + "\n"
 
 

@@ -116,3 +116,13 @@ def test_reproduce_search_and_robustness_at_a_limit(tmp_path):
     md = (tmp_path / "robustness.md").read_text()
     rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in md.splitlines() if ln.startswith("| ")][1:]
     assert len(rows) == 6 and all(r[1] == "1" for r in rows)  # one run per controller
+
+
+def test_robustness_report_separates_the_draws_of_stopped_runs():
+    recs = [{"controller": "fxt", "status": "diverged" if x > 0.5 else "ok", "t_stop": 5.0 if x > 0.5 else None,
+             "rmse": None if x > 0.5 else [0.01, 0.001], "params": {"perturbation.mass_scale": [1.0, x],
+                                                                  "perturbation.seed": 7}}
+            for x in (0.1, 0.2, 0.6, 0.9)]
+    md = robustness.report(recs)
+    assert "FxTTVIBLF: 2 of 4 runs stopped (at t = 5 to 5 s)" in md
+    assert "| `mass_scale[2]` | 0.6 – 0.9 | 0.1 – 0.2 |" in md and "seed" not in md.split("###")[1]

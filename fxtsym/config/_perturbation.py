@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fxtsym.config._base import ConfigError, is_number, raise_if, with_field_docs
+from fxtsym.config._base import _number_problem, ConfigError, is_number, raise_if, with_field_docs
 
 __all__ = ["Perturbation", "ForceSpike"]
 
@@ -75,6 +75,11 @@ def _spike(v, where: str, out: list):
         return None
     amp = v["amp"]
     amp = tuple(amp) if isinstance(amp, (list, tuple)) else (amp,)
+    huge = [(k, e) for k, vals in (("amp", amp), ("start", (v["start"],)), ("duration", (v["duration"],)))
+            for e in vals if is_number(e) and _number_problem(e)]
+    if huge:
+        out.append(f"{where}.{huge[0][0]} {_number_problem(huge[0][1])}")
+        return None
     sp = ForceSpike(amp=tuple(float(a) if is_number(a) else a for a in amp),
                     start=float(v["start"]) if is_number(v["start"]) else v["start"],
                     duration=float(v["duration"]) if is_number(v["duration"]) else v["duration"])
@@ -115,6 +120,10 @@ class Perturbation:
             rows = list(v) if isinstance(v, (list, tuple)) else [v]
             if not rows or not all(is_number(e) for e in rows):
                 out.append(f"[perturbation] {k} must be a number or a non-empty list of numbers, got {v!r}")
+                continue
+            huge = [e for e in rows if _number_problem(e)]
+            if huge:
+                out.append(f"[perturbation] {k} {_number_problem(huge[0])}")
                 continue
             object.__setattr__(self, k, tuple(float(e) for e in rows))
         sp = self.spikes

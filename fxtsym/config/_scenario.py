@@ -6,6 +6,8 @@ checks its own fields. :func:`from_dict` lists every problem of every table at o
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field, fields, replace
 from functools import lru_cache
 from importlib import resources
@@ -172,6 +174,10 @@ def check(s: Scenario) -> list:
         if c.asymmetric:
             out.append("[controller] iblf_bound: a constant symmetric bound; with asymmetric [constraints] "
                        "the IBLF controllers take 'min' (the tightest constant box)")
+    if math.isfinite(s.trajectory.radius) and all(map(math.isfinite, s.trajectory.center)):
+        from fxtsym._preflight import reach_problems
+
+        out += reach_problems(s)
     if len(s.bounds.eps_bar) not in (1, m):
         out.append(f"[bounds] eps_bar has {len(s.bounds.eps_bar)} entries, need 1 or m = {m}")
     if not s.barrier.is_paper:
@@ -203,7 +209,7 @@ def _table(out: list, key: str, val, base):
         table = replace(base, **kw)
     except ConfigError as exc:
         out.extend(exc.problems)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         out.append(f"[{key}]: {exc}")
     else:
         return table if len(out) == n_before else None

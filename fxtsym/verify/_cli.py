@@ -22,9 +22,11 @@ def _cmd_verify(args) -> int:
     budget = 480.0 if args.budget is None else args.budget
     if not budget > 0:
         raise UsageError(f"--budget must be > 0 seconds, got {args.budget}")
+    from fxtsym._io import writable_file
+
     for opt, path in (("--report", args.report), ("--json", args.json)):
-        if path is not None and Path(path).is_dir():
-            raise UsageError(f"--{opt.lstrip('-')} {path} is a directory, not a file")
+        if path is not None:
+            writable_file(path, opt)  # before the claims run: not a directory, its directory creatable and writable
     if args.config is not None and not Path(args.config).is_file():
         raise UsageError(f"--config {args.config}: no such file")
     scenario = load(args.config)  # ConfigError (a ValueError) names the table and key, before any work
