@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import signal
 import sys
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
@@ -49,15 +51,85 @@ def main(argv=None) -> int:
     Returns
     -------
     int
-        Exit code: 0 success, 1 a run or check failed, 2 bad input.
+        Exit code: 0 success, 1 a run or check failed (or an internal error), 2 bad input (including
+        an unwritable output and an output directory locked by another run), 130 interrupted
+        (Ctrl-C, SIGTERM: outputs of earlier runs are left as they were).
     """
+    import shlex
+
+    from fxtsym import _io
+
+    argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
     parser = build_parser()
     args = parser.parse_args(argv)
+    _io._CMD[0] = "fxtsym " + shlex.join(argv)  # what locks and manifests name as the writer
+    run = {"done": False, "armed": False}
+    previous = _install_interrupts(run)
     try:
         return args.func(args)
-    except ValueError as exc:  # ConfigError, UsageError and the libraries' argument checks
+    except KeyboardInterrupt:
+        print(INTERRUPTED, file=sys.stderr)
+        return 130
+    except ValueError as exc:  # ConfigError, UsageError, LockError and the libraries' argument checks
         print(f"fxtsym: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path refused by the system after the preflight (disk full, permissions)
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"fxtsym: error: cannot read or write{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("fxtsym: error: out of memory; lower --t-final/--rate or the sizes of the scenario",
+              file=sys.stderr)
+        return 1
+    except Exception as exc:  # a bug: one line, the traceback on request
+        if os.environ.get("FXTSYM_TRACEBACK"):
+            raise
+        print(f"fxtsym: internal error: {type(exc).__name__}: {exc} (FXTSYM_TRACEBACK=1 shows the traceback; "
+              f"please report it)", file=sys.stderr)
+        return 1
+    finally:
+        run["done"] = True
+        _io._CMD[0] = None
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+#: the one line printed on Ctrl-C or SIGTERM (exit code 130)
+INTERRUPTED = "fxtsym: interrupted; earlier outputs intact (a report set is committed whole or not at all)"
+#: seconds from an interrupt to the hard exit if the run has not unwound by then
+GRACE_S = 1.0
+
+
+def _install_interrupts(run: dict) -> dict:
+    """Ctrl-C and SIGTERM raise ``KeyboardInterrupt`` (staged outputs removed, locks released) and arm a
+    watchdog: some library calls catch the exception and go on (CasADi turns it into a caught error),
+    so a run still alive :data:`GRACE_S` later exits with 130 itself. Nothing is lost by that exit: a
+    report set not committed leaves the previous outputs in place (its staging directory is removed
+    by the next writer), and a commit in progress is waited for."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+
+    def watchdog():
+        import time
+
+        from fxtsym import _io
+
+        time.sleep(GRACE_S)
+        while _io.committing() and not run["done"]:
+            time.sleep(0.01)
+        if not run["done"]:
+            print(INTERRUPTED, file=sys.stderr, flush=True)
+            os._exit(130)
+
+    def handler(signum, frame):
+        if not run["armed"]:
+            run["armed"] = True
+            threading.Thread(target=watchdog, name="fxtsym-interrupt", daemon=True).start()
+        raise KeyboardInterrupt
+
+    return {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
 
 
 if __name__ == "__main__":

@@ -273,6 +273,9 @@ class SimResult:
     def save_csv(self, path) -> Path:
         """One row per sample; columns ``t, q1.., dq1.., x1.., ...`` (1-based axis suffixes), written atomically.
 
+        Written in blocks of rows (a long run's rows as Python floats would take several times the
+        arrays' memory); a non-finite value is an empty cell, never ``nan``.
+
         Parameters
         ----------
         path : str or pathlib.Path
@@ -294,5 +297,9 @@ class SimResult:
         with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(header)
-            w.writerows(data.tolist())
+            for a in range(0, data.shape[0], 20000):
+                block = data[a:a + 20000]
+                rows = block.astype(object)
+                rows[~np.isfinite(block)] = ""
+                w.writerows(rows.tolist())
         return path

@@ -10,7 +10,9 @@ and ``OUT/<controller>.json``::
 Bad input (unknown controller, invalid config, initial state outside the
 constraint set, ...) is refused before the run (exit 2). A run that produces
 NaN/inf writes the partial trajectory and a summary with ``"error"``, ``"t_error"``
-and exits 1.
+and exits 1. The three files are one report set (``OUT/simulate-<controller>.manifest.json``
+written last, :func:`fxtsym._io.report_set`); a run above ``--max-work`` steps or ``--max-memory``
+GB is refused before it starts.
 """
 from __future__ import annotations
 
@@ -19,26 +21,60 @@ import sys
 __all__ = ["register_cli"]
 
 
+def _option_problems(args) -> list:
+    """Every unusable number among the options, before the scenario is read."""
+    from fxtsym._preflight import number_problem
+
+    checks = [number_problem("--rate", args.rate, low=0, unit="Hz"),
+              number_problem("--t-final", args.t_final, low=0, unit="s"),
+              number_problem("--eps", args.eps, low=0, strict=False),
+              number_problem("--rmse-t0", args.rmse_t0, low=0, strict=False, unit="s"),
+              number_problem("--settle-tol", args.settle_tol, low=0, unit="m"),
+              number_problem("--max-work", args.max_work, low=0),
+              number_problem("--max-memory", args.max_memory, low=0, unit="GB")]
+    if args.n_sub is not None and args.n_sub < 1:
+        checks.append(f"--n-sub must be an integer >= 1, got {args.n_sub}")
+    return [c for c in checks if c]
+
+
 def _cmd_simulate(args) -> int:
     from dataclasses import replace
 
-    from fxtsym import config
-    from fxtsym._io import writable_dir, write_json
-    from fxtsym.sim import SimulationError, simulate
+    from pathlib import Path
 
+    from fxtsym import config
+    from fxtsym._io import report_set
+    from fxtsym._preflight import check_work, reach_problems, work_estimate
+
+    problems = _option_problems(args)
+    if problems:
+        raise config.ConfigError(problems)
     scenario = config.load(args.config)
+    far = reach_problems(scenario)
+    if far:
+        raise config.ConfigError([f"{args.config}: {p}" if args.config else p for p in far])
     kw = {k: v for k, v in (("eps", args.eps), ("reg_scope", args.reg_scope)) if v is not None}
     if kw:
         scenario = replace(scenario, controller=replace(scenario.controller, **kw))
     options = scenario.controller
     dt = None if args.rate is None else 1.0 / args.rate
-    if args.rate is not None and not args.rate > 0:
-        raise ValueError(f"--rate must be > 0 Hz, got {args.rate}")
-    out = writable_dir(args.out)
-    stem = args.controller
     if args.backend == "c" and args.allow_infeasible:
         raise ValueError("--backend c: the generated C refuses an empty constraint set (status E_BOUND); "
                          "drop --allow-infeasible")
+    n_sub = args.n_sub if args.n_sub is not None else (1 if args.control == "zoh" else 4)
+    check_work(work_estimate(scenario, args.controller, scenario.sim.t_final if args.t_final is None else args.t_final,
+                             scenario.sim.dt if dt is None else dt, n_sub), args.max_work, args.max_memory)
+    stem = args.controller
+    with report_set(args.out, f"simulate-{stem}", option="--out"):  # checked and locked before the run
+        return _run(args, scenario, options, dt, Path(args.out), stem)
+
+
+def _run(args, scenario, options, dt, out, stem) -> int:
+    """The run and its outputs, inside the output directory's report set."""
+    from fxtsym import config
+    from fxtsym._io import write_json
+    from fxtsym.sim import SimulationError, simulate
+
     try:
         if args.backend == "c":
             from fxtsym.codegen import simulate_c
@@ -84,6 +120,7 @@ def register_cli(subparsers) -> None:
     subparsers : argparse._SubParsersAction
         The ``fxtsym`` parser's subcommands.
     """
+    from fxtsym._preflight import add_work_options
     from fxtsym.registry import CONTROLLERS
     from fxtsym.sim import CONTROL_MODES, INTEGRATORS
 
@@ -106,4 +143,5 @@ def register_cli(subparsers) -> None:
     p.add_argument("--allow-infeasible", action="store_true",
                    help="run even if a bound is <= 0 (readings.kc_sign = 'literal')")
     p.add_argument("--no-compile", action="store_true", help="do not code-generate/compile the loop")
+    add_work_options(p)
     p.set_defaults(func=_cmd_simulate)

@@ -368,7 +368,9 @@ r_max = 0.2
     with pytest.raises(ConfigError, match=r"\[gains\] q_c must be > 1/2"):
         config.from_dict({"gains": {"q_c": 0.4}})
     cfg2 = tmp_path / "bad2.toml"
-    cfg2.write_text("[gains]\np_c = 2.5\nq_c = 0.75\n")
+    with pytest.raises(ConfigError, match=r"\[gains\] q_c must be a ratio of odd integers"):
+        config.from_dict({"gains": {"q_c": 0.75}})  # a condition of the settings since issue 13
+    cfg2.write_text("[gains]\np_c = 2.5\n")
     rc = cli.main(["tmax", "--config", str(cfg2), "--v", "0", "--no-sim", "--report", str(tmp_path / "r.md")])
     assert rc == 2 and not (tmp_path / "r.md").exists()
     sc2 = config.load(cfg2)
@@ -377,8 +379,7 @@ r_max = 0.2
         bounds.compute(sc2, v=0.0)
     msg = str(ei.value)
     assert ei.value.problems == problems
-    for needle in ("[gains] p_c: 2 p_c - 1 must be an odd integer", "[gains] q_c must be a ratio of odd integers",
-                   "--v must be in (0, 1]"):
+    for needle in ("[gains] p_c: 2 p_c - 1 must be an odd integer", "--v must be in (0, 1]"):
         assert needle in msg, needle
     # and the valid paper scenario has none
     assert bounds.tmax_problems(paper_scenario()) == []

@@ -226,6 +226,8 @@ def test_export_c_deterministic_across_processes_and_hash_seeds(tmp_path):
                        check=True, env=env, capture_output=True, timeout=300)
         outs.append(out)
     for p in outs[0].iterdir():
+        if p.name in (".fxtsym.lock", "export.manifest.json"):  # who wrote it and when (fxtsym._io.report_set)
+            continue
         assert p.read_bytes() == (outs[1] / p.name).read_bytes(), p.name
 
 

@@ -78,8 +78,8 @@ def test_problems_of_every_table_listed_at_once_naming_the_toml_path(tmp_path):
 
 
 def test_odd_ratio_required_where_lemmas_3_6_need_it():
-    g = config.Gains(q_c=0.75)  # 3/4: even denominator
-    assert any("ratio of odd integers" in p for p in g.problems(require_odd_ratio=True))
+    with pytest.raises(config.ConfigError, match=r"\[gains\] q_c must be a ratio of odd integers"):
+        config.Gains(q_c=0.75)  # 3/4: even denominator (the laws and Lemmas 3, 6 need an odd ratio)
     assert not config.Gains().problems(require_odd_ratio=True)
 
 

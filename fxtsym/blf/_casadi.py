@@ -258,7 +258,10 @@ def tviblf_sx(z1, x_r, k_c, deriv: BLFDerivation | None = None, *, tau: float = 
 def tviblf_function(deriv: BLFDerivation | None = None, *, tau: float = 0.05, name: str = "tviblf") -> ca.Function:
     """Scalar ``casadi.Function`` ``(z1, x_r, k_c) -> (V, dV_dz1, dV_dxr, dV_dkc, gain, rho, omega)``.
 
-    Vectorise with ``.map(N)``.
+    Vectorise with ``.map(N)``. Domain: the constraint set ``|z1 + x_r| < |k_c|``. Outside it the
+    barrier is infinite and the outputs are NaN: that NaN is the documented status "outside the set"
+    (a CasADi Function cannot raise); callers check the set first, and ``fxtsym.sim`` stops a run at
+    its first non-finite value (:class:`fxtsym.SimulationError`).
 
     Parameters
     ----------

@@ -36,7 +36,14 @@ def lemma3_constants(q: float) -> tuple:
     -------
     tuple of float
         ``(n_1, n_2)``.
+
+    Raises
+    ------
+    ConfigError
+        If ``q`` is not a number in ``(0, 1)`` (outside it the constants are negative or undefined).
     """
+    if not (isinstance(q, (int, float)) and not isinstance(q, bool) and 0 < q < 1):
+        raise ConfigError([f"lemma3_constants: q must be a number in (0, 1) (Lemma 3), got {q!r}"])
     n1, n2 = _fn(2, 1, "applied")["lemma3"](q)
     return float(n1), float(n2)
 

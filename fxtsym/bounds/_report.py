@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -285,7 +286,8 @@ def write_report(res, path) -> Path:
         for nt in res.notes:
             a(f"* {nt}")
         a("")
-    return write_text(path, "\n".join(L) + "\n")
+    # a number that is not finite reads "n/a", never "nan" (inf stays: an unbounded T_max is a result)
+    return write_text(path, re.sub(r"(?<![\w.])[-+]?nan(?!\w)", "n/a", "\n".join(L) + "\n"))
 
 
 def write_result_json(res, path) -> Path:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from fxtsym._io import report_set
 from fxtsym.codegen._build import build_example, find_compiler
 from fxtsym.codegen._errors import CompileError, ExportError
 from fxtsym.codegen._export import check_out_dir, default_out_dir, export_c, planned_files
@@ -31,9 +32,12 @@ def _cmd_export(args) -> int:
     check_out_dir(out_dir, planned_files(args.controller, bench=args.bench), args.force)
     if args.build:
         find_compiler(args.cc)
-    res = export_c(args.controller, scenario, out_dir, force=args.force, bench=args.bench, reference=args.reference,
-                   bounds=resolved.bounds, gains=args.gains, tau_max=opts.tau_max, dt_min=args.dt_min,
-                   dt_max=args.dt_max)
+    # the sources are one set (export.manifest.json last), written under the directory's lock; the
+    # Makefile runs on the committed set
+    with report_set(out_dir, "export", option="--out"):
+        res = export_c(args.controller, scenario, out_dir, force=args.force, bench=args.bench,
+                       reference=args.reference, bounds=resolved.bounds, gains=args.gains, tau_max=opts.tau_max,
+                       dt_min=args.dt_min, dt_max=args.dt_max)
     print(f"{res.prefix}: {len(res.files)} files -> {res.out_dir}")
     if args.build:
         try:

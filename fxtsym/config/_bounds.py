@@ -7,7 +7,7 @@ from numbers import Integral
 
 import numpy as np
 
-from fxtsym.config._base import is_number, raise_if, with_field_docs
+from fxtsym.config._base import _number_problem, is_number, raise_if, with_field_docs
 
 __all__ = ["BoundsSettings"]
 
@@ -66,6 +66,13 @@ class BoundsSettings:
     """Compare with the closed-loop runs of :mod:`fxtsym.sim` in the report."""
 
     def __post_init__(self):
+        # integers too large for a float are refused first: every later check would overflow on them
+        huge = [f"[bounds] {k} {_number_problem(getattr(self, k))}" for k in _NUMBER
+                if is_number(getattr(self, k)) and _number_problem(getattr(self, k))]
+        rows = self.eps_bar if isinstance(self.eps_bar, (list, tuple)) else [self.eps_bar]
+        huge += [f"[bounds] eps_bar has an entry that {_number_problem(e)}" for e in rows
+                 if is_number(e) and _number_problem(e)][:1]
+        raise_if(huge)
         eb = self.eps_bar
         if is_number(eb) or (isinstance(eb, (list, tuple)) and eb and all(is_number(e) for e in eb)):
             a = np.atleast_1d(np.asarray(eb, dtype=float)).reshape(-1)

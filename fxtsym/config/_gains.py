@@ -8,7 +8,12 @@ import numpy as np
 
 from fxtsym.config._base import diag, odd_ratio, raise_if, type_problems, vec, with_field_docs
 
-__all__ = ["Gains"]
+__all__ = ["Gains", "P_C_MAX", "Q_C_MAX_DEN"]
+
+#: largest ``p_c`` accepted: beyond it the laws' powers overflow doubles at moderate errors
+P_C_MAX = 100.0
+#: largest denominator of ``q_c = a/b`` tried (``9999/10001`` is accepted)
+Q_C_MAX_DEN = 100001
 
 
 @with_field_docs
@@ -19,7 +24,8 @@ class Gains:
     p_c: float = 3.0
     """Fixed-time exponent ``p_c > 1`` (Lemma 1)."""
     q_c: float = 99 / 101
-    """Fixed-time exponent ``0 < q_c < 1``; a ratio of odd integers for Lemmas 3 and 6 (Table I: 99/101)."""
+    """Fixed-time exponent ``1/2 < q_c < 1``, a ratio of odd integers ``a/b`` (Table I: 99/101; Lemmas 3 and 6,
+    and the laws' powers ``z^(2 q_c - 1)`` read as the real odd root); TOML may write it ``"99/101"``."""
     theta1: tuple = (10.0, 20.0)
     """``theta_1`` of (s3_9) per axis (reading ``theta='pairs_per_axis'`` of Table I's pairs)."""
     theta2: tuple = (0.01, 0.01)
@@ -54,13 +60,14 @@ class Gains:
         """Task-space dimension implied by the per-axis gains."""
         return len(self.kappa1)
 
-    def problems(self, *, require_odd_ratio: bool = False) -> list:
+    def problems(self, *, require_odd_ratio: bool = True) -> list:
         """Every violated condition of this table.
 
         Parameters
         ----------
         require_odd_ratio : bool
-            Also require ``q_c`` to be a ratio of odd integers (Lemmas 3 and 6; ``tmax`` needs it).
+            Require ``q_c`` to be a ratio of odd integers (Lemmas 3 and 6, and the laws' signed powers;
+            default). ``False`` only for a diagnosis of a ``q_c`` that no law runs with.
 
         Returns
         -------
@@ -70,13 +77,17 @@ class Gains:
         out = []
         if not (math.isfinite(self.p_c) and self.p_c > 1):
             out.append(f"[gains] p_c must be > 1 (Lemma 1), got {self.p_c}")
+        elif self.p_c > P_C_MAX:
+            out.append(f"[gains] p_c must be <= {P_C_MAX:g}: the laws' |z|^(2 p_c - 1) overflows a double above "
+                       f"|z| = {2 ** (1024 / (2 * P_C_MAX - 1)):.3g} already, got {self.p_c:g}")
         if not (0 < self.q_c < 1):
             out.append(f"[gains] q_c must be in (0, 1) (Lemma 1), got {self.q_c}")
         elif not self.q_c > 0.5:
             out.append(f"[gains] q_c must be > 1/2: the laws use sig(z)^(2 q_c - 1) with 2 q_c - 1 > 0 "
                        f"((s3_9), (s3_14)), got {self.q_c}")
-        elif require_odd_ratio and odd_ratio(self.q_c) is None:
-            out.append(f"[gains] q_c must be a ratio of odd integers (Lemmas 3, 6), got {self.q_c}")
+        elif require_odd_ratio and odd_ratio(self.q_c, max_den=Q_C_MAX_DEN) is None:
+            out.append(f"[gains] q_c must be a ratio of odd integers a/b with b <= {Q_C_MAX_DEN} (Lemmas 3, 6; "
+                       f"the laws' z^(2 q_c - 1) as a real odd root), got {self.q_c!r}; e.g. \"99/101\"")
         n = len(self.kappa1)
         for name in ("theta1", "theta2", "kappa1", "k1", "k2", "k3"):
             v = getattr(self, name)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 __all__ = ["register_cli"]
 
@@ -12,7 +13,8 @@ def _num(x, unit: str) -> str:
     return "n/a" if x is None else f"{x:.4g} {unit}"
 
 def _cmd_design(args) -> int:
-    from fxtsym._io import writable_dir
+    from fxtsym._io import report_set
+    from fxtsym._preflight import check_work, work_estimate
     from fxtsym.config import ConfigError, load
     from fxtsym.tuning._design import design
     from fxtsym.tuning._report import write_outputs
@@ -27,10 +29,14 @@ def _cmd_design(args) -> int:
     problems = targets.problems(scenario)
     if problems:
         raise ValueError("; ".join(problems))
-    out = writable_dir(args.out, "--out")
-    res = design(scenario, targets, source=args.config or "paper (Table I)",
-                 progress=None if args.quiet else (lambda s: print("  " + s, file=sys.stderr)))
-    paths = write_outputs(res, out)
+    # each checking run of the loop is one [sim] horizon: its size is bounded like simulate's
+    check_work(work_estimate(scenario, targets.controller, scenario.sim.t_final, scenario.sim.dt),
+               args.max_work, args.max_memory)
+    # checked, created and locked before the design; its four files are committed as one set
+    with report_set(args.out, "design", option="--out"):
+        res = design(scenario, targets, source=args.config or "paper (Table I)",
+                     progress=None if args.quiet else (lambda s: print("  " + s, file=sys.stderr)))
+        paths = write_outputs(res, Path(args.out))
     c, lp = res.certified, res.loop
     print(f"{res.verdict}: {targets.bound} bound {c['T_bound']:.6g} s (T_max {c['T_max']:.6g} s, T_tight "
           f"{c['T_tight']:.6g} s), |z1| bound {c['z1_bound']:.4g} m (E = {res.E:.4g} m), simulated max |u| "
@@ -68,4 +74,7 @@ def register_cli(subparsers) -> None:
     d.add_argument("--out", default="reports/design", metavar="DIR",
                    help="output directory: designed.toml, design.md, design.json, pareto.png")
     d.add_argument("--quiet", action="store_true", help="no progress lines")
+    from fxtsym._preflight import add_work_options
+
+    add_work_options(d)
     d.set_defaults(func=_cmd_design)

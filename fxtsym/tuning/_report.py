@@ -6,7 +6,7 @@ import json
 import math
 from pathlib import Path
 
-from fxtsym._io import atomic_path, write_json, write_text
+from fxtsym._io import atomic_path, current_path, write_json, write_text
 from fxtsym.config import TABLES, Scenario, odd_ratio
 
 __all__ = ["scenario_toml", "write_outputs", "DESIGNED_TOML"]
@@ -207,7 +207,7 @@ def write_outputs(res, out: Path) -> dict:
     write_text(toml, scenario_toml(res.scenario, f"Designed by fxtsym design from {res.source}: verdict "
                                                  f"{res.verdict}.\nEvery table is written out; [gains] and "
                                                  "[bounds] v are the design."))
-    back = load(toml)
+    back = load(current_path(toml))  # inside fxtsym design's report set the TOML is still staged
     if back != res.scenario:
         raise RuntimeError(f"{toml} does not read back to the designed scenario")
     r = compute(back, source=str(toml), envelope=False)
