@@ -12,19 +12,28 @@ import os
 import signal
 import sys
 
-__all__ = ["main", "build_parser", "SUBCOMMANDS"]
+__all__ = ["main", "build_parser", "SUBCOMMANDS", "COMMANDS"]
 
 #: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
 SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen",
                "fxtsym.campaign")
+#: the module of each subcommand: ``fxtsym simulate ...`` imports only its own (not matplotlib, not the claims)
+COMMANDS = {"verify": "fxtsym.verify._cli", "simulate": "fxtsym.sim_cli", "reproduce": "fxtsym.reproduce",
+            "tmax": "fxtsym.bounds", "design": "fxtsym.tuning", "export-c": "fxtsym.codegen", "campaign": "fxtsym.campaign"}
 
 
 class UsageError(ValueError):
     """Bad input: printed as ``fxtsym: error: ...`` with exit code 2."""
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``fxtsym`` argument parser with every subcommand of :data:`SUBCOMMANDS`.
+
+    Parameters
+    ----------
+    only : str, optional
+        A key of :data:`COMMANDS`: register that subcommand alone (what ``main`` does when the command
+        line names one, so that a command imports its own module only).
 
     Returns
     -------
@@ -35,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"fxtsym {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    for mod in SUBCOMMANDS:
+    for mod in ((COMMANDS[only],) if only in COMMANDS else SUBCOMMANDS):
         importlib.import_module(mod).register_cli(sub)
     return p
 
@@ -60,7 +69,9 @@ def main(argv=None) -> int:
     from fxtsym import _io
 
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
-    parser = build_parser()
+    # the first word that is not an option names the subcommand; `fxtsym --help` and typos get every one
+    first = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(first if first in COMMANDS and first == (argv[0] if argv else None) else None)
     args = parser.parse_args(argv)
     _io._CMD[0] = "fxtsym " + shlex.join(argv)  # what locks and manifests name as the writer
     run = {"done": False, "armed": False}

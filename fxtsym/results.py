@@ -237,12 +237,14 @@ class SimResult:
                     if k in self.meta})
         return out
 
-    def save_npz(self, path) -> Path:
+    def save_npz(self, path, compressed: bool = True) -> Path:
         """All arrays plus ``meta`` (as JSON text) to ``path`` (``.npz``, written atomically).
 
         Parameters
         ----------
         path : str or pathlib.Path
+        compressed : bool
+            Deflate the arrays (about 3x smaller; ~3 s for a 60-s 1-kHz run instead of ~0.1 s).
 
         Returns
         -------
@@ -250,8 +252,9 @@ class SimResult:
         """
         path = Path(path)
         with atomic_path(path) as tmp:
-            np.savez_compressed(tmp, controller=self.controller, meta=json.dumps(self.meta, default=str),
-                                **{a: getattr(self, a) for a in self.ARRAYS})
+            save = np.savez_compressed if compressed else np.savez
+            save(tmp, controller=self.controller, meta=json.dumps(self.meta, default=str),
+                 **{a: getattr(self, a) for a in self.ARRAYS})
         return path
 
     @classmethod

@@ -1,7 +1,8 @@
 """``fxtsym simulate``: run one controller on a scenario and write the trajectory and a summary.
 
-Writes ``OUT/<controller>.npz``, ``OUT/<controller>.csv`` (one row per sample)
-and ``OUT/<controller>.json``::
+Writes ``OUT/<controller>.npz`` (every array, uncompressed: writing is then ~0.1 s), ``OUT/<controller>.json``
+and, with ``--csv``, ``OUT/<controller>.csv`` (one row per sample: 45 MB and ~10 s for a 60-s 1-kHz run,
+which is why it is asked for)::
 
     {"controller", "rmse": [per axis], "rmse_error": "task-space ... x - x_r ...",
      "rmse_after": {"t0", "values"}, "min_margin", "left_constraints", "max_abs_u",
@@ -97,8 +98,9 @@ def _run(args, scenario, options, dt, out, stem) -> int:
         summary.update(error=str(exc), t_error=exc.t, left_constraints_t=exc.left_at)
         code = 1
     if res is not None and len(res) > 0:
-        res.save_npz(out / f"{stem}.npz")
-        res.save_csv(out / f"{stem}.csv")
+        res.save_npz(out / f"{stem}.npz", compressed=args.compress)
+        if args.csv:
+            res.save_csv(out / f"{stem}.csv")
     write_json(out / f"{stem}.json", summary)
     rm = ", ".join(f"{v:.3g}" for v in summary.get("rmse", []))
     unit = "m" if len(summary.get("rmse", [])) != 3 else "m, m, rad"  # pose tasks: x, y, phi
@@ -124,7 +126,7 @@ def register_cli(subparsers) -> None:
     from fxtsym.registry import CONTROLLERS
     from fxtsym.sim import CONTROL_MODES, INTEGRATORS
 
-    p = subparsers.add_parser("simulate", help="closed-loop simulation of one controller (NPZ + CSV + JSON)")
+    p = subparsers.add_parser("simulate", help="closed-loop simulation of one controller (NPZ + JSON, CSV with --csv)")
     p.add_argument("--controller", required=True, choices=CONTROLLERS)
     p.add_argument("--config", metavar="FILE", help="scenario TOML (default: Section IV / Table I)")
     p.add_argument("--out", metavar="DIR", default="reports/simulate", help="output directory")
@@ -132,7 +134,10 @@ def register_cli(subparsers) -> None:
     p.add_argument("--backend", choices=("casadi", "c"), default="casadi",
                    help="controller as the symbolic casadi.Function, or as its generated C (fxtsym export-c) "
                         "loaded with casadi.external")
-    p.add_argument("--control", choices=CONTROL_MODES, default="zoh")
+    p.add_argument("--control", choices=CONTROL_MODES, default=None,
+                   help="override [sim] control (default: the scenario's, zoh)")
+    p.add_argument("--csv", action="store_true", help="also write the trajectory as CSV (large and slow to write)")
+    p.add_argument("--compress", action="store_true", help="compress the NPZ (about 3x smaller, seconds slower)")
     p.add_argument("--t-final", type=float, default=None, help="duration [s] (default: config, 60)")
     p.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: config, 1000)")
     p.add_argument("--n-sub", type=int, default=None, help="RK4 steps per sample (default 1 zoh, 4 continuous)")

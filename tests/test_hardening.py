@@ -179,7 +179,7 @@ def _strict(path: Path):
 def test_short_run_writes_strict_json_a_schema_valid_summary_and_a_complete_set(tmp_path, capsys):
     # t_final < rmse_t0: rmse_after has no samples (null, never a bare NaN)
     out = tmp_path / "o"
-    rc, err = _run(SIM[:-2] + ["0.2", "--no-compile", "--out", str(out)], capsys)
+    rc, err = _run(SIM[:-2] + ["0.2", "--no-compile", "--csv", "--out", str(out)], capsys)
     assert rc == 0, err
     summary = _strict(out / "fxt.json")
     assert summary["rmse_after"]["values"] == [None, None]

@@ -81,7 +81,7 @@ def forkers():
 
 def _simulate(d: Path, t_final: str) -> list:
     return ["simulate", "--controller", "fxt", "--t-final", t_final,
-            "--no-compile", "--out", str(d)]
+            "--no-compile", "--csv", "--out", str(d)]
 
 
 def _tmax(d: Path, v: str) -> list:

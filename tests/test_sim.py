@@ -145,7 +145,8 @@ def test_result_roundtrip_and_summary(tmp_path):
 
 
 def test_cli_simulate_writes_trajectory_and_summary(tmp_path, capsys):
-    rc = main(["simulate", "--controller", "tviblf", "--t-final", "0.5", "--out", str(tmp_path), "--no-compile"])
+    rc = main(["simulate", "--controller", "tviblf", "--t-final", "0.5", "--out", str(tmp_path), "--no-compile",
+               "--csv"])
     assert rc == 0
     s = json.loads((tmp_path / "tviblf.json").read_text())
     for k in ("controller", "rmse", "rmse_after", "min_margin", "max_abs_u", "settling_time", "wall_s"):

@@ -204,7 +204,8 @@ def integrate_eq10(printed, a: float, t_eval, km=20.0, kb=20.0, kk=100.0, axis: 
         if not r.success:
             raise RuntimeError(f"(eq10) integration failed on [{t0}, {t1}]: {r.message}")
         m = (t_eval >= t0) & (t_eval <= t1)
-        out[:, m] = r.sol(t_eval[m])
+        if m.any():  # a coarse grid (verify --samples 10) may have no time in a segment
+            out[:, m] = r.sol(t_eval[m])
         y = r.y[:, -1]
     return out
 

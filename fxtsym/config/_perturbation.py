@@ -107,9 +107,9 @@ class Perturbation:
     """Force spikes: a list of tables ``{amp = [per axis, N], start = s, duration = s}`` added to ``f_e``
     on the arm, on the admittance model and in the controller's measurement."""
     q0_offset: tuple = (0.0,)
-    """Added to ``[sim] q0`` for the true initial joint angles [rad] (per joint, or one for all)."""
+    """Added to ``[sim] q0`` for the true initial joint angles [rad] (per joint, or one for all), ``|.| <= 2 pi``."""
     dq0_offset: tuple = (0.0,)
-    """Added to ``[sim] dq0`` for the true initial joint rates [rad/s] (per joint, or one for all)."""
+    """Added to ``[sim] dq0`` for the true initial joint rates [rad/s] (per joint, or one for all), ``|.| <= 100``."""
     seed: int = 0
     """Seed of the sensor noise (``numpy.random.default_rng``), an integer >= 0."""
 
@@ -153,10 +153,11 @@ class Perturbation:
             v = getattr(self, k)
             if any(not (math.isfinite(e) and (e > lo if strict else e >= lo)) for e in v):
                 out.append(f"[perturbation] {k} must be finite and {'>' if strict else '>='} {lo}, got {list(v)}")
-        for k in ("q0_offset", "dq0_offset"):
+        # an offset beyond a turn (or a rate beyond 100 rad/s) is no perturbation of Table I's start but another run
+        for k, lim, unit in (("q0_offset", 2 * math.pi, "rad (one turn)"), ("dq0_offset", 100.0, "rad/s")):
             v = getattr(self, k)
-            if any(not math.isfinite(e) for e in v):
-                out.append(f"[perturbation] {k} must be finite, got {list(v)}")
+            if any(not (math.isfinite(e) and abs(e) <= lim) for e in v):
+                out.append(f"[perturbation] {k} must be finite with |{k}| <= {lim:.4g} {unit}, got {list(v)}")
         for i, s in enumerate(self.spikes):
             out += s.problems(f"[perturbation] spikes[{i}]")
         return out
