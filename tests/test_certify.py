@@ -177,15 +177,15 @@ def test_sign_flipped_integrand_refutes_positive_definiteness():
 def test_cli_certify_alone_writes_strict_json_and_the_column(tmp_path, capsys):
     js, md = tmp_path / "d.json", tmp_path / "d.md"
     rc = main(["verify", "--certify", "--samples", "0", "--budget", "20", "--only", "Lemma5", "s3_7", "eq1",
-               "prop1", "s3_4.leibniz", "--json", str(js), "--report", str(md), "--quiet"])
+               "design.arm.eq4", "s3_4.leibniz", "--json", str(js), "--report", str(md), "--quiet"])
     assert rc == 0
     doc = json.loads(js.read_text(), parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))
-    rows = {r["id"]: r for r in doc["claims"]}
+    rows = {r["id"]: r for r in doc["claims"] + doc["design"]}
     assert rows["Lemma5"]["certificate"]["status"] == "certified"
     assert rows["s3_7"]["certificate"]["status"] == "refuted"
-    # eq1's own check proves it symbolically (kept, even without sampling); prop1 states no domain
+    # eq1's own check proves it symbolically (kept, even without sampling); the design claims state no domain
     assert rows["eq1"]["certificate"]["status"] == "certified" and rows["eq1"]["certificate"]["method"] == "symbolic"
-    assert rows["prop1"]["certificate"]["status"] == "no-domain"
+    assert rows["design.arm.eq4"]["certificate"]["status"] == "no-domain"
     assert rows["s3_4.leibniz"]["certificate"]["status"] == "not-applicable"
     for r in rows.values():
         assert set(r["certificate"]) >= {"status", "method", "domain", "boxes", "max_depth", "proven_fraction",
@@ -193,7 +193,7 @@ def test_cli_certify_alone_writes_strict_json_and_the_column(tmp_path, capsys):
     text = md.read_text()
     assert "certificate |" in text and "**refuted**" in text
     err = capsys.readouterr().err
-    assert "prop1" in err and "no certification domain" in err
+    assert "design.arm.eq4" in err and "no certification domain" in err
 
 
 def test_cli_sampler_fail_is_re_evaluated_in_arb(tmp_path):

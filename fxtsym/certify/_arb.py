@@ -357,7 +357,7 @@ def _protect(expr):
         return _SPow(b, r) * sp.Mul(*rest)
 
     e = sp.sympify(expr).replace(lambda x: x.is_Mul and _signed_parts(x) is not None, mul)
-    return e.replace(lambda x: x.is_Pow and not x.exp.is_Integer and bool(x.base.is_nonnegative),
+    return e.replace(lambda x: x.is_Pow and not x.is_number and not x.exp.is_Integer and bool(x.base.is_nonnegative),
                      lambda x: _NPow(x.base, x.exp))
 
 

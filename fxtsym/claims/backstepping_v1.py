@@ -7,13 +7,15 @@ lemma is an equality (see :func:`fxtsym.claims._helpers._ineq_result`).
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import _axis_samples, _concat, _deriv, _equal_result, _ev, _first_failure, _ineq_result, _lemma4_groups, _sampled_equal, _signed, _sym_zero, _terms_scale, sig
 from fxtsym.certify import Domain, Problem, coord
 from fxtsym.claims._registry import certificate, claim
-from fxtsym.claims._symbols import ALPHA, ARGS, CROSS, DEN, DKC, DXR, GAIN, K, KAP1, L1, L2, N, OMEGA, P, Q, RHO, TH1, TH2, V1, V1I, XR, Z, Z2
+from fxtsym.claims._symbols import ALPHA, ARGS, CROSS, DEN, ETA, DKC, DXR, GAIN, K, KAP1, L1, L2, N, OMEGA, P, Q, RHO, TH1, TH2, V1, V1I, XR, Z, Z2
 from fxtsym.printed import printed_omega
 from fxtsym.verify import Context, Result, compare, evaluate, ill_conditioned, inequality, sample_blf, symbolic_zero
 
@@ -471,3 +473,361 @@ def certify_s3_111_omega(printed):
     fxtsym.certify.Problem
     """
     return _limit_problem("lim omega", printed, _deriv().omega_limit)
+
+
+# ----------------------------------------------------------------------------- certificates
+#
+# The claims of this step are linear in the positive gains (kappa1, theta1, theta2, lambda's): over all
+# positive gains, ``r = A0 + sum_j c_j A_j <= 0`` holds iff ``A0 <= 0`` and every ``A_j <= 0`` (let one
+# gain grow, the others shrink), and an identity iff every coefficient is 0. So each coefficient is
+# certified on its own, with the gains' full range covered exactly; a coefficient's counterexample is
+# one of the claim at large enough gains.
+
+#: the paper's exponents (Table I), where a coefficient still depends on them
+PAPER_PQ = {P: sp.Integer(3), Q: sp.Rational(99, 101)}
+#: identity tolerance (relative to ``1 + |terms|``)
+CERT_TOL = 1e-9
+_WP, _DP = sp.Symbol("w", positive=True), sp.Symbol("D", positive=True)
+
+
+def _linear_parts(r, params):
+    """``(A0, {c: A_c})`` with ``r = A0 + sum c A_c`` and no ``A`` depending on ``params``; ``None`` if
+    ``r`` is not linear in them."""
+    r = sp.sympify(r)
+    parts = {}
+    for c in params:
+        d = sp.diff(r, c)
+        if d.free_symbols & set(params):
+            return None
+        if d != 0:
+            parts[c] = d
+    return r.xreplace({c: 0 for c in params}), parts
+
+
+def _blf_zero_symbolically(expr) -> bool:
+    """Whether ``expr`` (in z1, x_r, k_c) is 0 on the whole TVIBLF domain, by SymPy: ``z1 = +-w``,
+    ``eta1 = +-sqrt(k_c^2 - D)`` with ``w, k_c, D > 0`` (every point of the domain with ``z1 != 0``; at
+    ``z1 = 0`` by continuity), each of the four sign cases simplified to 0."""
+    for sz in (1, -1):
+        for se in (1, -1):
+            e = sp.sympify(expr).xreplace({XR: se * sp.sqrt(K**2 - _DP) - sz * _WP}).xreplace({Z: sz * _WP})
+            e = sp.powsimp(sp.expand_power_base(e, force=False))
+            if not (e == 0 or sp.simplify(e) == 0):
+                return False
+    return True
+
+
+def _drop_unused(problem: Problem) -> Problem:
+    """``problem`` without the coordinates its residual (and scale) do not depend on (fixed at their
+    midpoint: the claim is then certified for every value of them)."""
+    d = problem.domain
+    used = (d.substitute(problem.residual).free_symbols | d.substitute(problem.scale).free_symbols)
+    keep = tuple(c for c in d.coords if c[0] in used)
+    if len(keep) == len(d.coords) or not keep:
+        return problem
+    mid = {c[0]: sp.nsimplify((c[1] + c[2]) / 2) for c in d.coords if c[0] not in used}
+    gone = ", ".join(str(c[0]) for c in d.coords if c[0] not in used)
+    dom = Domain(f"{d.text} ({gone}: every value, the residual does not depend on it)", keep,
+                 subs={k: sp.sympify(v).xreplace(mid) for k, v in d.subs.items()}, fixed=d.fixed)
+    return dataclasses.replace(problem, domain=dom)
+
+
+def _blf_identity_problem(name, residual, scale):
+    """An identity on the TVIBLF slice: proven symbolically (residual 0 in every sign case of
+    :func:`_blf_zero_symbolically`, kept as the residual 0) or left to branch and bound (refutation)."""
+    from fxtsym.claims._helpers._certify import blf_problem
+
+    if _blf_zero_symbolically(residual):
+        dom = Domain("z1 = +-w, eta1 = +-sqrt(k_c^2 - D), w, k_c, D > 0 (every point of the TVIBLF domain "
+                     "k_c > 0, |eta1| < k_c); SymPy simplifies the residual to 0 in all four sign cases",
+                     ((coord("w"), 0.0, 1.0),), subs={})
+        return Problem(name, dom, sp.Integer(0), "eq", CERT_TOL)
+    return blf_problem(name, residual, Z, XR, K, kind="eq", tol=CERT_TOL, scale=scale)
+
+
+def _s3_9_problems(alpha, reference):
+    """``(s3_8)`` with ``alpha`` equals ``reference``: each coefficient of the gains an identity."""
+    r = _v1dot(alpha) - reference
+    lp = _linear_parts(r, (KAP1, TH1, TH2))
+    if lp is None:
+        return [_blf_identity_problem("V1dot(alpha) = (s3_10) at Table I's gains",
+                                      r.xreplace({KAP1: 5, TH1: 10, TH2: 20, **PAPER_PQ,
+                                                  Z2: sp.Rational(1, 2), DXR: 1, DKC: 1, RHO: 1, OMEGA: 1}),
+                                      1 + sp.Abs(reference.xreplace({KAP1: 5, TH1: 10, TH2: 20, **PAPER_PQ,
+                                                                     Z2: sp.Rational(1, 2)})))]
+    a0, parts = lp
+    out = []
+    for c, a in [(None, a0), *parts.items()]:
+        a = sp.cancel(a) if not a.has(sp.Abs, sp.sign) else a
+        if a == 0:
+            continue
+        a = a.xreplace(PAPER_PQ)
+        # symbols that do not cancel (z2, x_rdot, ...) are fixed: the coefficient must vanish for all of them
+        a = a.xreplace({s: sp.Rational(1, 2) for s in a.free_symbols - {Z, XR, K}})
+        out.append(_blf_identity_problem(f"coefficient of {c or 1} (p_c = 3, q_c = 99/101)", a,
+                                         1 + sp.Abs(a)))
+    return out or [_blf_identity_problem("every coefficient", sp.Integer(0), sp.Integer(1))]
+
+
+@certificate("s3_9")
+def certify_s3_9(printed):
+    """(s3_9) into (s3_8) equals (s3_10): the coefficients of ``kappa1, theta1, theta2`` (and the rest, where
+    ``rho, omega, x_rdot, k_cdot, z2`` cancel) are identities on the TVIBLF domain, at Table I's exponents.
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``alpha_i``, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_9_problems(printed, printed_s3_10())
+
+
+def s3_10_condition(printed=None):
+    """(s3_10) read as ``V1dot <= (s3_10)`` with (s3_9) as printed: it holds iff ``k_c^2 - eta1^2 <= 1``.
+
+    The residual is ``sum_j theta_j X^{r_j} (1 - (k_c^2 - eta1^2)^{-2})`` (``X = z1^2 k_c^2/(k_c^2 -
+    eta1^2)``): per coefficient, at Table I's exponents, on ``k_c in [0.05, 1]`` (where the condition
+    always holds), on ``k_c in [1, 2]`` with ``k_c^2 - eta1^2 = t in [0.01, 1]``, and outside the
+    condition (``k_c in [1.1, 2]``, ``|eta1| <= 0.4 k_c``: ``k_c^2 - eta1^2 >= 1.016``), where it must be
+    refuted.
+
+    Parameters
+    ----------
+    printed : sympy.Expr, optional
+        (s3_10) (default: as printed), or a planted error in its place.
+
+    Returns
+    -------
+    tuple of (list of Problem, list of Problem)
+        The problems inside the condition (to certify) and outside it (to refute).
+    """
+    printed = printed_s3_10() if printed is None else printed
+    r = _v1dot(printed_s3_9()) - printed
+    lp = _linear_parts(r, (KAP1, TH1, TH2))
+    a0, parts = lp if lp is not None else (r.xreplace({KAP1: 5, TH1: 10, TH2: 20}), {})
+    coeffs = [(c, sp.cancel(a) if not a.has(sp.Abs, sp.sign) else a) for c, a in [(None, a0), *parts.items()]]
+    coeffs = [(c, a.xreplace(PAPER_PQ)) for c, a in coeffs if a != 0]
+    k, a, e, t = coord("k"), coord("a"), coord("e"), coord("t")
+    inside, outside, done = [], [], []
+    X = Z**2 * K**2 / DEN
+    for c, co in coeffs:
+        co = co.xreplace({s: sp.Rational(1, 2) for s in co.free_symbols - {Z, XR, K}})
+        lbl = f"coefficient of {c or 1}"
+        for rr in PAPER_PQ.values():  # the factored form, where SymPy proves it equal (no cancellation in arb)
+            clean = X**rr * (1 - DEN**-2)
+            if _blf_zero_symbolically(co - clean):
+                # X^r >= 0: the sign is the second factor's (equality where z1 = 0)
+                co, lbl = 1 - DEN**-2, ("sign factor 1 - (k_c^2 - eta1^2)^-2 of the coefficients X^r (1 - (k_c^2 - "
+                                         "eta1^2)^-2) of theta1, theta2 (X^r >= 0)")
+                break
+        sign_factor = co == 1 - DEN**-2
+        if any(co == seen for seen in done):  # theta1's and theta2's sign factors are one problem
+            continue
+        done.append(co)
+        # k_c <= 1: k_c^2 - eta1^2 as k_c^2 (1 - (eta1/k_c)^2), no cancellation in arb
+        co_a = 1 - (K**2 * (1 - (ETA / K) ** 2)) ** -2 if sign_factor else co
+        for sgn in (1, -1):
+            d1 = Domain(f"k_c in [0.05, 1], |x_r| <= 0.98 k_c, eta1 = {'+' if sgn > 0 else '-'}k_c sqrt(1 - s), "
+                        "s = 1 - eta1^2/k_c^2 in [0.001999, 1] (|eta1| <= 0.999 k_c; k_c^2 - eta1^2 <= 1)",
+                        ((k, 0.05, 1.0), (a, -0.98, 0.98), (t, 0.001999, 1.0)),
+                        subs={K: k, XR: a * k, Z: sgn * k * sp.sqrt(1 - t) - a * k})
+            # equality at k_c = 1, eta1 = 0 (a corner of the box) once X^r >= 0 is factored out
+            inside.append(_drop_unused(Problem(f"{lbl}, k_c <= 1, eta1 {'>' if sgn > 0 else '<'}= 0", d1, co_a,
+                                               touch=({k: 1, t: 1, a: 0},) if sign_factor else ())))
+        for sgn in (1, -1):
+            d2 = Domain(f"k_c in [1, 2], |x_r| <= 0.98 k_c, eta1 = {'+' if sgn > 0 else '-'}sqrt(k_c^2 - t), "
+                        "t = k_c^2 - eta1^2 in [0.01, 1]",
+                        ((k, 1.0, 2.0), (a, -0.98, 0.98), (t, 0.01, 1.0)),
+                        subs={K: k, XR: a * k, Z: sgn * sp.sqrt(k**2 - t) - a * k})
+            inside.append(_drop_unused(Problem(f"{lbl}, k_c >= 1, k_c^2 - eta1^2 <= 1, "
+                                               f"eta1 {'>' if sgn > 0 else '<'}= 0", d2, co)))
+        d3 = Domain("outside the condition: k_c in [1.1, 2], |x_r| <= 0.98 k_c, |eta1| <= 0.4 k_c "
+                    "(k_c^2 - eta1^2 >= 1.016)", ((k, 1.1, 2.0), (a, -0.98, 0.98), (e, -0.4, 0.4)),
+                    subs={K: k, XR: a * k, Z: k * e - a * k})
+        outside.append(_drop_unused(Problem(f"{lbl}, k_c^2 - eta1^2 > 1 (refuted)", d3, co)))
+    return inside, outside
+
+
+@certificate("s3_10")
+def certify_s3_10(printed):
+    """(s3_10) as an identity with (s3_9) as printed is refuted; read as ``V1dot <= (s3_10)`` it holds iff
+    ``k_c^2 - eta1^2 <= 1`` (:func:`s3_10_condition`): the problems inside the condition first, then one
+    outside it, refuted there (so the identity is refuted too).
+
+    Parameters
+    ----------
+    printed : object
+        The printed (s3_10), or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    inside, outside = s3_10_condition(printed)
+    return inside + outside
+
+
+def _lemma2_problem():
+    """Lemma 2 on the TVIBLF slice: ``V1_i/z1^2 - k_c^2/(k_c^2 - eta1^2) <= 0`` (Taylor branch at 0)."""
+    from fxtsym.claims._helpers._certify import blf_problem
+
+    V = _deriv().V
+    return blf_problem("Lemma 2: V1_i <= k_c^2 z1^2/(k_c^2 - eta1^2)", V / Z**2 - K**2 / DEN, Z, XR, K, order=2,
+                       part=V / Z**2)
+
+
+@certificate("s3_112")
+def certify_s3_112(printed):
+    """(s3_10) <= (s3_112) with ``V1_i`` of (s3_2): linear in ``kappa1, theta1, theta2 > 0``; the coefficient
+    ``-X`` of ``kappa1`` on the TVIBLF slice, those of the thetas, ``V1_i^r - X^r`` (any ``r > 0``, so all
+    ``p_c``, ``q_c``), by Lemma 2 (``t -> t^r`` is increasing on ``t >= 0``); any other coefficient (a
+    planted error) at Table I's exponents on the slice.
+
+    Parameters
+    ----------
+    printed : object
+        The printed (s3_112), or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    from fxtsym.claims._helpers._certify import blf_problem, odd_real
+
+    V = _deriv().V
+    X = Z**2 * K**2 / DEN
+    r = printed_s3_10() - sp.sympify(printed).xreplace({V1I: V})
+    lp = _linear_parts(r, (KAP1, TH1, TH2))
+    parts = [(None, r.xreplace({KAP1: 5, TH1: 10, TH2: 20}))] if lp is None else [(None, lp[0]), *lp[1].items()]
+    out, lemma2 = [], False
+    for c, a in parts:
+        if a == 0:
+            continue
+        if any(sp.expand(a - (V**e - X**e)) == 0 for e in (P, Q)):
+            if not lemma2:
+                out.append(_lemma2_problem())
+                lemma2 = True
+            continue
+        if sp.expand(a + X) == 0:  # -X = -z1^2 k_c^2/(k_c^2 - eta1^2), z1^2 >= 0: its sign factor
+            out.append(blf_problem(f"coefficient of {c}: -z1^2 k_c^2/(k_c^2 - eta1^2), its sign factor "
+                                   "-k_c^2/(k_c^2 - eta1^2) (z1^2 >= 0)", -K**2 / DEN, Z, XR, K, kind="lt"))
+            continue
+        a = odd_real(a.xreplace(PAPER_PQ))
+        a = a.xreplace({s: sp.Rational(1, 2) for s in a.free_symbols - {Z, XR, K}})
+        out.append(blf_problem(f"coefficient of {c or 1} (p_c = 3, q_c = 99/101)", a, Z, XR, K))
+    return out
+
+
+#: per-axis values V1_i (or x_i) of the sums over the axes
+_XS = sp.symbols("x1:5", nonnegative=True)
+#: the paper's exponents at which the power-mean coefficients are certified, and the axis counts
+_P_VALUES, _Q_VALUES, _N_VALUES = (sp.Integer(3),), (sp.Rational(99, 101),), (2, 3)
+
+
+def _slice_problems(name, expr, xs, text, root=None):
+    """``expr <= 0`` for ``x_i >= 0`` on the slices ``x_m = max_i x_i = 1`` (one slice if ``expr`` is
+    symmetric in the ``x_i``; homogeneity proven when certifying), equality corners as touch points.
+
+    With ``root = q < 1`` the other ``x_i`` are ``s_i^(1/q)`` (a bijection of [0, 1]): ``x^q`` has an
+    infinite slope at 0, ``s`` a finite one, so the mean-value and monotone-face forms apply there."""
+    n = len(xs)
+    # nonnegative coordinates: real powers of a ball reaching 0 stay defined
+    coords = [sp.Symbol(f"s{i + 1}", nonnegative=True) for i in range(n - 1)]
+    symmetric = all(sp.expand(expr.xreplace({xs[i]: xs[-1], xs[-1]: xs[i]}) - expr) == 0 for i in range(n - 1))
+    out = []
+    for m in ([n - 1] if symmetric else range(n)):
+        others = [x for i, x in enumerate(xs) if i != m]
+        subs = {xs[m]: sp.Integer(1), **{x: (c if root is None else c ** (1 / root)) for x, c in zip(others, coords)}}
+        touch = tuple(pt for pt in ({c: 1 for c in coords}, {c: 0 for c in coords})
+                      if sp.simplify(expr.xreplace({xs[m]: 1, **{x: pt[c] for x, c in zip(others, coords)}})) == 0)
+        dom = Domain(f"{text}; slice {xs[m]} = max = 1 (homogeneous" + (", symmetric)" if symmetric else ")")
+                     + ("" if root is None else f", the others x_i = s_i^(1/{root})"),
+                     tuple((c, 0.0, 1.0) for c in coords), subs=subs)
+        out.append(Problem(f"{name}, {xs[m]} = 1", dom, expr, cone=tuple(xs), touch=touch))
+    return out
+
+
+def _gain_problems(r, gains, xs, what, fixed_gains):
+    """``r <= 0`` over positive ``gains`` and ``x_i >= 0``: a slice problem per coefficient of the gains,
+    at the exponents ``_P_VALUES``/``_Q_VALUES`` (gains at ``fixed_gains`` where ``r`` is not linear)."""
+    lp = _linear_parts(r, gains)
+    parts = [(None, r.xreplace(fixed_gains))] if lp is None else [(None, lp[0]), *lp[1].items()]
+    out = []
+    for c, a in parts:
+        if a == 0 or sp.simplify(a) == 0:
+            continue
+        for pv in _P_VALUES:
+            for qv in _Q_VALUES:
+                e = a.xreplace({P: pv, Q: qv})
+                if any(e == p.residual for p in out):
+                    continue
+                root = qv if e.has(xs[0] ** qv) and not e.has(xs[0] ** pv) else None
+                out += _slice_problems(f"coefficient of {c or 1}, p_c = {pv}, q_c = {qv}", e, xs,
+                                       f"{what}, x_i >= 0, n = {len(xs)}, p_c = {pv}, q_c = {qv}", root)
+    return out
+
+
+def _s3_11_problems(s11, lam1, lam2):
+    """(s3_112) summed over n axes <= ``s11`` with the given lambdas, n in ``_N_VALUES``."""
+    out = []
+    for n in _N_VALUES:
+        xs = _XS[:n]
+        lhs = CROSS - TH1 * sum(x**P for x in xs) - TH2 * sum(x**Q for x in xs)
+        rhs = sp.sympify(s11).xreplace({L1: lam1, L2: lam2}).xreplace({V1: sum(xs), N: n})
+        out += _gain_problems(lhs - rhs, (TH1, TH2), xs, "(s3_112) summed <= (s3_11), x_i = V1_i",
+                              {TH1: 10, TH2: 20})
+    return out
+
+
+@certificate("s3_11")
+def certify_s3_11(printed):
+    """(s3_112) summed over the axes <= (s3_11) with (s3_1111): linear in ``theta1, theta2 > 0``, each
+    coefficient a power-mean inequality (Lemma 4) at the paper's ``p_c = 3``, ``q_c = 99/101``, ``n = 2, 3``
+    axes, on the slice ``max_i V1_i = 1``.
+
+    Parameters
+    ----------
+    printed : object
+        The printed (s3_11), or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_11_problems(printed, PRINTED_S3_1111["lambda1"], PRINTED_S3_1111["lambda2"])
+
+
+@certificate("s3_1111.lambda1")
+def certify_s3_1111_lambda1(printed):
+    """(s3_11) with this ``lambda1`` (as :func:`certify_s3_11`).
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``lambda1``, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_11_problems(printed_s3_11(), printed, PRINTED_S3_1111["lambda2"])
+
+
+@certificate("s3_1111.lambda2")
+def certify_s3_1111_lambda2(printed):
+    """(s3_11) with this ``lambda2`` (as :func:`certify_s3_11`).
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``lambda2``, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_11_problems(printed_s3_11(), PRINTED_S3_1111["lambda1"], printed)

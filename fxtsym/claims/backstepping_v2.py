@@ -261,3 +261,150 @@ def check_s3_15_line1(printed, ctx: Context) -> Result:
     """
     return _plant_v2dot_check(printed, ctx, closed_loop=True,
                               method="true V2dot of the arm under u of (s3_14) vs first line of (s3_15)")
+
+
+# ----------------------------------------------------------------------------- certificates
+# The Cartesian identities in SymPy on the two-link arm of :func:`fxtsym.plant.planar_arm_sympy` (masses,
+# lengths, gravity symbolic; Christoffel C; G and F arbitrary vectors): the residual's numerator, over the
+# common denominator (a power of det J = l1 l2 sin q2, nonzero off the singular configurations), expands to
+# 0 after expand_trig and cos/sin -> c/s and is reduced modulo c^2 + s^2 - 1.
+
+import sympy as sp  # noqa: E402
+
+from fxtsym.certify import Domain, Problem  # noqa: E402
+from fxtsym.claims._registry import certificate  # noqa: E402
+
+
+@lru_cache(maxsize=1)
+def _arm_sympy() -> dict:
+    """SymPy two-link arm: q, dq, M, C, J, Jdot, J^-1, M_x, dM_x/dt, C_x and generic vectors."""
+    from fxtsym import plant
+
+    d = plant.planar_arm_sympy(2)
+    q, dq, M, C, J = d["q"], d["dq"], d["M"], d["C"], d["J"]
+    Jd = sum((J.diff(q[j]) * dq[j] for j in range(2)), sp.zeros(2, 2))
+    Ji = J.inv()
+    Mx = Ji.T * M * Ji
+    vec = {n: sp.Matrix(sp.symbols(f"{n}_1:3", real=True)) for n in ("z2", "z2dot", "dalpha", "u", "f_e", "G", "F")}
+    return {"q": q, "dq": dq, "M": M, "C": C, "J": J, "Jd": Jd, "Ji": Ji, "Mx": Mx,
+            "dMx": sum((Mx.diff(q[j]) * dq[j] for j in range(2)), sp.zeros(2, 2)),
+            "Cx": Ji.T * (C - M * Ji * Jd) * Ji, **vec}
+
+
+@lru_cache(maxsize=16)
+def _trig_zero(expr) -> bool:
+    """Whether ``expr`` (rational in sin/cos of the joint angles) is 0 wherever its denominator is not."""
+    a = _arm_sympy()
+    num, _ = sp.fraction(sp.together(expr))
+    cs, ideal = {}, []
+    for i in range(2):
+        c, s = sp.symbols(f"c_{i} s_{i}", real=True)
+        cs[sp.cos(a["q"][i])], cs[sp.sin(a["q"][i])] = c, s
+        ideal.append(c**2 + s**2 - 1)
+    n = sp.expand(sp.expand_trig(num).xreplace(cs))
+    if n == 0:
+        return True
+    if n.has(*a["q"]):
+        return False
+    _, rem = sp.reduced(n, ideal, *sorted(n.free_symbols, key=str))
+    return rem == 0
+
+
+def _arm_problem(name, residual):
+    """The identity ``residual = 0`` on the arm: symbolic (residual 0 kept) or, if not 0, branch and bound on
+    a box of states off the singular configurations (a refutation point)."""
+    a = _arm_sympy()
+    text = ("two-link arm, masses, lengths, gravity symbolic, Christoffel C, G and F arbitrary; every state with "
+            "sin q2 != 0 (J invertible)")
+    # a point where the residual is clearly not 0 disproves it: skip the (slow) symbolic attempt
+    probe = {v: sp.Rational(3 + i, 7 + 2 * i) + (1 if v == a["q"][1] else 0)
+             for i, v in enumerate(sorted(residual.free_symbols, key=str))}
+    nonzero = abs(complex(sp.N(residual.xreplace(probe), 30))) > 1e-6
+    if not nonzero and _trig_zero(residual):
+        return Problem(name, Domain(text + ": numerator 0 modulo cos^2 + sin^2 = 1 (SymPy)",
+                                    ((sp.Symbol("c0", real=True), 0.0, 0.0),)), sp.Integer(0), "eq", 1e-9)
+    paper = {"m1": 1.5, "m2": 1.0, "l1": 0.3, "l2": 0.3, "g": 9.81}  # Section IV's arm
+    fixed = {v: sp.nsimplify(paper[str(v)]) for v in residual.free_symbols if str(v) in paper}
+    coords = []
+    for v in sorted(residual.free_symbols - set(fixed), key=str):
+        lo, hi = (0.2, 2.9) if v == a["q"][1] else (-3.1, 3.1) if v == a["q"][0] else (-1.0, 1.0)
+        coords.append((v, lo, hi))
+    return Problem(name, Domain(text + "; Section IV's arm, q2 in [0.2, 2.9], q1 in [-3.1, 3.1], the other "
+                                "variables in [-1, 1]", tuple(coords), fixed=fixed), residual, "eq", 1e-9)
+
+
+def _per_axis(expr, values: dict, i: int):
+    """The i-th summand: symbol -> i-th component."""
+    return sp.sympify(expr).xreplace({s: v[i] for s, v in values.items()})
+
+
+@certificate("s3_13.skew")
+def certify_s3_13_skew(printed):
+    """(s3_13) middle form: ``sum_i z2_i ((M_x z2dot)_i + (C_x z2)_i) = z2^T M_x z2dot + 1/2 z2^T dM_x/dt z2`` for
+    every ``z2, z2dot`` and state (Property 2, symbolic).
+
+    Parameters
+    ----------
+    printed : object
+        The printed summand, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    a = _arm_sympy()
+    z2, zd = a["z2"], a["z2dot"]
+    vals = {Z2: z2, MZD: a["Mx"] * zd, CZ: a["Cx"] * z2}
+    lhs = sum(_per_axis(printed, vals, i) for i in range(2))
+    v2dot = (z2.T * a["Mx"] * zd)[0] + (z2.T * a["dMx"] * z2)[0] / 2
+    return _arm_problem("z2^T(M_x z2dot + C_x z2) = d/dt(1/2 z2^T M_x z2)", lhs - v2dot)
+
+
+def _s3_13_residual(printed):
+    """``sum_i printed_i - V2dot`` along (eq1) with ``tau = J^T (u + f_e)``, ``u`` arbitrary."""
+    a = _arm_sympy()
+    z2, J, M, C = a["z2"], a["J"], a["M"], a["C"]
+    u, fe, G, F, da = a["u"], a["f_e"], a["G"], a["F"], a["dalpha"]
+    alpha = J * a["dq"] - z2                                            # (s3_1), (eq2)
+    ddq = M.inv() * (J.T * (u + fe) - C * a["dq"] - G - F)             # (eq1)
+    zdot = J * ddq + a["Jd"] * a["dq"] - da
+    v2dot = (z2.T * a["Mx"] * zdot)[0] + (z2.T * a["dMx"] * z2)[0] / 2
+    vals = {Z2: z2, U: u, FE: fe, GX: a["Ji"].T * G, FX: a["Ji"].T * F, MDA: a["Mx"] * da, CA: a["Cx"] * alpha}
+    return sum(_per_axis(printed, vals, i) for i in range(2)) - v2dot
+
+
+@certificate("s3_13")
+def certify_s3_13(printed):
+    """(s3_13) final form against ``d/dt(1/2 z2^T M_x z2)`` along (eq1), every ``u``, ``f_e``, state (symbolic).
+
+    Parameters
+    ----------
+    printed : object
+        The printed summand, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    return _arm_problem("z2^T(u + f_e - G_x - F_x - M_x alphadot - C_x alpha) = V2dot along (eq1)",
+                        _s3_13_residual(printed))
+
+
+@certificate("s3_15.line1")
+def certify_s3_15_line1(printed):
+    """(s3_15) first line: the per-axis identity ``printed = (s3_13)`` with ``u`` of (s3_14) (SymPy), and
+    (s3_13) as printed, which holds for every ``u`` (so for this one).
+
+    Parameters
+    ----------
+    printed : object
+        The printed first line, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    per_axis = sp.simplify(sp.sympify(printed) - printed_s3_13().subs(U, printed_s3_14()))
+    dom = Domain("every value of the per-axis symbols (symbolic)", ((sp.Symbol("c0", real=True), 0.0, 0.0),))
+    return [Problem("line 1 = (s3_13) with u of (s3_14), per axis", dom, per_axis, "eq", 1e-9),
+            _arm_problem("(s3_13) for every u", _s3_13_residual(printed_s3_13()))]

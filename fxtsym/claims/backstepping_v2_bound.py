@@ -251,3 +251,185 @@ def check_s3_17_lambda4(printed, ctx: Context) -> Result:
     fxtsym.verify.Result
     """
     return check_s3_17("lambda4")(printed, ctx)
+
+
+# ----------------------------------------------------------------------------- certificates
+# As in :mod:`.backstepping_v1`: linear in the positive gains, so each gain's coefficient is certified on
+# its own (homogeneous slices, the paper's p_c = 3, q_c = 99/101).
+
+import sympy as sp  # noqa: E402
+
+from fxtsym.certify import Domain, Problem  # noqa: E402
+from fxtsym.claims._registry import certificate  # noqa: E402
+from fxtsym.claims._symbols import K, K1, K2, K3, XR, Z, Z2  # noqa: E402
+from fxtsym.claims.backstepping_v1 import PAPER_PQ, _linear_parts, _slice_problems  # noqa: E402
+
+_U = sp.symbols("u1:4", nonnegative=True)  # |z2_i|
+_T = sp.Symbol("t", positive=True)          # z2^T M z2 / (lambda_max(M) ||z2||^2), in (0, 1] (Lemma 8)
+
+
+def _coefficient_problems(r, gains, xs, text, root_of):
+    """Slice problems of each gain's coefficient of ``r`` (``r`` linear in ``gains``), deduplicated."""
+    lp = _linear_parts(r, gains)
+    if lp is None:
+        raise ValueError("the residual is not linear in the gains")
+    out, seen = [], []
+    for c, a in [(None, lp[0]), *lp[1].items()]:
+        if a == 0 or sp.simplify(a) == 0 or any(sp.simplify(a - b) == 0 for b in seen):
+            continue
+        seen.append(a)
+        used = [x for x in xs if x in a.free_symbols]
+        if not used:
+            out.append(Problem(f"coefficient of {c or 1}", Domain(text + " (no free variable)",
+                                                                   ((sp.Symbol("c0", real=True), 0.0, 0.0),)), a))
+            continue
+        if len(used) == 1:  # homogeneous in one variable: its sign at 1 (proven homogeneous when certifying)
+            dom = Domain(f"{text}; {used[0]} = 1 (homogeneous)", ((sp.Symbol("c0", real=True), 0.0, 0.0),),
+                         subs={used[0]: sp.Integer(1)})
+            out.append(Problem(f"coefficient of {c or 1}", dom, a, cone=tuple(used)))
+            continue
+        out += _slice_problems(f"coefficient of {c or 1}", a, used, text, root_of(a))
+    return out
+
+
+def _q_root(a):
+    """The reparametrisation exponent of a coefficient with a ``q_c`` power and no ``p_c`` power."""
+    q, p = PAPER_PQ[Q], PAPER_PQ[P]
+    return q if a.has(q) and not a.has(p) and not a.has(2 * p) else None
+
+
+def s3_15_problems(printed, n: int):
+    """(s3_15) over ``n`` axes: its first line summed (per-axis gains ``k1_i``, ``k2_i = lambda_min(k2) +
+    d2_i``, ``k3_i = lambda_min(k3) + d3_i``, ``d_1 = 0``) minus the bound ``printed``; per-axis TVIBLF
+    values fixed (their cross terms cancel exactly; ``cross`` is their sum).
+
+    Parameters
+    ----------
+    printed : sympy.Expr
+        The bound (lines 2-3 of (s3_15)), or a planted error in its place.
+    n : int
+        Axis count.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    line1 = printed_s3_15_line1()
+    k1 = sp.symbols(f"k1_1:{n + 1}", positive=True)
+    d2 = [sp.Integer(0), *sp.symbols(f"d2_2:{n + 1}", positive=True)]
+    d3 = [sp.Integer(0), *sp.symbols(f"d3_2:{n + 1}", positive=True)]
+    blf = {Z: sp.Rational(1, 4), XR: sp.Integer(0), K: sp.Integer(1)}
+    lhs = sum(line1.xreplace({**blf, Z2: _U[i], K1: k1[i], K2: LK2 + d2[i], K3: LK3 + d3[i]}) for i in range(n))
+    cross = sum(CROSS_I.xreplace({**blf, Z2: _U[i]}) for i in range(n))
+    rhs = sp.sympify(printed).xreplace({CROSS: cross, NZ2: sum(u**2 for u in _U[:n]), N: n})
+    # sign(u) |u|^r = |u|^r for u >= 0, r > 0 (both 0 at u = 0): no sign left to differentiate
+    r = (lhs - rhs).xreplace(PAPER_PQ).replace(lambda e: isinstance(e, sp.sign) and e.args[0].is_nonnegative,
+                                               lambda e: sp.Integer(1))
+    gains = (*k1, LK2, LK3, *d2[1:], *d3[1:])
+    return _coefficient_problems(r, gains, _U[:n], f"(s3_15), n = {n}, u_i = |z2_i| >= 0 (the residual is even in "
+                                 "each z2_i), p_c = 3, q_c = 99/101; the k2, k3 coefficients are separate, so each "
+                                 "minimum is axis 1's without loss of generality", _q_root)
+
+
+@certificate("s3_15")
+def certify_s3_15(printed):
+    """(s3_15): first line <= bound, linear in the gains; each coefficient on slices of ``|z2|``, n = 2, 3.
+
+    Parameters
+    ----------
+    printed : object
+        The printed bound, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return [p for n in (2, 3) for p in s3_15_problems(printed, n)]
+
+
+def _lemma8_problems(bound, what, n=2):
+    """(s3_15)'s bound <= ``bound`` with ``z2^T M z2 = t lambda_max(M) ||z2||^2``, ``t in (0, 1]`` (Lemma 8),
+    linear in ``lambda_min(k2), lambda_min(k3)``; ``||z2||^2`` scaled to 1 (homogeneous)."""
+    r = (printed_s3_15() - sp.sympify(bound).xreplace({QM: _T * LMAX * NZ2})).xreplace({N: n, **PAPER_PQ})
+    text = (f"{what}: z2^T M z2 = t lambda_max(M) ||z2||^2, t in (0, 1] (Lemma 8, M := M_x: the condition), "
+            f"n = {n}, p_c = 3, q_c = 99/101")
+    out = []
+    lp = _linear_parts(r, (LK2, LK3))
+    if lp is None:
+        raise ValueError("the residual is not linear in lambda_min(k2), lambda_min(k3)")
+    tc = sp.Symbol("t_c", nonnegative=True)
+    for c, a in [(None, lp[0]), *lp[1].items()]:
+        a = sp.powsimp(sp.expand_power_base(a))
+        if a == 0 or sp.simplify(a) == 0:
+            continue
+        extra = sorted(a.free_symbols - {_T, NZ2, LMAX}, key=str)
+        coords = [(tc, 0.0, 1.0)] + ([(sp.Symbol("lm", positive=True), 0.01, 100.0)] if LMAX in a.free_symbols else [])
+        subs = {_T: tc, NZ2: sp.Integer(1)}
+        if LMAX in a.free_symbols:
+            subs[LMAX] = coords[1][0]
+        if extra:
+            raise ValueError(f"unexpected symbols {extra}")
+        # equality at t = 1 (z2 along the top eigenvector of M): a touch point where the residual is 0 there
+        at1 = a.xreplace({_T: 1, NZ2: 1}).xreplace({LMAX: 1})
+        touch = ({tc: 1, **({coords[1][0]: 1} if len(coords) > 1 else {})},) if sp.simplify(at1) == 0 else ()
+        out.append(Problem(f"coefficient of {c or 1}", Domain(text + "; ||z2||^2 = 1 (homogeneous)", tuple(coords),
+                                                              subs=subs), a, cone=(NZ2,), touch=touch))
+    return out
+
+
+def _final_with(l3, l4):
+    """(s3_16)'s last line with these lambdas and ``V2 = 1/2 z2^T M z2`` (M := M_x, (s3_12))."""
+    return printed_s3_16_final().xreplace({L3: l3, L4: l4, V2: QM / 2})
+
+
+@certificate("s3_16")
+def certify_s3_16(printed):
+    """(s3_16) under its condition ``M := M_x``: (s3_15) <= lines 1-2 (Lemma 8) and the '=' with ``V2`` of
+    (s3_12) and (s3_17)'s lambdas (symbolic).
+
+    Parameters
+    ----------
+    printed : object
+        The printed lines 1-2 of (s3_16), or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    eq = sp.simplify(sp.sympify(printed) - _final_with(PRINTED_S3_17["lambda3"], PRINTED_S3_17["lambda4"]))
+    ident = Problem("'=' with V2 = 1/2 z2^T M_x z2 and (s3_17)", Domain(
+        "every value (symbolic; lambda_max(M) > 0, z2^T M z2 >= 0)", ((sp.Symbol("c0", real=True), 0.0, 0.0),)),
+        eq, "eq", 1e-12)
+    return _lemma8_problems(printed, "(s3_15) <= (s3_16) lines 1-2") + [ident]
+
+
+@certificate("s3_17.lambda3")
+def certify_s3_17_lambda3(printed):
+    """(s3_15) <= (s3_16)'s last line with this ``lambda3`` (M := M_x, Lemma 8).
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``lambda3``, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _lemma8_problems(_final_with(printed, PRINTED_S3_17["lambda4"]), "(s3_15) <= (s3_16) last line")
+
+
+@certificate("s3_17.lambda4")
+def certify_s3_17_lambda4(printed):
+    """(s3_15) <= (s3_16)'s last line with this ``lambda4`` (M := M_x, Lemma 8).
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``lambda4``, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _lemma8_problems(_final_with(PRINTED_S3_17["lambda3"], printed), "(s3_15) <= (s3_16) last line")

@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from fxtsym.claims._registry import claim, not_applicable
+from fxtsym.certify import Domain, Problem, coord
+from fxtsym.claims._registry import certificate, claim, not_applicable
 from fxtsym.verify import Context, Result, inequality, lambdify
 
 
@@ -227,3 +228,39 @@ def check_lemma1_set(printed, ctx: Context) -> Result:
 
 not_applicable('a settling time of the comparison ODE (quadrature of the entry time): no pointwise inequality',
                'Lemma1')
+
+
+@certificate("Lemma1.set")
+def certify_lemma1_set(printed):
+    """(Lemma1.set): ``dV/dt = -alpha V^p - beta V^q + sigma < 0`` on the printed boundary, at the paper's
+    ``p_c = 3, q_c = 99/101`` (above it too: ``dV/dt`` decreases in ``V``, by SymPy's sign rules). The boundary
+    ``min(A, B)`` is ``A`` or ``B``: each branch is certified over the whole box, so no case condition is
+    needed. Homogeneous of degree 1 in ``(alpha, beta, sigma)``: slice ``sigma = 1``, ``alpha, beta in
+    [1e-2, 1e2]`` (log coordinates), ``v in [0.01, 0.99]``.
+
+    Parameters
+    ----------
+    printed : object
+        The printed radius of the set, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    a, b = coord("log_alpha"), coord("log_beta")
+    w = sp.Symbol("one_minus_v", positive=True)  # positive: SymPy then simplifies (c/(alpha (1 - v)))^(1/p)^p
+    fixed = {PC: sp.Integer(3), QC: sp.Rational(99, 101)}
+    hdot = (-AL * VAR**PC - BE * VAR**QC + SG).xreplace(fixed)
+    if not (-sp.diff(hdot, VAR)).is_positive:
+        raise ValueError("dV/dt is not decreasing in V")
+    vset = sp.sympify(printed).xreplace(fixed)
+    branches = list(vset.args) if isinstance(vset, sp.Min) else [vset]
+    out = []
+    for k, br in enumerate(branches):
+        dom = Domain("alpha, beta, sigma > 0, 0 < v < 1, p_c = 3, q_c = 99/101, V = V_set (branch "
+                     f"{k + 1} of the min); slice sigma = 1, alpha, beta in [1e-2, 1e2], v in [0.01, 0.99]",
+                     ((a, -4.61, 4.61), (b, -4.61, 4.61), (w, 0.01, 0.99)),
+                     subs={AL: sp.exp(a), BE: sp.exp(b), SG: sp.Integer(1)})
+        out.append(Problem(f"dV/dt < 0 at V = branch {k + 1}", dom, hdot.xreplace({VAR: br}).xreplace({VV: 1 - w}), kind="lt",
+                           cone=(AL, BE, SG)))
+    return out

@@ -138,3 +138,89 @@ def check_s3_19_v2(printed, ctx: Context) -> Result:
     fxtsym.verify.Result
     """
     return check_s3_19("v2")(printed, ctx)
+
+
+# ----------------------------------------------------------------------------- certificates
+from fxtsym.claims._registry import certificate  # noqa: E402
+from fxtsym.claims.backstepping_v1 import PAPER_PQ  # noqa: E402
+from fxtsym.claims.backstepping_v2_bound import _coefficient_problems  # noqa: E402
+
+_VS = sp.symbols("V1c V2c", nonnegative=True)  # V1, V2 >= 0
+_D1, _D2 = sp.Symbol("delta1", positive=True), sp.Symbol("delta2", positive=True)
+
+
+def _s3_18_problems(line2, v1, v2):
+    """(s3_18) first line <= ``line2`` with these ``v1, v2``, ``V = V1 + V2``: the ``min`` by cases (the larger
+    lambda of each pair = the smaller + delta, delta > 0), then linear in the lambdas and deltas."""
+    out = []
+    cases = [({L3: L1 + _D1}, "lambda1 <= lambda3"), ({L1: L3 + _D1}, "lambda3 < lambda1")]
+    cases2 = [({L4: L2 + _D2}, "lambda2 <= lambda4"), ({L2: L4 + _D2}, "lambda4 < lambda2")]
+    for s1, t1 in cases:
+        for s2, t2 in cases2:
+            sub = {**s1, **s2}
+            rhs = sp.sympify(line2).xreplace({NU1: sp.sympify(v1).xreplace(sub), NU2: sp.sympify(v2).xreplace(sub)})
+            r = (printed_s3_18_line1().xreplace(sub) - rhs).xreplace({V: V1 + V2}).xreplace(
+                {V1: _VS[0], V2: _VS[1], **PAPER_PQ})
+            gains = tuple(sorted(r.free_symbols & {L1, L2, L3, L4, _D1, _D2}, key=str))
+            if r.has(sp.Min):
+                raise ValueError(f"min(...) not resolved in case {t1}, {t2}")
+            for p in _coefficient_problems(r, gains, _VS, f"(s3_18), V1, V2 >= 0, {t1}, {t2}, p_c = 3, q_c = 99/101",
+                                           _pq_root):
+                if not any(p.residual == o.residual for o in out):
+                    out.append(p)
+    return out
+
+
+def _pq_root(a):
+    """Reparametrise a coefficient with only ``q_c`` powers (infinite slope at 0)."""
+    q, p = PAPER_PQ[Q], PAPER_PQ[P]
+    return q if a.has(q) and not a.has(p) else None
+
+
+@certificate("s3_18.line2")
+def certify_s3_18_line2(printed):
+    """(s3_18) second line from the first with (s3_19)'s ``v1, v2`` (Lemma 4, n = 2), every ordering of the
+    lambdas, on the slice ``max(V1, V2) = 1``.
+
+    Parameters
+    ----------
+    printed : object
+        The printed second line, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_18_problems(printed, PRINTED_S3_19["v1"], PRINTED_S3_19["v2"])
+
+
+@certificate("s3_19.v1")
+def certify_s3_19_v1(printed):
+    """(s3_18) second line with this ``v1`` (as :func:`certify_s3_18_line2`).
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``v1``, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_18_problems(printed_s3_18_line2(), printed, PRINTED_S3_19["v2"])
+
+
+@certificate("s3_19.v2")
+def certify_s3_19_v2(printed):
+    """(s3_18) second line with this ``v2`` (as :func:`certify_s3_18_line2`).
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``v2``, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_18_problems(printed_s3_18_line2(), PRINTED_S3_19["v1"], printed)

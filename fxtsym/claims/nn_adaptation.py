@@ -11,7 +11,8 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import _conditional, _ev, _exponents, _first_failure, _identity, _ineq_result, _loguni, _signed, lemma3_n1, lemma3_n2, sig
-from fxtsym.claims._registry import claim
+from fxtsym.certify import Domain, Problem, coord
+from fxtsym.claims._registry import certificate, claim
 from fxtsym.claims._symbols import K4, K5, N1, N2, P, Q, S, SIGMA, W, WH, WT, Z2
 from fxtsym.verify import Context, Result, inequality
 
@@ -310,3 +311,198 @@ def check_s3_28(printed, ctx: Context) -> Result:
     return _identity(printed_s3_27_line1(), printed_s3_27().subs(SIGMA, printed), ctx,
                      method="(s3_27) first line = second line with this sigma",
                      sampler=_w_samples_n12)
+
+
+# ---------------------------------------------------------------- certificates (issue 11)
+
+#: the paper's exponents (Table I), exact
+P_C, Q_C = sp.Integer(3), sp.Rational(99, 101)
+
+
+def _quadrant_slices(name, residual, syms, *, text, touch_all=False, touch=()):
+    """Slices ``x_k = max_i x_i = 1`` (the others in [0, 1]) of the closed orthant ``x_i >= 0``: every ray
+    of the orthant meets one of them (the residual is positively homogeneous in ``syms``, proven when
+    certifying); one slice if the residual is symmetric in ``syms`` (checked), else one per index.
+    ``touch_all``: equality where all ``x_i`` are equal (the slice's corner ``x = 1``); ``touch``: other
+    equality points (``symbol -> number``, with max 1), used on the slices through them."""
+    # on the orthant, |x| = x and the odd-ratio power sign(x)|x|^r = x^r (r > 0; 0 at x = 0 either way): the
+    # second-order form then needs no DiracDelta
+    nonneg = {x: sp.Symbol(x.name, nonnegative=True) if touch_all or touch else x for x in syms}
+    r = sp.sympify(residual).xreplace(nonneg)
+    r = r.xreplace({sp.sign(x): sp.Integer(1) for x in nonneg.values() if x.is_nonnegative})
+    touch = [{nonneg.get(k, k): v for k, v in pt.items()} for pt in touch]
+    syms = list(nonneg.values())
+    symmetric = all(sp.expand(r.xreplace({syms[i]: syms[-1], syms[-1]: syms[i]}) - r) == 0
+                    for i in range(len(syms) - 1))
+    # nonnegative coordinates: a ball [0, h] may reach below 0 by rounding, and a real power of it is then
+    # clamped at 0 instead of undefined
+    coords = [sp.Symbol(f"s{i + 1}", nonnegative=True) for i in range(len(syms) - 1)]
+    out = []
+    for m in ([len(syms) - 1] if symmetric else range(len(syms))):
+        others = [x for i, x in enumerate(syms) if i != m]
+        subs = {syms[m]: sp.Integer(1), **dict(zip(others, coords))}
+        dom = Domain(text + f"; slice {syms[m]} = max = 1, the others in [0, 1]"
+                     + (" (symmetric in them)" if symmetric else ""), tuple((c, 0.0, 1.0) for c in coords),
+                     subs=subs)
+        pts = [{c: 1 for c in coords}] if touch_all and coords else []
+        pts += [{c: pt[x] for x, c in zip(others, coords)} for pt in touch if pt.get(syms[m]) == 1]
+        out.append(Problem(f"{name}, {syms[m]} = 1", dom, r, cone=tuple(syms), touch=tuple(pts)))
+    return out
+
+
+def _gain_parts(residual, gains):
+    """``{g: part_g}`` with ``residual = sum_g g part_g`` and no part depending on a gain (checked
+    symbolically), or ``None``. The gains range over ``(0, inf)`` independently, so the claim holds iff every
+    part is ``<= 0``: a part positive somewhere, with its gain large and the others small, violates it."""
+    r = sp.sympify(residual)
+    parts = {g: sp.diff(r, g) for g in gains}
+    if any(p.free_symbols & set(gains) for p in parts.values()):
+        return None
+    rest = sp.expand(r - sum(g * p for g, p in parts.items()))
+    return parts if rest == 0 else None
+
+
+def _box_problem(name, residual, text, *, ranges=None, kind="le", tol=0.0, fixed=None, scale=sp.Integer(1)):
+    """A problem over a bounded box of the residual's own symbols: ``[0, 1]`` for nonnegative ones, ``[-1, 1]``
+    otherwise (or ``ranges[symbol]``)."""
+    fixed = dict(fixed or {})
+    r = sp.sympify(residual).xreplace(fixed)
+    ranges = dict(ranges or {})
+    syms = sorted(r.free_symbols | sp.sympify(scale).free_symbols, key=str)
+    coords = tuple((s, *ranges.get(s, (0.0, 1.0) if s.is_nonnegative else (-1.0, 1.0))) for s in syms)
+    lo_hi = ", ".join(f"{s} in [{a:g}, {b:g}]" for s, a, b in coords)
+    return Problem(name, Domain(f"{text}; bounded part {lo_hi}" if coords else text, coords), r, kind, tol,
+                   sp.sympify(scale).xreplace(fixed))
+
+
+def _s3_25_residual(printed, q):
+    """lhs - rhs of (s3_25) with Lemma 3's n1, n2 of ``q`` (a number or a symbol) as printed."""
+    r = WT * sig(WH, 2 * Q - 1) - sp.sympify(printed).xreplace({N1: lemma3_n1(Q), N2: lemma3_n2(Q)})
+    return r.xreplace({Q: q})
+
+
+def _homogeneous(expr, syms, degree) -> bool:
+    """``expr(l x) = l^degree expr(x)`` for ``l > 0``, symbolically."""
+    lam = sp.Symbol("lambda_h", positive=True)
+    scaled = sp.sympify(expr).xreplace({s: lam * s for s in syms})
+    scaled = scaled.replace(lambda e: isinstance(e, sp.Abs), lambda e: sp.Abs(sp.factor_terms(e.args[0])))
+    d = sp.expand(sp.expand_power_base(scaled, force=True) - lam**degree * expr)
+    return d == 0
+
+
+@lru_cache(maxsize=1)
+def lemma3_threshold_bracket() -> tuple:
+    """A bracket ``(q_lo, q_hi)`` (rationals, width 2-3e-4) of :func:`lemma3_threshold` and a point of
+    violation at ``q_lo`` on the slice ``W = 1`` (``W^ = t0``): the certificate of (s3_25) proves, in arb,
+    the violation at ``q_lo`` and the claim for all ``q_c`` in ``[q_hi, 99/101]``.
+
+    Returns
+    -------
+    tuple
+        ``(q_lo, q_hi, t0)`` as SymPy rationals.
+    """
+    qs = lemma3_threshold()
+    q_lo = sp.Rational(int(np.floor(qs * 1e4)) - 1, 10**4)
+    q_hi = sp.Rational(int(np.ceil(qs * 1e4)) + 1, 10**4)
+    t = np.linspace(1e-3, 0.2, 200001)
+    q = float(q_lo)
+    r = (1 - t) * t ** (2 * q - 1) - (lemma3_n1(q) - lemma3_n2(q) * (1 - t) ** (2 * q))
+    return q_lo, q_hi, sp.Rational(int(round(t[int(np.argmax(r))] * 1e6)), 10**6)
+
+
+@certificate("s3_25")
+def certify_s3_25(printed):
+    """(s3_25) with n1, n2 of q_c (as printed), for all real ``W, W^`` (odd-ratio powers): at the paper's
+    ``q_c = 99/101`` on the four ray slices (homogeneous of degree ``2 q_c``); the condition of the sampler
+    (``q_c`` above a threshold) as a certified bracket ``[q_lo, q_hi]`` of the threshold: violated at
+    ``q_lo`` (a point, in arb) and holding for every ``q_c`` in ``[q_hi, 99/101]`` (``q_c`` a coordinate of
+    the slices; homogeneity of degree ``2 q_c`` proven symbolically here, else a bounded box).
+
+    Parameters
+    ----------
+    printed : object
+        The printed right-hand side, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    from fxtsym.claims.inequality_lemmas import _ray_slices
+
+    out = _ray_slices("q_c = 99/101", _s3_25_residual(printed, Q_C), W, WH,
+                      text="W, W^ real (odd-ratio powers), n1, n2 of q_c (Lemma 3), q_c = 99/101")
+    q_lo, q_hi, t0 = lemma3_threshold_bracket()
+    qc, t = coord("q_c"), coord("t")
+    rq = _s3_25_residual(printed, qc)
+    text = f"W, W^ real, n1, n2 of q_c, q_c in [{q_hi}, 99/101] (above the threshold's bracket)"
+    if _homogeneous(rq, (W, WH), 2 * qc):
+        for fix, free, val in ((W, WH, 1), (W, WH, -1), (WH, W, 1), (WH, W, -1)):
+            out.append(Problem(f"q_c in [{q_hi}, 99/101], {fix} = {val}",
+                               Domain(text + f"; homogeneous of degree 2 q_c in (W, W^) (symbolic): slice "
+                                      f"{fix} = {val}, |{free}| <= 1", ((qc, float(q_hi), float(Q_C)), (t, -1.0, 1.0)),
+                                      subs={fix: sp.Integer(val), free: t}), rq))
+    else:
+        out.append(_box_problem(f"q_c in [{q_hi}, 99/101]", rq, text, ranges={qc: (float(q_hi), float(Q_C)),
+                                                                             W: (-2.0, 2.0), WH: (-2.0, 2.0)}))
+    viol = -_s3_25_residual(printed, q_lo).xreplace({W: 1, WH: t0})
+    out.append(Problem(f"q_c = {q_lo} violates it (the threshold is above {q_lo})",
+                       Domain(f"the point q_c = {q_lo}, W = 1, W^ = {t0}: lhs - rhs > 0 there", ((t, 0.0, 0.0),)),
+                       viol, kind="lt"))
+    return out
+
+
+@certificate("s3_26")
+def certify_s3_26(printed):
+    """(s3_26) (Lemma 5 with exponent 2p_c - 1) under its condition ``W > 0, W^ >= 0``, at the paper's
+    ``p_c = 3`` and at ``p_c = 2``: the closed quadrant's slices ``W = 1`` and ``W^ = 1`` (homogeneous of
+    degree ``2 p_c``; equality on the face ``W = 0``).
+
+    Parameters
+    ----------
+    printed : object
+        The printed right-hand side, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    out = []
+    for p in (P_C, sp.Integer(2)):
+        r = (WT * sig(WH, 2 * P - 1) - sp.sympify(printed)).xreplace({P: p})
+        out += _quadrant_slices(f"p_c = {p}", r, (W, WH), text=f"W >= 0, W^ >= 0 (the condition), p_c = {p}")
+    return out
+
+
+def _s3_27_problems(residual, name, text):
+    """(s3_27)-type residual at the paper's exponents: split by the gains k4, k5 (each part on the quadrant
+    slices), else one bounded box."""
+    r = residual.xreplace({P: P_C, Q: Q_C, N1: lemma3_n1(Q_C), N2: lemma3_n2(Q_C)})
+    parts = _gain_parts(r, (K4, K5))
+    if parts is None:
+        return [_box_problem(name, r, text, ranges={W: (0.0, 1.0), WH: (0.0, 1.0)})]
+    return [pr for g, part in parts.items()
+            for pr in _quadrant_slices(f"{name}, {g} part", part, (W, WH),
+                                       text=text + f"; residual = k4 A + k5 B (symbolic): part of {g}")]
+
+
+@certificate("s3_27")
+def certify_s3_27(printed):
+    """(s3_27): first line = second with sigma of (s3_28) (symbolic), and (s3_24) <= (s3_27) under the
+    conditions ``W > 0, W^ >= 0`` at the paper's ``p_c = 3, q_c = 99/101`` (above (s3_25)'s threshold):
+    the residual is ``k4 A + k5 B`` (symbolic), each part on the quadrant slices of ``(W, W^)``.
+
+    Parameters
+    ----------
+    printed : object
+        The printed second line, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    bound = sp.sympify(printed).xreplace({SIGMA: printed_s3_28()})
+    ident = _box_problem("line 1 = line 2", printed_s3_27_line1() - bound,
+                         "W, W^, S, z2 real, gains, n1, n2 > 0, p_c = 3, q_c = 99/101", kind="eq", tol=1e-12,
+                         fixed={P: P_C, Q: Q_C})
+    return [ident] + _s3_27_problems(printed_s3_24() - bound, "(s3_24) <= (s3_27)",
+                                     "W >= 0, W^ >= 0, p_c = 3, q_c = 99/101 (the conditions)")

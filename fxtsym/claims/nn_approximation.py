@@ -7,7 +7,7 @@ import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import _conditional, _equal_result, _ev, _identity, _signed
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import claim, not_applicable
 from fxtsym.claims._symbols import CA, EPS, FX, GX, MDA, WHS, Z2
 from fxtsym.claims.backstepping_v2 import printed_s3_14
 from fxtsym.verify import Context, Result
@@ -113,3 +113,8 @@ def check_s3_21(printed, ctx: Context) -> Result:
     del s
     return _conditional(under, without, condition="W read as blockdiag(W_1, ..., W_n) in R^(nl x n) "
                                                   "(as printed, W in R^(n x nl) and W^T S does not exist)")
+
+
+not_applicable("a definition (the rows of (s3_20)); its condition is a matrix-shape question (W^T S exists for "
+               "W = blockdiag(W_i) in R^(nl x n), not for W in R^(n x nl) as printed): no inequality or identity "
+               "over a box", "s3_21")

@@ -12,6 +12,7 @@ from fxtsym.claims.backstepping_v1 import printed_s3_11
 from fxtsym.claims.backstepping_v2 import printed_s3_13, printed_s3_14
 from fxtsym.claims.backstepping_v2_bound import PRINTED_S3_17
 from fxtsym.claims.nn_approximation import printed_s3_20
+from fxtsym.claims.nn_adaptation import P_C, Q_C, _box_problem, _gain_parts, _quadrant_slices
 from fxtsym.claims.nn_v3_bound import printed_s3_30
 from fxtsym.verify import Context, Result, inequality
 
@@ -452,3 +453,209 @@ def certify_s3_35(printed):
                                     subs={Z2: sp.Integer(v), eb: t_, EPS: s_ * t_}), r, cone=(Z2, EPS, eb),
                 touch=({t_: 1, s_: -v},))
         for v in (1, -1)]
+
+
+# ---------------------------------------------------------------- certificates (issue 11)
+
+
+def _real_abs_pow(expr):
+    """``|x^r| -> |x|^r`` (real ``x``, principal power): arb cannot raise a negative ball to a real power."""
+    return expr.replace(lambda e: isinstance(e, sp.Abs) and e.args[0].is_Pow,
+                        lambda e: sp.Abs(e.args[0].base) ** e.args[0].exp)
+
+
+@certificate("s3_32")
+def certify_s3_32(printed):
+    """(s3_32) with ideal weights (``W^ = W``, ``W^T S = D - eps``) = (s3_14) + eps, at the paper's exponents, on
+    a bounded box of its symbols (the printed ``z`` free: it is undefined).
+
+    Parameters
+    ----------
+    printed : object
+        The printed law, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    r = _real_abs_pow(sp.sympify(printed).subs(WHS, printed_s3_20() - EPS) - printed_s3_14() - EPS)
+    r = sp.expand(r.xreplace({P: P_C, Q: Q_C}))
+    rng = {Z: (-0.5, 0.5), sp.Symbol("x_r", real=True): (-0.4, 0.4)}
+    return _box_problem("u of (s3_32) = (s3_14) + eps", r, "the NN law with ideal weights, p_c = 3, q_c = 99/101, "
+                        "|x_r|, |z1| < k_c/2", kind="eq", tol=1e-9, ranges={**rng, K: (1.0, 2.0)})
+
+
+def _v2dot_problems(printed):
+    """V2dot of the NN loop (n = 1: M_x a positive number) minus the printed bound, per sign of ``z2``."""
+    t, eb, mx = sp.Symbol("t", nonnegative=True), sp.Symbol("ebar", nonnegative=True), sp.Symbol("M_x", positive=True)
+    from fxtsym.claims._symbols import LK2, LK3, LMAX, N, QK1
+
+    true = printed_s3_13().subs(U, printed_s3_32(Z2)).subs(GX, -(WS + EPS) - FX - MDA - CA)
+    rhs = sp.sympify(printed).subs(_LAM34).xreplace({
+        ZWS: Z2 * (WS - WHS), ZE: Z2 * EPS, V2: mx * Z2**2 / 2, LMAX: mx, LK2: K2, LK3: K3, N: 1, CROSS: CROSS_I,
+        NZ2: Z2**2, QK1: K1 * Z2**2, EBAR2: eb**2})
+    r0 = _real_abs_pow((true - rhs).xreplace({P: P_C, Q: Q_C}))
+    s_, a_, b_ = coord("s"), coord("a"), coord("b")
+    out = []
+    for sgn in (1, -1):
+        r = sp.simplify(r0.xreplace({Z2: sgn * t}))
+        text = (f"n = 1, z2 = {'+' if sgn > 0 else '-'}t (t >= 0), |eps| <= ebar (Assumption 1), p_c = 3, "
+                f"q_c = 99/101, M_x > 0")
+        if r.free_symbols <= {t, EPS, eb}:
+            # homogeneous of degree 2 in (z2, eps, ebar) (proven when certifying): slices ebar = 1 and t = 1
+            out.append(Problem(f"z2 {'>' if sgn > 0 else '<'}= 0, ebar = 1",
+                               Domain(text + "; slice ebar = 1, t in [0, 1], eps = s", ((a_, 0.0, 1.0), (s_, -1.0, 1.0)),
+                                      subs={eb: sp.Integer(1), t: a_, EPS: s_}), r, cone=(t, EPS, eb),
+                               touch=({a_: 1, s_: sgn},)))
+            out.append(Problem(f"z2 {'>' if sgn > 0 else '<'}= 0, t = 1",
+                               Domain(text + "; slice t = 1, ebar = b in [0, 1], eps = s b",
+                                      ((b_, 0.0, 1.0), (s_, -1.0, 1.0)), subs={t: sp.Integer(1), eb: b_, EPS: s_ * b_}),
+                               r, cone=(t, EPS, eb), touch=({b_: 1, s_: sgn},)))
+        else:
+            out.append(_box_problem(f"z2 {'>' if sgn > 0 else '<'}= 0", r.xreplace({EPS: s_ * eb}),
+                                    text + ", eps = s ebar", ranges={K: (1.0, 2.0)}))
+    return out
+
+
+@certificate("s3_33")
+def certify_s3_33(printed):
+    """(s3_33) for one axis (``n = 1``: Lemma 4 and 8 are then identities): V2dot of the NN loop ((s3_13) with
+    (s3_32), ``z := z2``, ``D = W^T S + eps``) minus the bound, simplified by SymPy (the weights, the BLF and the
+    power terms cancel), per sign of ``z2``.
+
+    Parameters
+    ----------
+    printed : object
+        The printed bound, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _v2dot_problems(printed)
+
+
+@certificate("s3_36")
+def certify_s3_36(printed):
+    """(s3_36) for one axis, as :func:`certify_s3_33`: what is left is Young's inequality, homogeneous of
+    degree 2 in ``(z2, eps, ebar)``, equality at ``eps = z2 = +-ebar`` (second-order form there).
+
+    Parameters
+    ----------
+    printed : object
+        The printed bound, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _v2dot_problems(printed)
+
+
+def _s3_37_residual(bound):
+    c = sp.Symbol("c_k1", nonnegative=True)  # k1 >= I/2: z2^T k1 z2 = (1/2 + c) ||z2||^2
+    r = printed_s3_11() + printed_s3_36() + printed_s3_30() - sp.sympify(bound)
+    return r.xreplace({QK1: (sp.Rational(1, 2) + c) * NZ2, P: P_C, Q: Q_C})
+
+
+@certificate("s3_37.line1")
+def certify_s3_37_line1(printed):
+    """(s3_37) first line against (s3_11) + (s3_36) + (s3_30), at the paper's exponents, ``k1 >= I/2``, on a
+    bounded box of the aggregates.
+
+    Parameters
+    ----------
+    printed : object
+        The printed first line, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    return _box_problem("(s3_11) + (s3_36) + (s3_30) <= line 1", _s3_37_residual(printed),
+                        "aggregates of the three bounds, k1 >= I/2, p_c = 3, q_c = 99/101")
+
+
+@certificate("s3_37.line2")
+def certify_s3_37_line2(printed):
+    """(s3_37) second line (alpha, beta of (s3_38), ``V = V1 + V2 + V3``) against (s3_11) + (s3_36) + (s3_30),
+    as :func:`certify_s3_37_line1`.
+
+    Parameters
+    ----------
+    printed : object
+        The printed second line, or a planted error in its place.
+
+    Returns
+    -------
+    fxtsym.certify.Problem
+    """
+    b = sp.sympify(printed).xreplace({AL_C: PRINTED_S3_38["alpha"], BE_C: PRINTED_S3_38["beta"], V: V1 + V2 + V3})
+    return _box_problem("(s3_11) + (s3_36) + (s3_30) <= line 2", _s3_37_residual(b),
+                        "aggregates of the three bounds, k1 >= I/2, p_c = 3, q_c = 99/101")
+
+
+def _s3_38_problems(alpha, beta):
+    """(s3_37)'s Lemma 4 step (n = 3, sigma = 0) with these constants: split into the lambda1,3,5 and the
+    lambda2,4,6 parts (symbolic); per part, one case per smallest lambda (``lambda_k = m``, the others
+    ``m + d``), split by ``m, d`` (symbolic), each piece on the slices of the orthant of ``(V1, V2, V3)``."""
+    r = (printed_s3_37_line1() - printed_s3_37_line2().xreplace(
+        {AL_C: alpha, BE_C: beta, SIGMA: 0, V: V1 + V2 + V3})).xreplace({P: P_C, Q: Q_C})
+    groups = ((L1, L3, L5), (L2, L4, L6))
+    split = [r.xreplace({g: 0 for g in groups[1 - i]}) for i in range(2)]
+    text = "V1, V2, V3 >= 0, lambdas > 0, p_c = 3, q_c = 99/101"
+    if sp.expand(r - split[0] - split[1]) != 0:
+        return [_box_problem("Lemma 4 step", r, text)]
+    m, d1, d2 = sp.Symbol("m", positive=True), sp.Symbol("d1", nonnegative=True), sp.Symbol("d2", nonnegative=True)
+    out, seen = [], set()
+    for part, grp in zip(split, groups):
+        for k, lk in enumerate(grp):
+            rest = [x for x in grp if x is not lk]
+            rc = part.xreplace({lk: m, rest[0]: m + d1, rest[1]: m + d2})
+            name = f"{', '.join(map(str, grp))}: {lk} smallest"
+            pieces = _gain_parts(rc, (m, d1, d2))
+            if pieces is None:
+                out.append(_box_problem(name, rc, text))
+                continue
+            for g, pc in pieces.items():
+                pc = sp.sympify(pc)
+                if pc == 0 or (-pc).is_nonnegative or sp.srepr(pc) in seen:  # -V2^p <= 0 (V_i >= 0); a repeat
+                    continue
+                seen.add(sp.srepr(pc))
+                out += _quadrant_slices(f"{name}, {g} part", pc, (V1, V2, V3), touch_all=g == m and grp[0] == L1,
+                                        text=text + f"; {lk} = m, the others m + d (d >= 0), part of {g} (the d "
+                                        "parts are -V_j^r <= 0 by SymPy's sign rules)")
+    return out
+
+
+@certificate("s3_38.alpha")
+def certify_s3_38_alpha(printed):
+    """(s3_38.alpha): the Lemma 4 step of (s3_37) with this alpha (and the printed beta); see
+    :func:`_s3_38_problems`.
+
+    Parameters
+    ----------
+    printed : object
+        The printed alpha, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_38_problems(printed, PRINTED_S3_38["beta"])
+
+
+@certificate("s3_38.beta")
+def certify_s3_38_beta(printed):
+    """(s3_38.beta): the Lemma 4 step of (s3_37) with this beta (and the printed alpha).
+
+    Parameters
+    ----------
+    printed : object
+        The printed beta, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_38_problems(PRINTED_S3_38["alpha"], printed)

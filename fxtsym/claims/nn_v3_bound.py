@@ -3,13 +3,16 @@ lambda5, lambda6 (s3_31).
 """
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import sympy as sp
 
 from fxtsym.claims._helpers import _concat, _conditional, _ev, _exponents, _first_failure, _identity, _ineq_result, _loguni, _signed, lemma3_n1, lemma3_n2
-from fxtsym.claims._registry import claim
+from fxtsym.claims._registry import certificate, claim
 from fxtsym.claims._symbols import HW, K4, K5, L5, L6, LL, N, N2, P, Q, SIGMA, V3, ZWS
-from fxtsym.claims.nn_adaptation import _w_condition, _w_samples, lemma3_threshold, printed_s3_24, printed_s3_28
+from fxtsym.claims.nn_adaptation import (P_C, Q_C, _box_problem, _gain_parts, _quadrant_slices, _w_condition, _w_samples,
+                                         lemma3_threshold, printed_s3_24, printed_s3_28)
 from fxtsym.verify import Context, Result
 
 
@@ -228,3 +231,133 @@ def check_s3_31_lambda6(printed, ctx: Context) -> Result:
     fxtsym.verify.Result
     """
     return check_s3_31("lambda6")(printed, ctx)
+
+
+# ---------------------------------------------------------------- certificates (issue 11)
+
+#: (n, l) certified for the Lemma 4 chains: (s3_29) depends on them through n l only
+_NL = ((1, 2), (1, 3), (2, 2))
+
+
+def _even_orthant(r, syms) -> bool:
+    """Whether ``r`` is even in each of ``syms`` (symbolically): then the orthant ``syms >= 0`` covers all."""
+    return all(sp.expand(r.xreplace({x: -x}) - r) == 0 for x in syms)
+
+
+def _s3_29_problems(bound, lam5, lam6):
+    """(s3_27) second line <= ``bound`` (lambda5, lambda6 given) for the ``(n, l)`` of :data:`_NL`."""
+    n2 = lemma3_n2(Q_C)
+    out = []
+    for n, l in _NL:
+        wt = sp.symbols(f"wt_1:{n * l + 1}", real=True)
+        lhs = -ZWS - K4 * sum(sp.Abs(x) ** (2 * P) for x in wt) - K5 * N2 * sum(sp.Abs(x) ** (2 * Q) for x in wt) + SIGMA
+        rhs = sp.sympify(bound).xreplace({L5: lam5, L6: lam6}).xreplace(
+            {HW: sum(x**2 for x in wt) / 2, N: n, LL: l})
+        r = (lhs - rhs).xreplace({P: P_C, Q: Q_C, N2: n2})
+        text = f"W~ real, n = {n}, l = {l}, p_c = 3, q_c = 99/101, n2 of q_c"
+        parts = _gain_parts(r, (K4, K5))
+        if parts is None or not all(_even_orthant(pt, wt) for pt in parts.values()):
+            out.append(_box_problem(f"n = {n}, l = {l}", r, text, fixed={N2: n2}))
+            continue
+        for g, part in parts.items():
+            out += _quadrant_slices(f"n = {n}, l = {l}, {g} part", part, wt, touch_all=g == K4,
+                                    text=text + f"; residual = k4 A + k5 B (symbolic), even in each w~_ij: "
+                                    f"orthant w~ >= 0, part of {g}")
+    return out
+
+
+@certificate("s3_29")
+def certify_s3_29(printed):
+    """(s3_29): (s3_27)'s second line <= the last line with (s3_31)'s lambdas (Lemma 4 over j, then i) at the
+    paper's exponents, ``n l = 2, 3, 4``: split by the gains (symbolic), even in each ``w~_ij``, each part on
+    the orthant's slices ``max |w~_ij| = 1`` (equality where all ``|w~_ij|`` are equal: second-order form).
+
+    Parameters
+    ----------
+    printed : object
+        The printed last line, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_29_problems(printed, PRINTED_S3_31["lambda5"], PRINTED_S3_31["lambda6"])
+
+
+@certificate("s3_31.lambda5")
+def certify_s3_31_lambda5(printed):
+    """(s3_31.lambda5): (s3_29) with this lambda5 (and the printed lambda6), as :func:`certify_s3_29`.
+
+    Parameters
+    ----------
+    printed : object
+        The printed lambda5, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_29_problems(printed_s3_29(), printed, PRINTED_S3_31["lambda6"])
+
+
+@certificate("s3_31.lambda6")
+def certify_s3_31_lambda6(printed):
+    """(s3_31.lambda6): (s3_29) with this lambda6 (and the printed lambda5), as :func:`certify_s3_29`.
+
+    Parameters
+    ----------
+    printed : object
+        The printed lambda6, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    return _s3_29_problems(printed_s3_29(), PRINTED_S3_31["lambda5"], printed)
+
+
+@certificate("s3_30")
+def certify_s3_30(printed):
+    """(s3_30): = (s3_29) with ``V3 = 1/2 sum W~^T W~`` (identity, symbolic), and the whole chain V3dot of
+    (s3_24) <= (s3_30) (sigma of (s3_28), lambdas of (s3_31)) under ``W >= 0, W^ >= 0`` at the paper's
+    exponents for ``n l = 1, 2``: split by the gains, each part on the slices of the orthant of
+    ``(W_ij, W^_ij)``.
+
+    Parameters
+    ----------
+    printed : object
+        The printed right-hand side, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    from fxtsym.claims._symbols import N1, S, W, WH, Z2
+
+    out = [_box_problem("(s3_29) with V3", printed_s3_29().xreplace({HW: V3}) - printed,
+                        "symbols of (s3_29), p_c = 3, q_c = 99/101", kind="eq", tol=1e-12, fixed={P: P_C, Q: Q_C})]
+    n1, n2 = lemma3_n1(Q_C), lemma3_n2(Q_C)
+    for n, l in ((1, 1), (1, 2)):
+        m = n * l
+        ws, whs = sp.symbols(f"w_1:{m + 1}", real=True), sp.symbols(f"wh_1:{m + 1}", real=True)
+        ss, zs = sp.symbols(f"s_1:{m + 1}", positive=True), sp.symbols(f"zz_1:{m + 1}", real=True)
+        one = [{W: w, WH: wh, S: s_, Z2: z} for w, wh, s_, z in zip(ws, whs, ss, zs)]
+        lhs = sum(printed_s3_24().xreplace(d) for d in one)
+        rhs = sp.sympify(printed).xreplace({L5: PRINTED_S3_31["lambda5"], L6: PRINTED_S3_31["lambda6"]}).xreplace({
+            V3: sum((w - wh) ** 2 for w, wh in zip(ws, whs)) / 2, SIGMA: sum(printed_s3_28().xreplace(d) for d in one),
+            ZWS: sum((w - wh) * s_ * z for w, wh, s_, z in zip(ws, whs, ss, zs)), N: n, LL: l})
+        r = (lhs - rhs).xreplace({P: P_C, Q: Q_C, N1: n1, N2: n2})
+        text = f"W >= 0, W^ >= 0 (the conditions), n = {n}, l = {l}, p_c = 3, q_c = 99/101"
+        parts = _gain_parts(r, (K4, K5))
+        if parts is None:
+            out.append(_box_problem(f"n = {n}, l = {l}", r, text,
+                                    ranges={**{w: (0.0, 1.0) for w in ws}, **{w: (0.0, 1.0) for w in whs}}))
+            continue
+        for g, part in parts.items():
+            # equality of the k4 part where each weight has W = 0 or W^ = 0 (Lemma 5's equality cases) and all
+            # |W~| are equal (Lemma 4's)
+            eqs = [{x: v for w, wh, b in zip(ws, whs, bits) for x, v in ((w, b), (wh, 1 - b))}
+                   for bits in itertools.product((0, 1), repeat=m)] if g == K4 else []
+            out += _quadrant_slices(f"n = {n}, l = {l}, {g} part", part, ws + whs, touch=tuple(eqs),
+                                    text=text + f"; residual = k4 A + k5 B (symbolic), part of {g}")
+    return out

@@ -263,3 +263,56 @@ def certify_lemma7(printed):
                          fixed={A7: a, B7: a / (a - 1), E7: e})
             out.append(Problem(f"a = {a}, varepsilon = {e}", dom, lhs - rhs))
     return out
+
+
+@certificate("Lemma8")
+def certify_lemma8(printed):
+    """(Lemma8) under its condition (``M`` real symmetric, ``x in R^3``): by the spectral theorem ``M = Q D Q^T``
+    with ``Q`` orthogonal, and ``x^T M x = y^T D y``, ``||x|| = ||y||`` for ``y = Q^T x``; so the claim is
+    certified for ``M = D = diag(l, l + d1, l + d1 + d2)`` (``d_i >= 0``, ``lambda_min = l``,
+    ``lambda_max = l + d1 + d2``) and all ``y``: both bounds on a box (homogeneous in ``y``: the box covers
+    every ray).
+
+    Parameters
+    ----------
+    printed : object
+        ``(lower, x^T M x, upper)``, or a planted error in their place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    lo, mid, up = printed
+    l_, d1, d2 = coord("l"), sp.Symbol("d1", nonnegative=True), sp.Symbol("d2", nonnegative=True)
+    ys = [coord(f"y{i + 1}") for i in range(3)]
+    diag = [l_, l_ + d1, l_ + d1 + d2]
+    subs = {**{M8[i, j]: (diag[i] if i == j else sp.Integer(0)) for i in range(3) for j in range(3)},
+            **dict(zip(list(X8), ys)), LMIN: l_, LMAX: l_ + d1 + d2}
+    dom = Domain("M real symmetric (eigenbasis: M = diag(l, l + d1, l + d1 + d2), d_i >= 0), x = y in R^3; "
+                 "bounded part l in [-1, 1], d_i in [0, 1], |y_i| <= 1",
+                 ((l_, -1.0, 1.0), (d1, 0.0, 1.0), (d2, 0.0, 1.0), *((y, -1.0, 1.0) for y in ys)), subs=subs)
+    out = []
+    for name, r in (("lambda_min ||x||^2 <= x^T M x", lo - mid), ("x^T M x <= lambda_max ||x||^2", mid - up)):
+        rr = sp.expand(dom.substitute(r))
+        parts = _gain_parts_lin(rr, (d1, d2))
+        if parts is None:  # not linear in the gaps (a planted error): the whole box
+            out.append(Problem(name, dom, r))
+            continue
+        for g, part in parts.items():
+            ps = sorted(part.free_symbols, key=str)
+            if not ps:
+                part = part + 0 * ys[0]
+                ps = [ys[0]]
+            # each part is a quadratic form in y, 0 at y = 0 (second-order form there)
+            out.append(Problem(f"{name}, part of {g}", Domain(dom.text + f"; residual = d1 A + d2 B (symbolic, l "
+                                                               f"cancels), part of {g}", tuple((y, -1.0, 1.0) for y in ps)),
+                               part, touch=({y: 0 for y in ps},)))
+    return out
+
+
+def _gain_parts_lin(r, gains):
+    """``{g: part}`` with ``r = sum g part``, the parts free of the gains (symbolic), else ``None``."""
+    parts = {g: sp.diff(r, g) for g in gains}
+    if any(p.free_symbols & set(gains) for p in parts.values()):
+        return None
+    return parts if sp.expand(r - sum(g * p for g, p in parts.items())) == 0 else None

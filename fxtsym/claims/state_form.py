@@ -2,11 +2,13 @@
 from __future__ import annotations
 
 import numpy as np
+import sympy as sp
 
 from fxtsym import plant
 from fxtsym.claims._helpers import _arm_functions, arm_samples, eval_matrix, residual_result, transpose
-from fxtsym.claims._registry import claim
-from fxtsym.claims.arm_model import CXG, ETA2G, FEG, FXG, GXG, MXG, UG
+from fxtsym.certify import Domain, Problem, coord
+from fxtsym.claims._registry import certificate, claim
+from fxtsym.claims.arm_model import CXG, ETA2G, FEG, FXG, GXG, ID_TOL, MXG, UG
 from fxtsym.verify import Context, Result
 
 
@@ -60,3 +62,33 @@ def check_eq5(printed, ctx: Context) -> Result:
     scale = np.abs(np.linalg.inv(Mx)) @ terms + np.abs(xdd)
     return residual_result(acc - xdd, scale, s, f"eta2dot vs d^2/dt^2 fk(q(t)) with qdd from (eq1); {n} samples",
                             note="eta1dot = eta2 holds by definition (eta1 = x, eta2 = xdot)")
+
+
+@certificate("eq5")
+def certify_eq5(printed):
+    """(eq5) solves (eq3) for ``eta2dot``: ``Mx eta2dot + Cx eta2 + Gx + Fx - fe - u = 0`` with
+    ``eta1 = x``, ``eta2 = xdot`` (a rational identity in the generic entries, ``det Mx != 0``; (eq3) and
+    (eq4) are certified on the arm by their own claims).
+
+    The box (for a planted error) keeps ``Mx`` diagonally dominant, hence invertible.
+
+    Parameters
+    ----------
+    printed : object
+        ``eta2dot`` in generic entries, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    res = list(MXG * sp.Matrix(printed) + CXG * ETA2G + GXG + FXG - FEG - UG)
+    used = set().union(*(sp.sympify(r).free_symbols for r in res))
+    ranges = {**{str(MXG[i, i]): (1.0, 3.0) for i in range(2)}, str(MXG[0, 1]): (-0.5, 0.5),
+              str(MXG[1, 0]): (-0.5, 0.5)}
+    coords = tuple((coord(str(x)), *ranges.get(str(x), (-5.0, 5.0)))
+                   for x in (*MXG, *CXG, *GXG, *FXG, *FEG, *UG, *ETA2G) if x in used)
+    dom = Domain("(eq3) in the state eta1 = x, eta2 = xdot: symbolic, a rational identity in the generic entries "
+                 "of Mx, Cx, Gx, Fx, fe, u, eta2 (every det Mx != 0); box searched otherwise: Mx_ii in [1, 3], "
+                 "Mx_ij in [-0.5, 0.5], the other entries in [-5, 5]", coords)
+    return [Problem(f"(Mx eta2dot + Cx eta2 + Gx + Fx - fe - u)[{i}] = 0", dom, r, kind="eq", tol=ID_TOL)
+            for i, r in enumerate(res)]

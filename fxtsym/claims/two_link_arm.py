@@ -12,8 +12,9 @@ import sympy as sp
 
 from fxtsym import plant
 from fxtsym.claims._helpers import arm_samples, euler_lagrange_tau, eval_matrix, eval_matrix_args, mx_spd, residual_result, skew_residual, transpose, trig_zero
-from fxtsym.claims._registry import claim, not_applicable
-from fxtsym.claims.arm_model import cartesian_printed
+from fxtsym.certify import Domain, Problem, coord
+from fxtsym.claims._registry import certificate, claim, not_applicable
+from fxtsym.claims.arm_model import ID_TOL, JDG, JG, MDG, MG, CG, arm_domain, cartesian_printed, spd_problems
 from fxtsym.verify import Context, Result, lambdify
 
 
@@ -355,3 +356,95 @@ def check_prop2(printed, ctx: Context) -> Result:
 
 not_applicable('a transcription of the friction model F of Section IV',
                'sec4.F')
+
+
+# ----------------------------------------------------------------------------- certificates
+
+_TABLE1 = {MS[0]: sp.Rational(3, 2), MS[1]: sp.Integer(1), LS[0]: sp.Rational(3, 10), LS[1]: sp.Rational(3, 10),
+           GS: sp.Rational(981, 100)}
+_PI = float(np.pi)
+
+
+def _joint_domain(what: str, residuals) -> Domain:
+    """Table I, ``q in [-pi, pi]^2``, ``qdot in [-5, 5]^2`` (the coordinates the residuals hold)."""
+    used = {str(x) for r in residuals for x in sp.sympify(r).free_symbols}
+    coords = tuple((coord(n), lo, hi) for n, lo, hi in (("q1", -_PI, _PI), ("q2", -_PI, _PI), ("dq1", -5.0, 5.0),
+                                                         ("dq2", -5.0, 5.0)) if n in used)
+    return Domain(f"{what}: printed two-link model at Table I (m1 = 1.5, m2 = 1 kg, l1 = l2 = 0.3 m, g = 9.81); "
+                  "q in [-pi, pi]^2, qdot in [-5, 5]^2", coords, fixed=_TABLE1)
+
+
+@certificate("sec4.C")
+def certify_sec4_C(printed):
+    """(sec4.C) ``C qdot`` = the velocity terms of the printed ``tau`` (``qdd = 0``, ``g = 0``), per entry.
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``C``, or a planted error (or the Christoffel ``C``) in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    vel = _printed()["tau"].xreplace({DDQ[0]: 0, DDQ[1]: 0, GS: 0})
+    res = list((sp.Matrix(printed) * DQ - vel).applyfunc(sp.expand))
+    dom = _joint_domain("C qdot = tau(qdd = 0, g = 0)", res)
+    return [Problem(f"(C qdot - tau_vel)[{i}] = 0", dom, r, kind="eq", tol=ID_TOL) for i, r in enumerate(res)]
+
+
+@certificate("sec4.prop1")
+def certify_sec4_prop1(printed):
+    """(sec4.prop1) ``Mx = J^-T M J^-1`` positive definite for the printed ``M``, ``J`` at Table I.
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``M``, or a planted error in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    J = _printed()["J"]
+    Ji = J.inv()
+    return spd_problems("Mx", Ji.T * sp.Matrix(printed) * Ji, J, "Property 1 for the printed M, J (Sylvester on "
+                        "det(J)^2 Mx)", params="paper")
+
+
+@certificate("sec4.prop2")
+def certify_sec4_prop2(printed):
+    """(sec4.prop2) with the printed ``C`` at Table I: ``N + N^T = 0`` for ``N = dM/dt - 2C`` (joint
+    space; equivalent to Property 2 by prop2.equiv), then ``S + S^T = 0`` for ``S = dMx/dt - 2Cx`` of
+    (eq4) with the printed ``M``, ``J``.
+
+    Parameters
+    ----------
+    printed : object
+        The printed ``C``, or a planted error (or the Christoffel ``C``) in its place.
+
+    Returns
+    -------
+    list of fxtsym.certify.Problem
+    """
+    P = _printed()
+    C = sp.Matrix(printed)
+    rate = lambda mat: mat.applyfunc(lambda e: sum(sp.diff(e, Q[k]) * DQ[k] for k in range(2)))  # noqa: E731
+    Md, Jd = rate(P["M"]), rate(P["J"])
+    N = Md - 2 * C
+    joint = [sp.expand(2 * N[0, 0]), sp.expand(N[0, 1] + N[1, 0]), sp.expand(2 * N[1, 1])]
+    jd = _joint_domain("dM/dt - 2C skew", joint)
+    out = [Problem(f"joint (N + N^T)[{k}] = 0", jd, r, kind="eq", tol=ID_TOL)
+           for k, r in zip(("11", "12", "22"), joint)]
+    sub = {}
+    for gen, val in ((JG, P["J"]), (JDG, Jd), (MG, P["M"]), (MDG, Md), (CG, C)):
+        for k in range(4):
+            sub[gen[k]] = val[k]
+    cp = cartesian_printed()
+    S = cp["Mxdot"].xreplace(sub) - 2 * cp["Cx"].xreplace(sub)
+    cart = [2 * S[0, 0], S[0, 1] + S[1, 0], 2 * S[1, 1]]
+    used = set().union(*(sp.sympify(r).free_symbols for r in cart))
+    cd = arm_domain("dMx/dt - 2Cx skew (eq4)", params="paper", used=used)
+    out += [Problem(f"Cartesian (S + S^T)[{k}] = 0", cd, r, kind="eq", tol=ID_TOL)
+            for k, r in zip(("11", "12", "22"), cart)]
+    return out
