@@ -14,7 +14,7 @@ import numpy as np
 
 from fxtsym._io import finite_json
 
-__all__ = ["run_task", "metrics", "law_margin", "runtime_paths", "accepted_paths", "simulate_run", "STATUSES"]
+__all__ = ["run_task", "metrics", "runtime_paths", "accepted_paths", "simulate_run", "STATUSES"]
 
 #: outcomes of a run
 STATUSES = ("ok", "diverged", "infeasible", "error")
@@ -77,28 +77,6 @@ def simulate_run(scenario, controller: str, vary: tuple, control: str):
     return sim.simulate(scenario, controller, control=getattr(scenario.sim, "control", control))
 
 
-def law_margin(res, scenario) -> np.ndarray:
-    """Margin of ``x`` to the bound the law runs on (the IBLF family: its constant bound).
-
-    Parameters
-    ----------
-    res : fxtsym.SimResult
-    scenario : fxtsym.config.Scenario
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(N+1, m)``; for the time-varying laws the scenario's margin.
-    """
-    kd = res.meta.get("k_c_design")
-    if scenario.constraints.asymmetric:
-        if kd is None:
-            return res.margin()
-        lo, hi = (np.asarray(v, dtype=float) for v in kd)
-        return np.minimum(res.x - lo, hi - res.x)
-    return np.abs(res.k_c_design) - np.abs(res.x)
-
-
 def _min(a) -> float | None:
     a = np.asarray(a, dtype=float)
     return float(np.nanmin(a)) if a.size and np.isfinite(a).any() else None
@@ -124,7 +102,7 @@ def metrics(res, scenario, rmse_t0: float, settle_tol: float) -> dict:
         sample), ``t_left``, ``max_abs_u``, ``settling_time``, ``min_W`` (``None`` without a network).
     """
     s = res.summary(t0=rmse_t0, settle_tol=settle_tol)
-    ml, ms = _min(law_margin(res, scenario)), _min(res.margin())
+    ml, ms = _min(res.law_margin()), _min(res.margin())
     both = [v for v in (ml, ms) if v is not None]
     return {"rmse": s["rmse"], "rmse_after": s["rmse_after"]["values"], "min_margin": min(both) if both else None,
             "min_margin_law": ml, "min_margin_scenario": ms, "left_constraints": s["left_constraints"],
