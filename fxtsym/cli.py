@@ -12,7 +12,7 @@ import os
 import signal
 import sys
 
-__all__ = ["main", "build_parser", "SUBCOMMANDS", "COMMANDS"]
+__all__ = ["main", "console", "build_parser", "SUBCOMMANDS", "COMMANDS"]
 
 #: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
 SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen",
@@ -49,13 +49,15 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return p
 
 
-def main(argv=None) -> int:
+def main(argv=None, *, exit_quietly: bool = False) -> int:
     """Run the ``fxtsym`` command line.
 
     Parameters
     ----------
     argv : list of str, optional
         Arguments (default: ``sys.argv[1:]``).
+    exit_quietly : bool
+        The process ends after this call (the console script): leave Ctrl-C ignored on return.
 
     Returns
     -------
@@ -101,8 +103,17 @@ def main(argv=None) -> int:
     finally:
         run["done"] = True
         _io._CMD[0] = None
+        if not exit_quietly and "hook" in run:
+            sys.unraisablehook = run["hook"]
         for sig, old in previous.items():
-            signal.signal(sig, old)
+            # the console command is done: a Ctrl-C while the interpreter shuts down would only print a
+            # traceback of the shutdown
+            signal.signal(sig, signal.SIG_IGN if exit_quietly and sig == signal.SIGINT else old)
+
+
+def console() -> None:
+    """The ``fxtsym`` console script: :func:`main`, exiting with its code (Ctrl-C ignored after it returns)."""
+    sys.exit(main(exit_quietly=True))
 
 
 #: the one line printed on Ctrl-C or SIGTERM (exit code 130)
@@ -135,13 +146,23 @@ def _install_interrupts(run: dict) -> dict:
             os._exit(130)
 
     def handler(signum, frame):
-        if not run["armed"]:
-            run["armed"] = True
-            threading.Thread(target=watchdog, name="fxtsym-interrupt", daemon=True).start()
+        if run["armed"]:
+            return  # a second Ctrl-C while unwinding: the watchdog ends the run anyway
+        run["armed"] = True
+        threading.Thread(target=watchdog, name="fxtsym-interrupt", daemon=True).start()
         raise KeyboardInterrupt
 
+    # an interrupt that lands in a finalizer (a weakref callback) is "ignored" by Python with a printed
+    # traceback, and the run goes on: the watchdog ends it, so the traceback says nothing; keep it off stderr
+    default_hook = sys.unraisablehook
+
+    def unraisable(u):
+        if not (run["armed"] and isinstance(u.exc_value, KeyboardInterrupt)):
+            default_hook(u)
+
+    sys.unraisablehook, run["hook"] = unraisable, default_hook
     return {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()
