@@ -71,9 +71,8 @@ def main(argv=None, *, exit_quietly: bool = False) -> int:
     from fxtsym import _io
 
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
-    # the first word that is not an option names the subcommand; `fxtsym --help` and typos get every one
-    first = next((a for a in argv if not a.startswith("-")), None)
-    parser = build_parser(first if first in COMMANDS and first == (argv[0] if argv else None) else None)
+    # a command line that starts with a subcommand gets its parser alone; `fxtsym --help` and typos get every one
+    parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
     _io._CMD[0] = "fxtsym " + shlex.join(argv)  # what locks and manifests name as the writer
     run = {"done": False, "armed": False}

@@ -22,7 +22,7 @@ from fxtsym._io import report_set, write_json, write_text
 from fxtsym._reproduce_report import chattering, reproduction_md, table2_md
 from fxtsym.registry import CONTROLLERS
 
-__all__ = ["reproduce", "register_cli", "chattering", "VARIANTS", "with_params"]
+__all__ = ["reproduce", "register_cli", "chattering", "VARIANTS"]
 
 #: alternative readings run beside the defaults: (name, controller, readings overrides, options
 #: overrides, why[, simulate() keyword arguments[, [nn] overrides]])
@@ -76,35 +76,6 @@ def _run(scenario, name, **kw):
         return None, exc
 
 
-def with_params(scenario: config.Scenario, params: dict) -> config.Scenario:
-    """``scenario`` with each ``"table.key"`` of ``params`` set (validated by the table as usual).
-
-    Parameters
-    ----------
-    scenario : fxtsym.config.Scenario
-    params : dict
-        Dotted path -> value (a campaign record's ``params``); lists become tuples.
-
-    Returns
-    -------
-    fxtsym.config.Scenario
-
-    Raises
-    ------
-    fxtsym.config.ConfigError
-        A path that is not ``table.key`` of the scenario, or a value the table refuses.
-    """
-    tables = {}
-    for path, v in params.items():
-        table, _, key = path.partition(".")
-        sub = getattr(scenario, table, None)
-        if not key or sub is None or not dataclasses.is_dataclass(sub) or key not in {f.name for f in dataclasses.fields(sub)}:
-            raise config.ConfigError([f"{path}: not a table.key of the scenario"])
-        tables.setdefault(table, {})[key] = tuple(v) if isinstance(v, list) else v
-    return dataclasses.replace(scenario, **{t: dataclasses.replace(getattr(scenario, t), **kv)
-                                            for t, kv in tables.items()})
-
-
 def _jobs(variants: bool) -> list:
     jobs = [(n, n, {}, {}, "", {}, {}) for n in CONTROLLERS]
     if variants:
@@ -152,7 +123,7 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
 
     scenario = scenario or config.paper_scenario()
     out = Path(out)
-    best_sc = with_params(scenario, search["best"]["params"]) if search else None
+    best_sc = config.with_paths(scenario, search["best"]["params"]) if search else None
     _preflight(scenario, t_final)
     jobs = _jobs(variants)
     if best_sc is not None:
@@ -280,9 +251,8 @@ def _cmd(args) -> int:
 
         path = robustness.run_robustness(out, workers=args.workers, limit=args.limit, quiet=args.quiet)
         print(f"wrote {path}")
-    if args.search or args.robustness:
-        if args.no_defaults:
-            return 0
+    if args.no_defaults and (args.search or args.robustness):
+        return 0
     reproduce(out, sc, t_final=args.t_final, variants=not args.no_variants, progress=not args.quiet,
               source=args.config, search=search)
     print(f"wrote {out / 'table2.md'}, {out / 'reproduction.md'} and figures")

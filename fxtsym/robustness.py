@@ -132,12 +132,9 @@ def run_robustness(out, *, workers: int | None = None, limit: int | None = None,
     pathlib.Path
         ``robustness.md``.
     """
-    from fxtsym.campaign import load_spec, run_campaign
+    from fxtsym.campaign import run_or_resume
 
-    spec = load_spec(spec_path or SPEC)
-    d = Path(out) / "campaigns" / "robustness"
-    res = run_campaign(spec, d, workers=workers, limit=limit, resume=(d / "campaign.json").exists(), quiet=quiet)
-    if res.interrupted:
-        raise KeyboardInterrupt
+    res = run_or_resume(spec_path or SPEC, Path(out) / "campaigns" / "robustness", workers=workers, limit=limit,
+                        quiet=quiet)
     return write_text(Path(out) / "robustness.md", report(res.records, str(spec_path or
                                                                         "fxtsym/data/campaigns/robustness.toml")))

@@ -256,12 +256,8 @@ def run_search(out, *, workers: int | None = None, limit: int | None = None, qui
     dict
         :func:`analyse` of the records.
     """
-    from fxtsym.campaign import load_spec, run_campaign
+    from fxtsym.campaign import run_or_resume
 
-    spec = load_spec(spec_path or SPEC)
-    d = Path(out) / "campaigns" / "table2_search"
-    resume = (d / "campaign.json").exists()
-    res = run_campaign(spec, d, workers=workers, limit=limit, resume=resume, quiet=quiet)
-    if res.interrupted:
-        raise KeyboardInterrupt
+    res = run_or_resume(spec_path or SPEC, Path(out) / "campaigns" / "table2_search", workers=workers, limit=limit,
+                        quiet=quiet)
     return analyse(res.records)

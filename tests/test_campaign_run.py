@@ -83,10 +83,10 @@ def test_a_failing_run_is_an_error_record_and_exit_1(tmp_path, monkeypatch, caps
 
     real = _execute.simulate_run
 
-    def planted(scenario, controller, vary, control):
+    def planted(scenario, controller, vary):
         if scenario.gains.k1[0] == 6.0:
             raise RuntimeError("planted failure")
-        return real(scenario, controller, vary, control)
+        return real(scenario, controller, vary)
 
     monkeypatch.setattr(_execute, "simulate_run", planted)
     f = tmp_path / "c.toml"
@@ -97,15 +97,11 @@ def test_a_failing_run_is_an_error_record_and_exit_1(tmp_path, monkeypatch, caps
     assert [r["status"] for r in recs] == ["ok", "error", "ok"]
     assert recs[1]["message"] == "RuntimeError: planted failure" and "rmse" not in recs[1]
     assert "error 1" in capsys.readouterr().out
-    if importlib.util.find_spec("fxtsym.diagnostics") is not None:  # [run] lyapunov = true by default
-        assert all(isinstance(r.get("lyapunov"), dict) for r in recs if r["status"] == "ok")
+    # [run] lyapunov = true by default
+    assert all(isinstance(r.get("lyapunov"), dict) for r in recs if r["status"] == "ok")
 
 
 def test_runs_that_differ_only_at_inert_paths_are_copies_with_the_same_result(tmp_path):
-    from fxtsym import sim
-
-    if not hasattr(sim, "runtime_paths"):
-        pytest.skip("no parametric simulator")
     spec = spec_from_dict({"campaign": {"name": "c", "controllers": ["fxt", "fxt-nn"]},
                            "run": {"t_final": 0.5, "rmse_t0": 0.2, "lyapunov": False},
                            "axes": {"nn.gamma": [1.0, 50.0]}})

@@ -12,7 +12,7 @@ The command line imports nothing heavy until the command runs.
 from __future__ import annotations
 
 __all__ = ["register_cli", "load_spec", "spec_from_dict", "CampaignSpec", "build_runs", "design_points",
-           "run_campaign", "CampaignResult", "read_records", "valid_paths"]
+           "run_campaign", "run_or_resume", "CampaignResult", "read_records", "valid_paths"]
 
 
 def register_cli(sub) -> None:
@@ -38,7 +38,7 @@ def __getattr__(name):
         from fxtsym.campaign import _design
 
         return getattr(_design, name)
-    if name in ("run_campaign", "CampaignResult"):
+    if name in ("run_campaign", "run_or_resume", "CampaignResult"):
         from fxtsym.campaign import _runner
 
         return getattr(_runner, name)

@@ -6,7 +6,6 @@ every run of that structure: what varies between those runs is an input of the c
 """
 from __future__ import annotations
 
-import importlib.util
 import math
 import time
 
@@ -20,21 +19,16 @@ __all__ = ["run_task", "metrics", "runtime_paths", "accepted_paths", "simulate_r
 STATUSES = ("ok", "diverged", "infeasible", "error")
 
 
-def _parametric():
-    from fxtsym import sim
-
-    return sim if all(hasattr(sim, a) for a in ("simulator_for", "runtime_paths", "RUNTIME_PATHS")) else None
-
-
 def accepted_paths() -> tuple:
-    """The dotted paths the parametric simulator takes as inputs (empty without it).
+    """The dotted paths the parametric simulator takes as inputs (:data:`fxtsym.sim.RUNTIME_PATHS`).
 
     Returns
     -------
     tuple of str
     """
-    sim = _parametric()
-    return tuple(sim.RUNTIME_PATHS) if sim is not None else ()
+    from fxtsym import sim
+
+    return tuple(sim.RUNTIME_PATHS)
 
 
 def runtime_paths(scenario, controller: str) -> tuple:
@@ -49,21 +43,21 @@ def runtime_paths(scenario, controller: str) -> tuple:
     -------
     tuple of str
     """
-    sim = _parametric()
-    return tuple(sim.runtime_paths(scenario, controller)) if sim is not None else ()
+    from fxtsym import sim
+
+    return tuple(sim.runtime_paths(scenario, controller))
 
 
-def simulate_run(scenario, controller: str, vary: tuple, control: str):
-    """One closed-loop run: on the cached parametric simulator of its structure where it exists.
+def simulate_run(scenario, controller: str, vary: tuple):
+    """One closed-loop run, on the cached parametric simulator of its structure.
 
     Parameters
     ----------
     scenario : fxtsym.config.Scenario
+        Its ``[sim] control`` is the run's control mode.
     controller : str
     vary : tuple of str
         The campaign's paths that are inputs of the simulator (see :func:`runtime_paths`).
-    control : str
-        Control mode where the scenario has no ``[sim] control``.
 
     Returns
     -------
@@ -71,10 +65,7 @@ def simulate_run(scenario, controller: str, vary: tuple, control: str):
     """
     from fxtsym import sim
 
-    ps = _parametric()
-    if ps is not None:
-        return ps.simulator_for(scenario, controller, vary).run(scenario)
-    return sim.simulate(scenario, controller, control=getattr(scenario.sim, "control", control))
+    return sim.simulator_for(scenario, controller, vary).run(scenario)
 
 
 def _min(a) -> float | None:
@@ -111,13 +102,10 @@ def metrics(res, scenario, rmse_t0: float, settle_tol: float) -> dict:
 
 
 def _lyapunov(res, scenario):
-    if importlib.util.find_spec("fxtsym.diagnostics") is None:
-        return None
-    try:
-        from fxtsym import diagnostics
+    from fxtsym import diagnostics
 
-        f = getattr(diagnostics, "lyapunov", None)
-        return None if f is None else f(res, scenario)
+    try:
+        return diagnostics.lyapunov(res, scenario)
     except Exception as exc:  # a diagnostics bug must not cost the run's record
         return {"error": f"{type(exc).__name__}: {exc}"}
 
@@ -129,7 +117,7 @@ def _one(scenario, controller, vary, settings) -> dict:
     res = None
     t0 = time.perf_counter()
     try:
-        res = simulate_run(scenario, controller, vary, settings["control"])
+        res = simulate_run(scenario, controller, vary)
     except SimulationError as exc:
         out.update(status="diverged", message=str(exc).split("; state X")[0], t_stop=exc.t)
         res = exc.partial if exc.partial is not None and len(exc.partial) > 1 else None

@@ -19,7 +19,7 @@ from fxtsym.campaign._records import RUNS, RecordWriter, open_out, read_records,
 from fxtsym.campaign._spec import CampaignSpec, split_path
 from fxtsym.registry import inert_paths
 
-__all__ = ["run_campaign", "CampaignResult", "make_tasks", "SCHEDULER_TIMEOUT"]
+__all__ = ["run_campaign", "run_or_resume", "CampaignResult", "make_tasks", "SCHEDULER_TIMEOUT"]
 
 #: seconds to reach a Dask scheduler before giving up
 SCHEDULER_TIMEOUT = 5.0
@@ -87,7 +87,7 @@ def make_tasks(runs: list, spec: CampaignSpec, workers: int, chunk: int | None =
     inert = {}
     for r in runs:
         if r.controller not in live:
-            live[r.controller] = set(runtime_paths(r.scenario, r.controller)) if acc else set()
+            live[r.controller] = set(runtime_paths(r.scenario, r.controller))
             inert[r.controller] = set(inert_paths(r.controller, r.scenario))
         tks = {p: _tk(p) for p in r.params}
         vary = tuple(sorted({tk for tk in tks.values() if tk in acc}))
@@ -397,3 +397,37 @@ def run_campaign(spec: CampaignSpec, out, *, workers: int | None = None, schedul
                         {**info, "complete": complete, "interrupted": interrupted})
     write_summary(d, spec, records, figures=figures)
     return CampaignResult(d, records, len(runs), new, interrupted, failure, time.perf_counter() - t_start, counts)
+
+
+def run_or_resume(spec_path, out, **kw) -> CampaignResult:
+    """Run the campaign of ``spec_path`` into ``out``, resuming the records already there.
+
+    What ``fxtsym reproduce --search`` and ``--robustness`` do with their shipped specs: a second call
+    continues (or, when complete, only re-reads) the first one's records.
+
+    Parameters
+    ----------
+    spec_path : str or pathlib.Path
+        A campaign spec.
+    out : str or pathlib.Path
+        Its output directory.
+    **kw
+        ``workers``, ``limit``, ``quiet`` ... of :func:`run_campaign`.
+
+    Returns
+    -------
+    CampaignResult
+
+    Raises
+    ------
+    KeyboardInterrupt
+        If the campaign was interrupted (its finished records are kept).
+    """
+    from pathlib import Path
+
+    from fxtsym.campaign._spec import load_spec
+
+    res = run_campaign(load_spec(spec_path), out, resume=(Path(out) / "campaign.json").exists(), **kw)
+    if res.interrupted:
+        raise KeyboardInterrupt
+    return res
