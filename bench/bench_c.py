@@ -240,13 +240,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=1_000_000, help="C calls per measurement and round")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (medians with min and max)")
-    ap.add_argument("--controllers", nargs="+", default=list(registry.CONTROLLERS), metavar="NAME")
+    ap.add_argument("--controllers", nargs="+", default=list(registry.names()), metavar="NAME")
     ap.add_argument("--report", default=str(REPORT), help="markdown report")
     ap.add_argument("--json", default=None, metavar="PATH", help="also write the rows as JSON")
     args = ap.parse_args(argv)
-    bad = [c for c in args.controllers if c not in registry.CONTROLLERS]
+    bad = [c for c in args.controllers if c not in registry.names()]
     if bad:
-        ap.error(f"--controllers must be among {', '.join(registry.CONTROLLERS)}, got {bad}")
+        ap.error(f"--controllers must be among {', '.join(registry.names())}, got {bad}")
     if args.calls < 100 or args.rounds < 1:
         ap.error("--calls must be >= 100 and --rounds >= 1")
     codegen.find_compiler()

@@ -18,7 +18,7 @@ import numpy as np
 from bench import numpy_reference as R
 from fxtsym import sim
 from fxtsym.config import paper_scenario
-from fxtsym.registry import CONTROLLERS
+from fxtsym.registry import names
 
 
 def main(argv=None) -> int:
@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sc = paper_scenario()
     rows = []
-    for name in CONTROLLERS:
+    for name in names():
         walls, calls, err = [], [], None
         try:
             res = sim.simulate(sc, name, t_final=args.t_final)

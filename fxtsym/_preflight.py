@@ -148,6 +148,10 @@ def reach_problems(scenario) -> list:
         Naming ``[trajectory] radius`` and ``center`` (empty if the circle may be reachable).
     """
     tr, reach = scenario.trajectory, sum(scenario.plant.lengths)
+    if tr.x_d:  # issue 18: a reference given as formulas, sampled on the run's grid
+        from fxtsym.config._signals import reach_problems as formula_reach
+
+        return formula_reach(scenario)
     far = tr.radius + math.hypot(*tr.center[:2])
     if not far <= 2 * reach:
         return [f"[trajectory] radius + |center| = {far:.4g} m: the reference circle leaves every point the arm "

@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 
 from fxtsym import config, plots
-from fxtsym.registry import REGISTRY
+from fxtsym.registry import specs
 
 __all__ = ["chattering", "table2_md", "reproduction_md", "CHATTER_WINDOWS", "STOP_STUDY"]
 
@@ -71,7 +71,7 @@ def table2_md(results, failed, source=None, best=None, search=None) -> str:
         s = r.summary()
         b = best.get(name)
         for i, v in enumerate(s["rmse"]):
-            p = (REGISTRY[name].paper_rmse or (None,) * len(s["rmse"]))[i] if len(s["rmse"]) == 2 else None
+            p = (specs()[name].paper_rmse or (None,) * len(s["rmse"]))[i] if len(s["rmse"]) == 2 else None
             ratio = v / p if p else None
             stop = f" (**run stopped at t = {failed[name].t:g} s**: RMSE of the part before)" if name in failed else ""
             row = (f"| {plots.label(name)} | {i + 1} | {v:.3g}{stop} | {_fmt(p)} | {_fmt(ratio)} | "

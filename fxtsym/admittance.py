@@ -19,6 +19,11 @@ which equals the printed ``a (1 - cos pi t)`` / ``a (1 + cos pi t)`` for
 Table I's times 20, 21, 30, 31 (checked in the tests) and stays continuous
 for others.
 
+Both can instead be given as formulas in ``t`` (issue 18): ``[admittance] fe`` (one per task axis,
+replacing the trapezoid) and ``[trajectory] x_d`` (replacing the circle; ``dx_d``, ``ddx_d`` are then
+SymPy's exact derivatives); see :mod:`fxtsym.config._signals`. The same CasADi translation feeds the
+controllers, the simulator, the code generation and the NumPy twins here.
+
 For a 3-link arm the task space is the planar pose ``(x, y, phi)``; the
 orientation reference ``phi_d(t) = offset + amp sin(freq t)`` is
 ``Trajectory.orientation`` (the ``phi_offset``, ``phi_amp``, ``phi_freq`` keys
@@ -28,16 +33,44 @@ is passed.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
 # OrientationRef lives in fxtsym.config; re-exported here so `from fxtsym.admittance import OrientationRef` keeps working
 from fxtsym.config import Admittance, ConfigError, OrientationRef, Scenario, Trajectory
+from fxtsym.config._signals import parse_signal, reference_derivatives
 
-__all__ = ["OrientationRef", "human_force_sx", "human_force", "desired_sx", "desired",
+__all__ = ["OrientationRef", "human_force_sx", "human_force", "desired_sx", "desired", "casadi_signal",
            "admittance_accel", "admittance_function", "reference_trajectory", "reference_step", "spike_force_sx",
            "spike_force", "spike_parameters"]
+
+
+def casadi_signal(exprs, t):
+    """Formulas of ``[admittance] fe`` / ``[trajectory] x_d`` (SymPy, in ``fxtsym.config.T``) as a CasADi column.
+
+    Parameters
+    ----------
+    exprs : sequence of sympy.Expr
+    t : casadi.SX or casadi.MX or float
+        Time [s].
+
+    Returns
+    -------
+    casadi.SX or casadi.MX or casadi.DM
+        ``len(exprs)`` entries (``+ 0 t`` keeps a constant a function of ``t``).
+    """
+    from fxtsym.blf import sympy_to_casadi
+    from fxtsym.config import T
+
+    return ca.vertcat(*[sympy_to_casadi(e, {T: t}) + 0 * t for e in exprs])
+
+
+@lru_cache(maxsize=64)
+def _force_function(texts: tuple) -> ca.Function:
+    t = ca.SX.sym("t")
+    return ca.Function("fe", [t], [casadi_signal([parse_signal(e) for e in texts], t)])
 
 
 def _force_profile(t, adm: Admittance, *, lib):
@@ -71,6 +104,8 @@ def human_force_sx(t, adm: Admittance):
     casadi.SX or casadi.MX
         Column ``f_e(t)`` [N], one entry per entry of ``adm.a``.
     """
+    if adm.fe:  # formulas of [admittance] fe replace the trapezoid
+        return casadi_signal([parse_signal(e) for e in adm.fe], t)
     s = _force_profile(t, adm, lib=ca)
     return ca.vertcat(*[a * s for a in adm.a])
 
@@ -88,8 +123,11 @@ def human_force(t, adm: Admittance) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        ``f_e`` [N], shape ``(len(t), len(adm.a))``.
+        ``f_e`` [N], shape ``(len(t), len(adm.a))`` (``len(adm.fe)`` columns when ``fe`` is given).
     """
+    if adm.fe:  # the CasADi translation the loop runs, evaluated on the grid
+        t = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
+        return np.asarray(_force_function(tuple(adm.fe)).map(t.size)(t.reshape(1, -1))).T.reshape(t.size, -1)
     s = _force_profile(np.atleast_1d(np.asarray(t, dtype=float)), adm, lib=np)
     return s[:, None] * np.asarray(adm.a)[None, :]
 
@@ -168,25 +206,48 @@ def _orientation(traj: Trajectory, orientation: OrientationRef | None) -> Orient
 
 
 def _desired_expr(t, traj: Trajectory, m: int, orientation: OrientationRef | None):
+    if m not in (2, 3):
+        raise ConfigError([f"task-space dimension m must be 2 (position) or 3 (pose), got {m}"])
+    if traj.x_d:  # formulas of [trajectory] x_d replace the circle (and phi_d if they give it)
+        return _formula_reference(t, traj, m, orientation)[0]
     cx, cy = traj.center
     xd = [cx + traj.radius * ca.cos(traj.omega * t), cy + traj.radius * ca.sin(traj.omega * t)]
     if m == 3:
         o = _orientation(traj, orientation)
         xd.append(o.offset + o.amp * ca.sin(o.freq * t))
-    elif m != 2:
-        raise ConfigError([f"task-space dimension m must be 2 (position) or 3 (pose), got {m}"])
     return ca.vertcat(*xd)
 
 
+def _formula_reference(t, traj: Trajectory, m: int, orientation: OrientationRef | None) -> tuple:
+    """``x_d, dx_d, ddx_d`` of ``[trajectory] x_d``: SymPy's derivatives translated to CasADi.
+
+    A pose task with 2 formulas (x, y) takes ``phi_d`` of the ``phi_*`` keys (or ``orientation``),
+    differentiated by CasADi AD as for the circle.
+    """
+    if len(traj.x_d) < 2 or len(traj.x_d) > m or len(traj.x_d) < m - 1:
+        raise ConfigError([f"[trajectory] x_d has {len(traj.x_d)} entries, the task has m = {m} axes"])
+    d = [reference_derivatives(e) for e in traj.x_d]
+    parts = [casadi_signal([v[k] for v in d], t) for k in range(3)]
+    if len(traj.x_d) < m:
+        o = _orientation(traj, orientation)
+        phi = o.offset + o.amp * ca.sin(o.freq * t) + 0 * t
+        dphi = ca.jacobian(phi, t)
+        parts = [ca.vertcat(parts[0], phi), ca.vertcat(parts[1], dphi), ca.vertcat(parts[2], ca.jacobian(dphi, t))]
+    return tuple(parts)
+
+
 def desired_sx(t, traj: Trajectory, m: int = 2, orientation: OrientationRef | None = None):
-    """Desired trajectory (xd) and its exact first and second time derivatives (AD in ``t``).
+    """Desired trajectory (xd) and its exact first and second time derivatives.
+
+    The circle is differentiated by CasADi AD in ``t``; the formulas of ``[trajectory] x_d`` by SymPy.
 
     Parameters
     ----------
     t : casadi.SX
         Scalar symbol (the derivatives are taken with respect to it).
     traj : fxtsym.config.Trajectory
-        Circle of (xd) and, for ``m = 3``, the orientation ``phi_d`` (``traj.orientation``).
+        Circle of (xd) or the formulas ``x_d`` and, for ``m = 3``, the orientation ``phi_d``
+        (``traj.orientation``; unused when ``x_d`` has 3 entries).
     m : int
         Task dimension: 2 = (xd) as printed; 3 = (xd) plus ``phi_d``.
     orientation : fxtsym.config.OrientationRef, optional
@@ -202,6 +263,8 @@ def desired_sx(t, traj: Trajectory, m: int = 2, orientation: OrientationRef | No
     fxtsym.config.ConfigError
         If ``m`` is not 2 or 3.
     """
+    if traj.x_d and m in (2, 3):  # SymPy's exact derivatives of the formulas
+        return _formula_reference(t, traj, m, orientation)
     xd = _desired_expr(t, traj, m, orientation)
     dxd = ca.jacobian(xd, t)
     ddxd = ca.jacobian(dxd, t)

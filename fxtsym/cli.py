@@ -12,7 +12,7 @@ import os
 import signal
 import sys
 
-__all__ = ["main", "console", "build_parser", "SUBCOMMANDS", "COMMANDS"]
+__all__ = ["main", "console", "build_parser", "preload_plugins", "SUBCOMMANDS", "COMMANDS"]
 
 #: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
 SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen",
@@ -41,12 +41,80 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """
     from fxtsym import __version__
 
-    p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0], epilog=_laws_epilog(only),
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"fxtsym {__version__}")
+    p.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE", dest="plugin_before_command",
+                   help="a plugin to load first (also accepted after the command)")
     sub = p.add_subparsers(dest="command", required=True)
     for mod in ((COMMANDS[only],) if only in COMMANDS else SUBCOMMANDS):
         importlib.import_module(mod).register_cli(sub)
+    for cmd in sub.choices.values():
+        cmd.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
+                         help="a plugin to load first (its laws, barriers and claims): a module name or a .py file; "
+                              "repeatable (see README, Extending fxtsym)")
     return p
+
+
+def _laws_epilog(only) -> str | None:
+    """The registered laws (with the plugin each comes from) for ``fxtsym --help``."""
+    if only in COMMANDS:
+        return None
+    from fxtsym.registry import specs
+
+    rows = [f"  {n:<12} {s.title:<16} {s.plugin or '(registered in code)'}" for n, s in specs().items()]
+    return "controllers (--controller NAME; plugins add more):\n" + "\n".join(rows) if rows else None
+
+
+def _option_values(argv, option: str) -> list:
+    """The values of ``option`` in ``argv`` (``--opt V`` and ``--opt=V``), before argparse sees them."""
+    out = []
+    for i, a in enumerate(argv):
+        if a == option and i + 1 < len(argv):
+            out.append(argv[i + 1])
+        elif a.startswith(option + "="):
+            out.append(a.split("=", 1)[1])
+    return out
+
+
+def preload_plugins(argv) -> list:
+    """Load the plugins a command line names, before its parser is built (so ``--controller`` knows their laws).
+
+    ``--plugin`` values, then the ``[plugins] modules`` of the ``--config`` file and of a campaign's spec
+    file. A file that does not parse is left to the command, which reports it with its own words.
+
+    Parameters
+    ----------
+    argv : list of str
+
+    Returns
+    -------
+    list of fxtsym.plugins.Plugin
+
+    Raises
+    ------
+    fxtsym.plugins.PluginError
+        A plugin that does not load.
+    """
+    from pathlib import Path
+
+    from fxtsym import plugins
+
+    out = plugins.load_all(_option_values(argv, "--plugin"), origin="--plugin")
+    files = _option_values(argv, "--config")
+    if argv and argv[0] == "campaign":
+        files += [a for a in argv[1:2] if not a.startswith("-")]
+    for f in files:
+        try:
+            import tomllib
+
+            data = tomllib.loads(Path(f).read_text())
+        except (OSError, ValueError, UnicodeDecodeError, RecursionError):
+            continue  # the command reports the file in its own words
+        mods = (data.get("plugins") or {}).get("modules") if isinstance(data.get("plugins"), dict) else None
+        if isinstance(mods, list) and all(isinstance(m, str) for m in mods):
+            out += plugins.load_all(mods, origin=f"[plugins] modules of {f}", base=Path(f).parent)
+    return out
 
 
 def main(argv=None, *, exit_quietly: bool = False) -> int:
@@ -71,8 +139,13 @@ def main(argv=None, *, exit_quietly: bool = False) -> int:
     from fxtsym import _io
 
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
-    # a command line that starts with a subcommand gets its parser alone; `fxtsym --help` and typos get every one
-    parser = build_parser(argv[0] if argv else None)
+    try:
+        preload_plugins(argv)
+        # a command line that starts with a subcommand gets its parser alone; `fxtsym --help` and typos get every one
+        parser = build_parser(argv[0] if argv else None)
+    except ValueError as exc:  # PluginError (also of an installed plugin): named, one line, before any work
+        print(f"fxtsym: error: {exc}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     _io._CMD[0] = "fxtsym " + shlex.join(argv)  # what locks and manifests name as the writer
     run = {"done": False, "armed": False}

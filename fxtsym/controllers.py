@@ -70,12 +70,12 @@ from fxtsym.admittance import admittance_accel, desired_sx, human_force_sx
 from fxtsym.config import ConfigError, ControllerSettings, Scenario, T
 from fxtsym.design import design_function
 from fxtsym.rbfnn import adaptive_law, nn_output, rbf_features, signed_power
-from fxtsym.registry import CONTROLLERS, ControllerSpec, spec
+from fxtsym.registry import ControllerSpec, names, spec
 from fxtsym.task import TaskModel, task_model
 
 __all__ = ["Controller", "build_controller", "stabilising_function", "validate", "bound_sx", "bounds_sx", "design_bound",
            "effective_theta", "law_function", "runtime_input_names", "STEP_INPUTS", "STEP_OUTPUTS", "RUNTIME_GAINS",
-           "REFERENCE_INPUTS", "RUNTIME_NN_GAINS", "runtime_law", "runtime_values"]
+           "REFERENCE_INPUTS", "RUNTIME_NN_GAINS", "runtime_law", "runtime_values", "LawBlocks", "LawTerms"]
 
 
 STEP_INPUTS = ("t", "q", "dq", "fe", "xa", "W")
@@ -236,9 +236,16 @@ def validate(name: str, scenario: Scenario, options: ControllerSettings | None =
                 f"got {scenario!r} ({type(scenario).__name__})"]
     if options is not None and not isinstance(options, ControllerSettings):
         return [f"options must be a fxtsym.config.ControllerSettings or None, got {type(options).__name__}"]
+    from fxtsym.plugins import PluginError
+
+    try:
+        scenario.plugins.load()  # a law of the scenario's own plugins (idempotent; workers load them here)
+    except PluginError as exc:
+        return [str(exc)]
     out = []
-    if name not in CONTROLLERS:
-        out.append(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    known = names()
+    if name not in known:
+        out.append(f"controller must be one of {', '.join(known)}, got {name!r}")
     if options is not None and options is not scenario.controller:
         from dataclasses import replace
 
@@ -256,7 +263,7 @@ class Controller:
     Attributes
     ----------
     name : str
-        One of :data:`fxtsym.registry.CONTROLLERS`.
+        A registered name (:func:`fxtsym.registry.names`).
     spec : fxtsym.registry.ControllerSpec
         Its registry entry.
     n : int
@@ -376,7 +383,7 @@ def stabilising_function(scenario: Scenario, *, fixed_time: bool,
     theta1, theta2 = effective_theta(scenario)
     return design_function(scenario.m, tuple(theta1), tuple(theta2), tuple(g.kappa1), g.p_c, g.q_c,
                            rd.alpha_exponent, rd.omega, float(options.eps), fixed_time, options.blf_order,
-                           options.blf_tau, barrier=scenario.barrier.integrand,
+                           options.blf_tau, barrier=scenario.barrier.spec,  # issue 18: V, name or integrand
                            asymmetric=scenario.constraints.asymmetric)
 
 
@@ -385,14 +392,214 @@ def _compiled_gains(g) -> dict:
     return dict(k1=ca.DM(list(g.k1)), k2=ca.DM(list(g.k2)), k3=ca.DM(list(g.k3)), k4=g.k4, k5=g.k5)
 
 
-def _law(sp_, scenario, options, task, design, fe, xa, W, x, ref, b, gains, alpha_fn=None) -> tuple:
+@dataclass(frozen=True)
+class LawTerms:
+    """What a law function returns (:attr:`fxtsym.registry.ControllerSpec.build`).
+
+    Attributes
+    ----------
+    u : casadi.SX
+        The task-space force ``u`` (``m`` entries); the joint torque is ``tau = J^T u`` (eq3) (or the
+        redundant arm's null-space split).
+    dW : casadi.SX, optional
+        The rate of the law's state ``W`` (:meth:`fxtsym.registry.ControllerSpec.state_size` entries);
+        default: none (a law without state).
+    """
+
+    u: object
+    dW: object = None
+
+
+class LawBlocks:
+    """The shared building blocks a law is written from (what :func:`build_controller` gives a law function).
+
+    Symbols of one sample of the step (CasADi SX, per task axis unless said otherwise):
+
+    * measurements and state: ``t``, ``q``, ``dq`` (joints), ``fe`` (human force), ``W`` (the law's state);
+    * task and reference: ``x = eta1`` (task position), ``dx = eta2 = J dq``, ``x_r``, ``dx_r``, ``ddx_r``
+      (admittance model (eq10)), ``x_d`` (the desired reference);
+    * backstepping (s3_1), (s3_9): ``z1 = x - x_r``, ``z2 = dx - alpha``, ``alpha``, ``dalpha`` (its total
+      time derivative by AD), ``gain`` (the barrier's ``g = V_z1/z1`` at ``z1``, ``k^2/(k^2 - eta1^2)`` for
+      the paper's), ``k``, ``dk`` (the bound the law uses, half-widths for asymmetric bounds);
+    * the task model :attr:`task` (``Mx``, ``Cx``, ``Gx``, ``Fx``, ``J`` of (eq4)), the scenario, the
+      ``[controller]`` options and :attr:`gains` (``k1 .. k5``, possibly runtime symbols in an export);
+    * ``spec``: the law's registry entry (its ``fixed_time``, ``time_varying``).
+
+    And the paper's terms as functions, so a law is a few lines: :meth:`feedback`,
+    :meth:`model_compensation`, :meth:`rbf_features`, :meth:`nn_output`, :meth:`adaptive_law`,
+    :meth:`signed_power`, :meth:`smooth_sign`.
+    """
+
+    def __init__(self, **kw):
+        """The blocks as attributes.
+
+        Parameters
+        ----------
+        **kw
+            The named blocks (see the class docstring).
+        """
+        self.__dict__.update(kw)
+
+    def signed_power(self, z, r: float, eps: float | None = None):
+        """``sig(z)^r = sign(z)|z|^r`` (regularised by ``eps``; default the law's for undifferentiated powers).
+
+        Parameters
+        ----------
+        z : casadi.SX
+        r : float
+        eps : float, optional
+
+        Returns
+        -------
+        casadi.SX
+        """
+        return signed_power(z, r, self.eps_rest if eps is None else eps)
+
+    def smooth_sign(self, z, width: float = 1e-2):
+        """``z/(|z| + width)``: a C-infinity stand-in for ``sign(z)`` (sliding-mode terms), slope ``1/width`` at 0.
+
+        Parameters
+        ----------
+        z : casadi.SX
+        width : float
+            Boundary-layer width (same unit as ``z``).
+
+        Returns
+        -------
+        casadi.SX
+        """
+        return z / (ca.sqrt(z * z + width * width))
+
+    def feedback(self, fixed_time: bool | None = None):
+        """``-f_e - g z1 - k1 z2 [- 2^-p k2 sig(z2)^(2p-1) - 2^-q k3 sig(z2)^(2q-1)]`` of (s3_14)/(s3_32).
+
+        Parameters
+        ----------
+        fixed_time : bool, optional
+            With the fixed-time terms (default: the law's ``spec.fixed_time``).
+
+        Returns
+        -------
+        casadi.SX
+        """
+        g = self.scenario.gains
+        fb = -self.fe - self.gain * self.z1 - self.gains["k1"] * self.z2
+        if self.spec.fixed_time if fixed_time is None else fixed_time:
+            fb = (fb - 2.0 ** (-g.p_c) * self.gains["k2"] * signed_power(self.z2, 2 * g.p_c - 1)
+                  - 2.0 ** (-g.q_c) * self.gains["k3"] * signed_power(self.z2, 2 * g.q_c - 1, self.eps_rest))
+        return fb
+
+    def model_compensation(self, known: str | None = None):
+        """``G_x + M_x dalpha + C_x alpha [+ F_x]``: the model terms of (s3_14).
+
+        Parameters
+        ----------
+        known : {"all_but_F", "all"}, optional
+            Whether ``F_x`` is compensated (default ``[readings] model_based_known``).
+
+        Returns
+        -------
+        casadi.SX
+        """
+        task = self.task
+        u = task.Gx + task.Mx @ self.dalpha + task.Cx @ self.alpha
+        if (known or self.scenario.readings.model_based_known) == "all":
+            u = u + task.Fx
+        return u
+
+    def rbf_features(self):
+        """``S(Z)``, ``Z = [q, dq, alpha, dalpha]``: the RBF hidden layer (s3_20) of ``[nn]``.
+
+        Returns
+        -------
+        casadi.SX
+            ``l`` entries.
+        """
+        Z = ca.vertcat(self.q, self.dq, self.alpha, self.dalpha)
+        return rbf_features(Z, self.scenario.nn.centers, self.scenario.nn.width)
+
+    def nn_output(self, S):
+        """``W^T S`` per axis (``W`` row-major, ``l`` weights per axis).
+
+        Parameters
+        ----------
+        S : casadi.SX
+
+        Returns
+        -------
+        casadi.SX
+        """
+        return nn_output(self.W, S, self.m)
+
+    def adaptive_law(self, S, law: str | None = None):
+        """The weight rate: (s3_22) (``law="fixed_time"``) or the sigma-modification (``"sigma"``).
+
+        Parameters
+        ----------
+        S : casadi.SX
+            :meth:`rbf_features`.
+        law : {"fixed_time", "sigma"}, optional
+            Default :attr:`nn_law` (``[controller] nn_law``, ``auto``: by the law's ``fixed_time``).
+
+        Returns
+        -------
+        casadi.SX
+        """
+        g, nn, G = self.scenario.gains, self.scenario.nn, self.gains
+        return adaptive_law(self.W, S, self.z2, law=law or self.nn_law, k4=G["k4"], k5=G["k5"], p_c=g.p_c,
+                            q_c=g.q_c, eps=self.eps_rest, gamma=G.get("gamma", nn.gamma),
+                            gain_on=self.scenario.readings.nn_gain, sigma_gamma=G.get("sigma_gamma", nn.sigma_gamma),
+                            sigma=G.get("sigma", nn.sigma))
+
+
+def _call_law(sp_, blocks: LawBlocks, n_W: int):
+    """``sp_.build(blocks)``, its result checked: a plugin's error names the law's function, never a traceback."""
+    from fxtsym.plugins import PluginError
+
+    where = f"law {sp_.name!r} ({sp_.source})"
+    try:
+        out = sp_.build(blocks)
+    except PluginError:
+        raise
+    except Exception as exc:  # noqa: BLE001 -- the user's code: one line naming it
+        import traceback
+
+        fr = traceback.extract_tb(exc.__traceback__)[-1]
+        raise PluginError(f"{where} raised at {fr.filename}:{fr.lineno}: {type(exc).__name__}: {exc}") from None
+    if not isinstance(out, LawTerms):
+        raise PluginError(f"{where} must return fxtsym.LawTerms(u=..., dW=...), got {type(out).__name__}")
+    m = blocks.m
+    try:
+        u = ca.SX(out.u) if not isinstance(out.u, ca.SX) else out.u
+        dW = ca.SX.zeros(0, 1) if out.dW is None else (ca.SX(out.dW) if not isinstance(out.dW, ca.SX) else out.dW)
+    except Exception as exc:  # noqa: BLE001
+        raise PluginError(f"{where}: u and dW must be CasADi SX expressions of the blocks, got "
+                          f"{type(out.u).__name__}, {type(out.dW).__name__} ({exc})") from None
+    if u.shape != (m, 1):
+        raise PluginError(f"{where}: u must have shape ({m}, 1) (one entry per task axis), got {u.shape}")
+    if dW.shape != (n_W, 1) and not (n_W == 0 and dW.numel() == 0):
+        raise PluginError(f"{where}: dW must have shape ({n_W}, 1) (the law's state size), got {dW.shape}")
+    free = set(ca.symvar(ca.vertcat(u, dW))) if (u.numel() + dW.numel()) else set()
+    allowed = {blocks.t, *ca.symvar(blocks.q), *ca.symvar(blocks.dq), *ca.symvar(blocks.fe), *ca.symvar(blocks.xa),
+               *ca.symvar(blocks.W), *blocks.inputs}
+    stray = sorted(str(v) for v in free if not any(ca.is_equal(v, a) for a in allowed))
+    if stray:
+        raise PluginError(f"{where}: u or dW depends on symbols that are not inputs of the step: {', '.join(stray)} "
+                          f"(build the law from the blocks' symbols only)")
+    return u, (dW if dW.numel() else ca.SX.zeros(0, 1))
+
+
+def _law(sp_, scenario, options, task, design, fe, xa, W, x, ref, b, gains, alpha_fn=None, t=None,
+         inputs=()) -> tuple:
     """The law of one controller over given reference ``ref = (x_d, dx_d, ddx_d)`` and bounds ``b``.
 
     ``b`` has the keys of :func:`bounds_sx` (symbols for runtime bounds, the scenario's schedule for the
     step); ``gains`` the ``k1 .. k5`` of (s3_14), (s3_22). ``alpha_fn`` replaces ``design`` (runtime
-    ``kappa1``, ``theta``). Returns ``(k_design, outputs, nn_law)``.
+    ``kappa1``, ``theta``). The law itself is the registered function ``sp_.build`` over :class:`LawBlocks`;
+    ``inputs`` are the further symbols it may depend on (runtime reference, bounds, gains, origin).
+    Returns ``(k_design, outputs, nn_law)``.
     """
-    g, rd, c = scenario.gains, scenario.readings, scenario.constraints
+    c = scenario.constraints
     m = task.m
     q, dq = task.q, task.dq
     eps_rest = float(options.eps) if options.reg_scope == "all" else 0.0
@@ -422,29 +629,17 @@ def _law(sp_, scenario, options, task, design, fe, xa, W, x, ref, b, gains, alph
     alpha, dalpha, gain, V1i = d["alpha"], d["dalpha"], d["gain"], d["V1"]
     z1 = x - xr
     z2 = dx - alpha
-
-    fb = -fe - gain * z1 - gains["k1"] * z2
-    if sp_.fixed_time:
-        fb = (fb - 2.0 ** (-g.p_c) * gains["k2"] * signed_power(z2, 2 * g.p_c - 1)
-              - 2.0 ** (-g.q_c) * gains["k3"] * signed_power(z2, 2 * g.q_c - 1, eps_rest))
     nn_law = None
     if sp_.nn:
-        Z = ca.vertcat(q, dq, alpha, dalpha)
-        S = rbf_features(Z, scenario.nn.centers, scenario.nn.width)
-        u = -nn_output(W, S, m) + fb
         nn_law = options.nn_law if options.nn_law != "auto" else ("fixed_time" if sp_.fixed_time else "sigma")
-        nn = scenario.nn
-        dW = adaptive_law(W, S, z2, law=nn_law, k4=gains["k4"], k5=gains["k5"], p_c=g.p_c, q_c=g.q_c,
-                          eps=eps_rest, gamma=gains.get("gamma", nn.gamma), gain_on=rd.nn_gain,
-                          sigma_gamma=gains.get("sigma_gamma", nn.sigma_gamma), sigma=gains.get("sigma", nn.sigma))
-    else:
-        u = task.Gx + task.Mx @ dalpha + task.Cx @ alpha + fb
-        if rd.model_based_known == "all":
-            u = u + task.Fx
-        dW = ca.SX.zeros(0, 1)
+    blocks = LawBlocks(spec=sp_, scenario=scenario, options=options, task=task, m=m, t=t, q=q, dq=dq, fe=fe, xa=xa,
+                       W=W, x=x, dx=dx, x_r=xr, dx_r=dxr, ddx_r=ddxr, x_d=x_d, dx_d=dx_d, ddx_d=ddx_d, k=k, dk=dk,
+                       z1=z1, z2=z2, alpha=alpha, dalpha=dalpha, gain=gain, gains=gains, eps_rest=eps_rest,
+                       nn_law=nn_law, inputs=tuple(v for s_ in inputs for v in ca.symvar(s_)))
+    u, dW = _call_law(sp_, blocks, W.numel())
     tau = task.torque(u)
     V2 = 0.5 * ca.dot(z2, task.Mx @ z2)
-    V3 = 0.5 * ca.sumsqr(W) if sp_.nn else ca.SX(0)
+    V3 = 0.5 * ca.sumsqr(W) if W.numel() else ca.SX(0)
     outs = dict(tau=tau, u=u, dxa=dxa, dW=dW, z1=z1, z2=z2, alpha=alpha, dalpha=dalpha, x=x, dx=dx,
                 x_r=xr, dx_r=dxr, ddx_r=ddxr, x_d=x_d, k_c=k * ca.SX.ones(m), dk_c=dk * ca.SX.ones(m),
                 bound=bound_out, V1=ca.sum1(V1i), V2=V2, V3=V3, lower=b["lower"], upper=b["upper"])
@@ -488,11 +683,12 @@ def build_controller(name: str, scenario: Scenario, options: ControllerSettings 
     fe = ca.SX.sym("fe", m)
     xa = ca.SX.sym("xa", 2 * m)
     l = scenario.nn.nodes if sp_.nn else 0
-    W = ca.SX.sym("W", m * l)
+    n_W = _state_size(sp_, scenario, m)
+    W = ca.SX.sym("W", n_W)
     ref = desired_sx(t, scenario.trajectory, m)
     b = bounds_sx(t, scenario)
     k_design, outs, nn_law = _law(sp_, scenario, options, task, design, fe, xa, W, task.x, ref, b,
-                                  _compiled_gains(g))
+                                  _compiled_gains(g), t=t, inputs=(t, q, dq, fe, xa, W))
     step = ca.Function(f"ctrl_{name.replace('-', '_')}", [t, q, dq, fe, xa, W],
                        ca.cse([outs[o] for o in STEP_OUTPUTS]), list(STEP_INPUTS), list(STEP_OUTPUTS))
     bt = ca.SX.sym("t")
@@ -500,7 +696,22 @@ def build_controller(name: str, scenario: Scenario, options: ControllerSettings 
     bound = ca.Function("bound", [bt], [bb["lower"] + 0 * bt, bb["upper"] + 0 * bt], ["t"], ["lower", "upper"])
     hf = ca.Function("human_force", [bt], [human_force_sx(bt, scenario.admittance)], ["t"], ["fe"])
     return Controller(name, sp_, scenario, options, task, step, design, task.forward_dynamics(), hf, bound,
-                      n, m, l, m * l, 2 * m, nn_law, (tuple(theta1), tuple(theta2)), k_design)
+                      n, m, l, n_W, 2 * m, nn_law, (tuple(theta1), tuple(theta2)), k_design)
+
+
+def _state_size(sp_, scenario, m: int) -> int:
+    """The law's state size, a plugin's ``state`` function checked (a non-negative integer)."""
+    from fxtsym.plugins import PluginError
+
+    try:
+        n_W = sp_.state_size(scenario, m)
+    except Exception as exc:  # noqa: BLE001 -- the user's code
+        raise PluginError(f"law {sp_.name!r} ({sp_.source}): state(scenario, m) raised {type(exc).__name__}: "
+                          f"{exc}") from None
+    if not (isinstance(n_W, int) and 0 <= n_W <= 100_000):
+        raise PluginError(f"law {sp_.name!r} ({sp_.source}): state(scenario, m) must be an integer in "
+                          f"[0, 100000], got {n_W!r}")
+    return n_W
 
 
 def runtime_input_names(scenario: Scenario, *, reference: str = "runtime", bounds: str = "runtime") -> tuple:
@@ -541,7 +752,7 @@ def _runtime_alpha(ctl: Controller, G: dict):
 
     def build(t1, t2, fixed):
         return design_function(m, t1, t2, zero, g.p_c, g.q_c, rd.alpha_exponent, rd.omega, float(o.eps), fixed,
-                               o.blf_order, o.blf_tau, barrier=sc.barrier.integrand,
+                               o.blf_order, o.blf_tau, barrier=sc.barrier.spec,  # issue 18: V, name or integrand
                                asymmetric=sc.constraints.asymmetric)
 
     base = build(zero, zero, False)
@@ -628,8 +839,8 @@ def law_function(ctl: Controller, *, reference: str = "runtime", bounds: str = "
         gain_in = [G[k] for k in RUNTIME_GAINS]
     else:
         G, gain_in = _compiled_gains(g), []
-    _, outs, _ = _law(ctl.spec, sc, ctl.options, task, ctl.design, fe, xa, W, x, ref, b, G, alpha_fn)
     ins = [t, task.q, task.dq, fe, e, W, origin, *(syms[k] for k in names), *gain_in]
+    _, outs, _ = _law(ctl.spec, sc, ctl.options, task, ctl.design, fe, xa, W, x, ref, b, G, alpha_fn, t=t, inputs=ins)
     in_names = ["t", "q", "dq", "fe", "e", "W", "origin", *("in_" + k for k in names),
                 *("g_" + k for k in (RUNTIME_GAINS if gains == "runtime" else ()))]
     return ca.Function(f"law_{ctl.name.replace('-', '_')}", ins, ca.cse([outs[o] for o in STEP_OUTPUTS]), in_names,
@@ -701,7 +912,7 @@ def runtime_law(ctl: Controller, runtime=None) -> ca.Function:
     alpha_fn = _runtime_alpha(ctl, G) if runtime & {"kappa1", "theta1", "theta2"} else None
     ref = desired_sx(t, sc.trajectory, m)
     b = bounds_sx(t, sc)
-    _, outs, _ = _law(ctl.spec, sc, ctl.options, task, ctl.design, fe, xa, W, x, ref, b, G, alpha_fn)
     ins = [t, task.q, task.dq, fe, xa, W, origin, *(syms[k] for k in names)]
+    _, outs, _ = _law(ctl.spec, sc, ctl.options, task, ctl.design, fe, xa, W, x, ref, b, G, alpha_fn, t=t, inputs=ins)
     return ca.Function(f"rlaw_{ctl.name.replace('-', '_')}", ins, ca.cse([outs[o] for o in STEP_OUTPUTS]),
                        ["t", "q", "dq", "fe", "xa", "W", "origin", *("g_" + k for k in names)], list(STEP_OUTPUTS))

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fxtsym._io import atomic_path  # noqa: E402
-from fxtsym.registry import REGISTRY  # noqa: E402
+from fxtsym.registry import specs  # noqa: E402
 
 __all__ = ["trajectories", "tracking_errors", "nn_weights", "control_effort", "forces", "reference_vs_desired",
            "label"]
@@ -32,7 +32,7 @@ def label(name: str) -> str:
     -------
     str
     """
-    s = REGISTRY.get(name)
+    s = specs().get(name)
     return s.title if s is not None else name
 
 
@@ -91,7 +91,7 @@ def _per_axis_all(results, values, ylabel, path, *, log: bool = False, lw: float
     for i, ax in enumerate(np.atleast_1d(axes)):
         for j, r in enumerate(results):
             (ax.semilogy if log else ax.plot)(r.t, values(r)[:, i], lw=lw, color=f"C{j}",
-                                              ls="-" if REGISTRY.get(r.controller) is not None and REGISTRY[r.controller].nn else "--",
+                                              ls="-" if specs().get(r.controller) is not None and specs()[r.controller].nn else "--",
                                               label=label(r.controller))
         ax.set_ylabel(ylabel(i + 1))
         ax.grid(alpha=0.3)

@@ -1,8 +1,7 @@
 """Printed forms of the paper that the control laws can also run (readings ``*="printed"``).
 
-The single transcription of each such formula: the claim catalogue
-(:mod:`fxtsym.claims`) checks these expressions, the laws evaluate them, so the two
-cannot drift apart. Symbols are those of the symbolic core (:mod:`fxtsym.blf`).
+The single transcription of each such formula: the paper's claims (the ``claims`` package of its
+plugin) check these expressions, the laws evaluate them, so the two cannot drift apart. Symbols are those of the symbolic core (:mod:`fxtsym.blf`).
 """
 from __future__ import annotations
 

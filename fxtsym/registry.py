@@ -1,15 +1,22 @@
-"""The controller registry: one :class:`ControllerSpec` per controller of Section IV.
+"""The registry of control laws: one :class:`ControllerSpec` per registered law, live.
 
-A new controller is one entry of :data:`REGISTRY` (and its law in
-:func:`fxtsym.controllers.build_controller`): code generation, plots,
-``fxtsym reproduce`` and the campaign runner read names, titles, flags and the
-paper's Table II row from here.
+A law is one registered function (:func:`law`) that builds the CasADi law from the shared building
+blocks of :class:`fxtsym.controllers.LawBlocks` (stabilising function, barrier terms, task model, NN).
+Plugins register laws when they are imported (:mod:`fxtsym.plugins`): the paper's six come from its
+plugin, a researcher's from theirs, through the same call. Every reader goes through :func:`names`,
+:func:`spec` or :func:`specs`, which load the installed plugins first; nothing keeps a copy, so a law
+registered at any time is seen by every command.
 """
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
+from typing import Callable
 
-__all__ = ["ControllerSpec", "REGISTRY", "CONTROLLERS", "spec", "register", "inert_paths"]
+__all__ = ["ControllerSpec", "REGISTRY", "spec", "specs", "names", "register", "law", "inert_paths", "KINDS"]
+
+#: what a law's bound rests on: ``"model"`` (Theorem 1, M, C, G known), ``"nn"`` (Theorem 2, RBF network)
+KINDS = ("model", "nn")
 
 
 @dataclass(frozen=True)
@@ -19,74 +26,182 @@ class ControllerSpec:
     name: str
     """Identifier on the command line and in files (``"fxt-nn"``)."""
     title: str
-    """Label in tables and figures, as the paper writes it (``"FxTTVIBLF+NN"``)."""
+    """Label in tables and figures (``"FxTTVIBLF+NN"``)."""
     law: str
-    """Control law: ``"model"`` (s3_14, M, C, G known) or ``"nn"`` (s3_32, RBF network (s3_20))."""
+    """Kind of law (:data:`KINDS`): ``"model"`` (s3_14), or ``"nn"`` (s3_32): the RBF network (s3_20) and its
+    weights ``W`` are the law's state, and Theorem 2's bound is the one that applies."""
     fixed_time: bool
-    """Fixed-time terms of (s3_9), (s3_14) and (s3_22) (``theta_1, theta_2, k_2, k_3``)."""
+    """Fixed-time terms of (s3_9) in the stabilising function (``theta_1, theta_2``) and of (s3_14),
+    (s3_22) in the feedback (``k_2, k_3``)."""
     time_varying: bool
     """Time-varying bound ``k_c(t)`` (TVIBLF); ``False``: IBLF with the constant bound of
     ``[controller] iblf_bound``."""
     paper_rmse: tuple | None = None
-    """Table II of the paper: RMSE of ``x - x_r`` per axis [m] for the two-link arm, or ``None``."""
+    """The published RMSE of ``x - x_r`` per axis [m] (the paper's Table II for its laws), or ``None``."""
     description: str = ""
     """One line on the design (shown in the generated C header)."""
+    build: Callable | None = None
+    """The law: ``build(blocks: LawBlocks) -> LawTerms`` (:class:`fxtsym.controllers.LawBlocks`)."""
+    state: Callable | None = None
+    """Size of the law's own state ``W`` (starts at 0, rate ``dW`` from the law) as ``state(scenario, m)``;
+    ``None``: ``m l`` RBF weights for ``law = "nn"``, none otherwise."""
+    bound: bool = True
+    """Whether the fixed-time bounds of ``fxtsym tmax``/``design`` (Theorem 1 or 2, by :attr:`law`) apply to
+    this law (a plugin's law with a term of its own says ``False`` unless its claims show they do)."""
+    inert: Callable | tuple = ()
+    """Scenario paths (``table.key``) the law never reads, so a campaign runs their values once: a tuple, or
+    ``inert(scenario) -> tuple``. ``controller.iblf_bound`` is added for a time-varying law."""
+    plugin: str = ""
+    """The plugin that registered it (:attr:`fxtsym.plugins.Plugin.name`), ``""`` for a direct call."""
+    source: str = ""
+    """``file:line`` of the law function (for messages)."""
 
     @property
     def nn(self) -> bool:
         """Whether the law carries the RBF network and its weights ``W``."""
         return self.law == "nn"
 
+    def state_size(self, scenario, m: int) -> int:
+        """Entries of the law's state ``W`` for ``scenario`` with ``m`` task axes.
 
-#: every controller by name, in the paper's order (Table II's rows)
+        Parameters
+        ----------
+        scenario : fxtsym.config.Scenario
+        m : int
+
+        Returns
+        -------
+        int
+        """
+        if self.state is not None:
+            return int(self.state(scenario, m))
+        return m * scenario.nn.nodes if self.nn else 0
+
+
+#: every registered controller by name, in registration order (read it through :func:`specs`)
 REGISTRY: dict[str, ControllerSpec] = {}
 
 
+def _where(fn) -> str:
+    try:
+        return f"{inspect.getsourcefile(fn)}:{inspect.getsourcelines(fn)[1]}"
+    except (TypeError, OSError):
+        return getattr(fn, "__qualname__", repr(fn))
+
+
 def register(s: ControllerSpec) -> ControllerSpec:
-    """Add ``s`` to :data:`REGISTRY`.
+    """Add ``s`` to the registry.
 
     Parameters
     ----------
     s : ControllerSpec
-        The new controller; its name must be new.
+        The new controller; its name must be new, its ``build`` callable.
 
     Returns
     -------
     ControllerSpec
-        ``s`` itself.
+        ``s`` as registered (with its plugin and source).
 
     Raises
     ------
     ValueError
-        If a controller of that name is registered already.
+        A name registered already (naming both sources), a bad name, kind or build function.
     """
-    if s.name in REGISTRY:
-        raise ValueError(f"controller {s.name!r} is registered already")
-    if s.law not in ("model", "nn"):
-        raise ValueError(f"ControllerSpec.law must be 'model' or 'nn', got {s.law!r}")
+    from dataclasses import replace
+
+    from fxtsym import plugins
+
+    if not isinstance(s, ControllerSpec):
+        raise ValueError(f"register takes a ControllerSpec, got {type(s).__name__}")
+    if not (isinstance(s.name, str) and s.name and all(c.isalnum() or c in "-_" for c in s.name)
+            and s.name[0].isalpha()):
+        raise ValueError(f"law name must start with a letter and hold letters, digits, '-' and '_' only "
+                         f"(it names files and C symbols), got {s.name!r}")
+    if s.law not in KINDS:
+        raise ValueError(f"law {s.name!r}: kind must be one of {', '.join(KINDS)}, got {s.law!r}")
+    if not callable(s.build):
+        raise ValueError(f"law {s.name!r}: build must be a function build(blocks) -> LawTerms, got {s.build!r}")
+    if s.state is not None and not callable(s.state):
+        raise ValueError(f"law {s.name!r}: state must be a function state(scenario, m) -> int or None")
+    p = plugins.current()
+    s = replace(s, plugin=s.plugin or (p.name if p else ""), source=s.source or _where(s.build))
+    old = REGISTRY.get(s.name)
+    if old is not None:
+        raise ValueError(f"law {s.name!r} is registered twice: by {s.source} and before by {old.source}")
     REGISTRY[s.name] = s
+    plugins.note("law", s.name)
     return s
 
 
-# Table II; the printed "2.73.59e-2" is read as 2.73e-2
-for _spec in (
-    ControllerSpec("iblf", "IBLF", "model", False, False, (3.74e-2, 4.68e-2),
-                   "model-based IBLF backstepping (s3_14) with a constant bound"),
-    ControllerSpec("tviblf", "TVIBLF", "model", False, True, (3.73e-2, 4.69e-2),
-                   "model-based TVIBLF backstepping (s3_14), Remark 4"),
-    ControllerSpec("fxt", "FxTTVIBLF", "model", True, True, (3.2e-3, 8.63e-4),
-                   "model-based fixed-time TVIBLF (s3_9), (s3_14)"),
-    ControllerSpec("iblf-nn", "IBLF+NN", "nn", False, False, (2.56e-2, 2.73e-2),
-                   "IBLF with the RBF network (s3_32) and the traditional law S z2 - k4 W"),
-    ControllerSpec("tviblf-nn", "TVIBLF+NN", "nn", False, True, (2.56e-2, 2.74e-2),
-                   "TVIBLF with the RBF network (s3_32) and the traditional law S z2 - k4 W"),
-    ControllerSpec("fxt-nn", "FxTTVIBLF+NN", "nn", True, True, (6.10e-4, 7.71e-4),
-                   "fixed-time TVIBLF with the RBF network (s3_32) and the fixed-time law (s3_22)"),
-):
-    register(_spec)
+def law(name: str, *, title: str | None = None, kind: str = "model", fixed_time: bool = True,
+        time_varying: bool = True, description: str = "", published_rmse=None, state=None, bound: bool = True,
+        inert=()):
+    """Decorator: register the decorated function as the control law ``name``.
 
-#: the registered names, in order
-CONTROLLERS = tuple(REGISTRY)
+    ::
+
+        @fxtsym.law("fxt-smc", title="FxTTVIBLF+SMC", kind="model", bound=False)
+        def fxt_smc(b: fxtsym.LawBlocks) -> fxtsym.LawTerms:
+            return fxtsym.LawTerms(u=b.model_compensation() + b.feedback() - 2.0 * b.smooth_sign(b.z2))
+
+    Parameters
+    ----------
+    name : str
+        The law's name on the command line and in files.
+    title : str, optional
+        Label in tables and figures (default ``name``).
+    kind : {"model", "nn"}
+        :attr:`ControllerSpec.law`.
+    fixed_time, time_varying : bool
+        :attr:`ControllerSpec.fixed_time`, :attr:`ControllerSpec.time_varying`.
+    description : str
+        One line (the generated C header shows it).
+    published_rmse : sequence of float, optional
+        :attr:`ControllerSpec.paper_rmse`.
+    state : callable, optional
+        :attr:`ControllerSpec.state`.
+    bound : bool
+        :attr:`ControllerSpec.bound`.
+    inert : tuple or callable
+        :attr:`ControllerSpec.inert`.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the function unchanged.
+    """
+    def deco(fn):
+        register(ControllerSpec(name, title or name, kind, bool(fixed_time), bool(time_varying),
+                                None if published_rmse is None else tuple(float(v) for v in published_rmse),
+                                description, fn, state, bool(bound),
+                                inert if callable(inert) else tuple(inert)))
+        return fn
+
+    return deco
+
+
+def specs() -> dict:
+    """Every registered controller, by name, in registration order (installed plugins loaded first).
+
+    Returns
+    -------
+    dict of str to ControllerSpec
+        A copy: registering later does not change it.
+    """
+    from fxtsym import plugins
+
+    plugins.load_entry_points()
+    return dict(REGISTRY)
+
+
+def names() -> tuple:
+    """The registered controller names, in registration order.
+
+    Returns
+    -------
+    tuple of str
+    """
+    return tuple(specs())
 
 
 def spec(name: str) -> ControllerSpec:
@@ -95,7 +210,7 @@ def spec(name: str) -> ControllerSpec:
     Parameters
     ----------
     name : str
-        A key of :data:`REGISTRY`.
+        A registered name (:func:`names`).
 
     Returns
     -------
@@ -106,27 +221,25 @@ def spec(name: str) -> ControllerSpec:
     KeyError
         Naming the known controllers.
     """
+    known = specs()
     try:
-        return REGISTRY[name]
-    except KeyError:
-        raise KeyError(f"controller must be one of {', '.join(REGISTRY)}, got {name!r}") from None
+        return known[name]
+    except (KeyError, TypeError):
+        raise KeyError(f"controller must be one of {', '.join(known) or '(none registered)'}, got {name!r}") from None
 
 
 def inert_paths(name: str, scenario=None) -> tuple:
     """Scenario paths that cannot change the runs of controller ``name`` (a campaign runs them once).
 
-    Read from the laws in :func:`fxtsym.controllers.build_controller`: a model-based law has no network
-    (``nn.*``, ``readings.nn_gain``); an NN law never uses ``readings.model_based_known`` (it adds no
-    ``F_x``); the traditional law ignores ``nn.gamma`` and ``readings.nn_gain``, the fixed-time law of
-    (s3_22) ignores ``nn.sigma_gamma`` and ``nn.sigma``; a time-varying law ignores
-    ``controller.iblf_bound``. ``tests/test_registry.py`` checks each against a run.
+    What the law declares (:attr:`ControllerSpec.inert`), and ``controller.iblf_bound`` for a time-varying
+    law (the engine reads it for IBLF only). ``tests/test_registry.py`` checks each against a run.
 
     Parameters
     ----------
     name : str
-        A key of :data:`REGISTRY`.
+        A registered name.
     scenario : fxtsym.config.Scenario, optional
-        Gives ``[controller] nn_law`` (default ``"auto"``).
+        Passed to a callable :attr:`ControllerSpec.inert`.
 
     Returns
     -------
@@ -134,14 +247,7 @@ def inert_paths(name: str, scenario=None) -> tuple:
         Dotted ``table.key`` paths.
     """
     s = spec(name)
-    law = "auto" if scenario is None else scenario.controller.nn_law
-    out = []
-    if not s.nn:
-        out += ["nn.nodes", "nn.centers", "nn.width", "nn.gamma", "nn.sigma_gamma", "nn.sigma", "readings.nn_gain"]
-    else:
-        out.append("readings.model_based_known")
-        law = law if law != "auto" else ("fixed_time" if s.fixed_time else "sigma")
-        out += ["nn.gamma", "readings.nn_gain"] if law == "sigma" else ["nn.sigma_gamma", "nn.sigma"]
-    if s.time_varying:
+    out = list(s.inert(scenario) if callable(s.inert) else s.inert)
+    if s.time_varying and "controller.iblf_bound" not in out:
         out.append("controller.iblf_bound")
     return tuple(out)

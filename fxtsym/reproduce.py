@@ -20,7 +20,7 @@ from tqdm import tqdm
 from fxtsym import config, plots
 from fxtsym._io import report_set, write_json, write_text
 from fxtsym._reproduce_report import chattering, reproduction_md, table2_md
-from fxtsym.registry import CONTROLLERS
+from fxtsym.registry import names
 
 __all__ = ["reproduce", "register_cli", "chattering", "VARIANTS"]
 
@@ -65,11 +65,17 @@ VARIANTS = (
 #: F is what breaks (s3_37) for the model-based law
 LYAPUNOV_VARIANTS = ("model_based_known=all",)
 
-def _run(scenario, name, **kw):
+# issue 18: controllers whose too-low rate was named in this reproduce (once per controller, not per variant)
+_SAMPLING_SHOWN: set = set()
+
+
+def _run(scenario, name, label=None, **kw):
     from fxtsym import sim
+    from fxtsym.sim._sampling import warning_lines
 
     try:
-        return sim.simulate(scenario, name, **kw), None
+        with warning_lines(_SAMPLING_SHOWN, name, "" if label in (None, name) else label, tqdm.write):
+            return sim.simulate(scenario, name, **kw), None
     except sim.SimulationError as exc:
         return exc.partial, exc
     except config.ConfigError as exc:
@@ -77,7 +83,7 @@ def _run(scenario, name, **kw):
 
 
 def _jobs(variants: bool) -> list:
-    jobs = [(n, n, {}, {}, "", {}, {}) for n in CONTROLLERS]
+    jobs = [(n, n, {}, {}, "", {}, {}) for n in names()]
     if variants:
         jobs += [tuple(v) + ({},) * (7 - len(v)) for v in VARIANTS]
     return jobs
@@ -123,11 +129,12 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
 
     scenario = scenario or config.paper_scenario()
     out = Path(out)
+    _SAMPLING_SHOWN.clear()  # issue 18: each reproduce names a too-low rate once per controller
     best_sc = config.with_paths(scenario, search["best"]["params"]) if search else None
     _preflight(scenario, t_final)
     jobs = _jobs(variants)
     if best_sc is not None:
-        jobs += [(f"search best ({n})", n, {}, {}, "", {}, {}) for n in CONTROLLERS]
+        jobs += [(f"search best ({n})", n, {}, {}, "", {}, {}) for n in names()]
     with report_set(out, "reproduce"):
         bar = tqdm(jobs, desc="reproduce", unit="run", disable=not progress)
         main, alt, failed, best, alt_lyap = {}, {}, {}, {}, {}
@@ -144,8 +151,8 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
                 alt[f"{label} ({name})"] = (name, why, None, exc)
                 continue
             kw = dict(kw, allow_infeasible=True) if rd.get("kc_sign") == "literal" else dict(kw)
-            res, err = _run(sc, name, t_final=t_final, **kw)
-            if label in CONTROLLERS:
+            res, err = _run(sc, name, label, t_final=t_final, **kw)
+            if label in names():
                 if isinstance(err, config.ConfigError):  # refused before its run: bad input, exit 2
                     raise err
                 if res is None or len(res) < 2:
@@ -196,7 +203,7 @@ def _preflight(scenario, t_final) -> None:
 
     t_final = scenario.sim.t_final if t_final is None else t_final
     problems = []
-    for n in CONTROLLERS:
+    for n in names():
         problems += [f"{n}: {p}" for p in check_feasible(build_controller(n, scenario), t_final, scenario.sim.dt)]
     if problems:
         raise config.ConfigError(problems)
@@ -229,7 +236,7 @@ def _cmd(args) -> int:
     t_final = sc.sim.t_final if args.t_final is None else args.t_final
     # every run's trajectory is held until the figures are drawn: the estimate counts them at once
     check_work(work_estimate(sc, "fxt-nn", t_final, sc.sim.dt, n_sub=4,
-                             runs=len(_jobs(not args.no_variants)) + len(CONTROLLERS), concurrent=True),
+                             runs=len(_jobs(not args.no_variants)) + len(names()), concurrent=True),
                args.max_work, args.max_memory)
     out = writable_dir(args.out)  # before any work: a directory that cannot be written is refused now
     search = None

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from fxtsym._io import atomic_path
-from fxtsym.registry import REGISTRY
+from fxtsym.registry import specs
 
 __all__ = ["SimResult", "SimulationError", "RMSE_ERROR"]
 
@@ -19,7 +19,7 @@ RMSE_ERROR = "task-space tracking error x - x_r per axis [m], over the samples t
 
 
 def _paper_rmse(name: str, m: int):
-    spec = REGISTRY.get(name)
+    spec = specs().get(name)
     return list(spec.paper_rmse) if spec is not None and spec.paper_rmse is not None and m == 2 else None
 
 

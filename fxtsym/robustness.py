@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from fxtsym._io import write_text
-from fxtsym.registry import CONTROLLERS
+from fxtsym.registry import names
 
 __all__ = ["SPEC", "report", "run_robustness", "QUANTILES"]
 
@@ -58,7 +58,7 @@ def report(records: list, source: str = "fxtsym/data/campaigns/robustness.toml")
          f"| controller | runs | finished | non-finite | refused/error | left k_c | left law bound | "
          f"RMSE axis 1 ({q}) | RMSE axis 2 ({q}) | min margin law ({q}) |",
          "|---|---|---|---|---|---|---|---|---|---|"]
-    for c in CONTROLLERS:
+    for c in names():
         rs = [r for r in records if r["controller"] == c]
         if not rs:
             continue
@@ -92,7 +92,7 @@ def _stops(records) -> list:
     from fxtsym import plots
 
     L = []
-    for c in CONTROLLERS:
+    for c in names():
         rs = [r for r in records if r["controller"] == c]
         stop = [r for r in rs if r["status"] == "diverged"]
         ok = [r for r in rs if r["status"] == "ok"]

@@ -75,17 +75,23 @@ def _run(args, scenario, options, dt, out, stem) -> int:
     from fxtsym import config
     from fxtsym._io import write_json
     from fxtsym.sim import SimulationError, simulate
+    from fxtsym.sim._sampling import warning_lines
 
     try:
-        if args.backend == "c":
-            from fxtsym.codegen import simulate_c
+        with warning_lines():  # issue 18: a rate too low for the fast modes, one line before the run
+            if args.backend == "c":
+                from fxtsym.sim import simulate_c
+                from fxtsym.sim import sampling_check
+                from fxtsym.sim._sampling import warn
 
-            res = simulate_c(scenario, args.controller, integrator=args.integrator, control=args.control,
-                             options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub)
-        else:
-            res = simulate(scenario, args.controller, integrator=args.integrator, control=args.control,
-                           options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub,
-                           compile=not args.no_compile and "auto", allow_infeasible=args.allow_infeasible)
+                warn(sampling_check(scenario, args.controller, dt=dt, control=args.control, n_sub=args.n_sub,
+                                    integrator=args.integrator, options=options))
+                res = simulate_c(scenario, args.controller, integrator=args.integrator, control=args.control,
+                                 options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub)
+            else:
+                res = simulate(scenario, args.controller, integrator=args.integrator, control=args.control,
+                               options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub,
+                               compile=not args.no_compile and "auto", allow_infeasible=args.allow_infeasible)
         summary, code = res.summary(t0=args.rmse_t0, settle_tol=args.settle_tol), 0
     except config.ConfigError as exc:  # the run's own checks (initial state, bounds along the run)
         if args.config:
@@ -123,7 +129,9 @@ def register_cli(subparsers) -> None:
         The ``fxtsym`` parser's subcommands.
     """
     from fxtsym._preflight import add_work_options
-    from fxtsym.registry import CONTROLLERS
+    from fxtsym.registry import names
+
+    CONTROLLERS = names()
     from fxtsym.sim import CONTROL_MODES, INTEGRATORS
 
     p = subparsers.add_parser("simulate", help="closed-loop simulation of one controller (NPZ + JSON, CSV with --csv)")

@@ -14,7 +14,7 @@ import sympy as sp  # noqa: E402
 from fxtsym.claims import all_claims  # noqa: E402
 from fxtsym.verify import mutations  # noqa: E402
 
-#: the claim modules of each section of the paper (``fxtsym.claims.<topic>``)
+#: the claim modules of each section of the paper (``fxtsym_fxttviblf.claims.<topic>``)
 SECTION_TOPICS = {
     "II": ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "barrier_lemma", "inequality_lemmas",
            "positivity_young_rayleigh"),
@@ -59,5 +59,5 @@ def entry_mutations(mat, entries) -> dict:
 
 def section_claims(section: str) -> dict:
     """``id -> Claim`` of the claims whose check lives in a topic module of ``section`` (II, III, IV)."""
-    mods = {f"fxtsym.claims.{m}" for m in SECTION_TOPICS[section]}
+    mods = {f"fxtsym_fxttviblf.claims.{m}" for m in SECTION_TOPICS[section]}
     return {c.id: c for c in all_claims() if c.check.__module__ in mods}

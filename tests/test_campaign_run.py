@@ -198,9 +198,9 @@ def _shipped(name, t_final):
 @pytest.mark.parametrize("name", ["table2_search", "robustness"])
 def test_shipped_campaigns_run_at_limit(tmp_path, name):
     spec = _shipped(name, 0.5)
-    assert spec.controllers == tuple(fxtsym.CONTROLLERS)
+    assert spec.controllers == fxtsym.controller_names()
     res = run_campaign(spec, tmp_path, workers=0, quiet=True, limit=6, figures=False)
-    assert [r["controller"] for r in res.records] == list(fxtsym.CONTROLLERS)  # limit 6 = each controller once
+    assert [r["controller"] for r in res.records] == list(fxtsym.controller_names())  # limit 6 = each controller once
     assert res.counts["error"] == 0, [r["message"] for r in res.records if r["status"] == "error"]
     assert all(r["status"] in ("ok", "diverged") for r in res.records)
     if name == "robustness":

@@ -13,18 +13,21 @@ from flint import arb
 from fxtsym import blf
 from fxtsym.certify import (Box, Domain, Problem, Singular, TaylorBranch, certify_claim, compile_arb, coord,
                             homogeneity_degree, ival, prove)
-from fxtsym.claims import all_claims
-from fxtsym.claims._registry import REGISTRY
+from fxtsym.claims import all_claims, certificate_specs
 from fxtsym.cli import main
 from fxtsym.verify import mutations
 
-CLAIMS = {c.id: c for c in all_claims()}
-SPECS = REGISTRY.specs()
+
+def _claims() -> dict:
+    """The live catalogue by id (read afresh on each call: no import-time copy of the registry)."""
+    return {c.id: c for c in all_claims()}
+
+
 X, Y = sp.symbols("x y", real=True)
 
 
 def cert(cid, printed=None, seconds=5.0):
-    return certify_claim(CLAIMS[cid], None, SPECS[cid], seconds=seconds, printed=printed)
+    return certify_claim(_claims()[cid], None, certificate_specs()[cid], seconds=seconds, printed=printed)
 
 
 # ----------------------------------------------------------------------------- the engine
@@ -94,7 +97,7 @@ def test_without_the_taylor_branch_z1_zero_stays_unproven():
 
 
 def test_budget_that_runs_out_is_partial_not_an_exception():
-    o = prove(CLAIMS and SPECS["Lemma2"](CLAIMS["Lemma2"].printed), seconds=0.2)
+    o = prove(certificate_specs()["Lemma2"](_claims()["Lemma2"].printed), seconds=0.2)
     assert o.status == "partial" and o.unproven and 0 <= o.proven_fraction < 1
 
 
@@ -127,7 +130,7 @@ def test_lemma4_at_the_paper_exponents_is_not_refuted():
 
 
 def test_printed_omega_is_refuted_and_the_corrected_certified():
-    from fxtsym.claims.tviblf import corrected_omega
+    from fxtsym_fxttviblf.claims.tviblf import corrected_omega
 
     c = cert("s3_7")
     assert c["status"] == "refuted" and c["counterexample"]
@@ -138,7 +141,7 @@ def test_printed_omega_is_refuted_and_the_corrected_certified():
 
 @pytest.mark.parametrize("cid", ["s3_3", "s3_4", "s3_5"])
 def test_mutations_of_identities_are_refuted(cid):
-    muts = mutations(CLAIMS[cid].printed)
+    muts = mutations(_claims()[cid].printed)
     assert set(muts) == {"sign", "exponent", "factor2"}
     for name, m in muts.items():
         c = cert(cid, m)
@@ -157,7 +160,7 @@ SIDE_MUTATIONS = {
 
 @pytest.mark.parametrize("cid", sorted(SIDE_MUTATIONS))
 def test_planted_errors_in_inequalities_are_refuted(cid):
-    p = CLAIMS[cid].printed
+    p = _claims()[cid].printed
     for side, f, planted in SIDE_MUTATIONS[cid]:
         q = list(p)
         q[side] = f(q[side])
@@ -217,10 +220,10 @@ def test_equality_points_are_proven_by_the_second_order_form():
     # Young's inequality (s3_35) holds with equality at z2 = -eps = +-ebar, on the slices' corners
     c = cert("s3_35")
     assert c["status"] == "certified", c
-    muts = mutations(CLAIMS["s3_35"].printed)
+    muts = mutations(_claims()["s3_35"].printed)
     assert cert("s3_35", muts["sign"])["status"] == "refuted"
     assert cert("s3_35", muts["factor2"])["status"] in ("certified", "partial")  # a weaker bound: still true
     # without the equality points the corners stay unproven
-    probs = SPECS["s3_35"](CLAIMS["s3_35"].printed)
+    probs = certificate_specs()["s3_35"](_claims()["s3_35"].printed)
     bare = Problem(probs[0].name, probs[0].domain, probs[0].residual)
     assert prove(bare, seconds=2).status == "partial"

@@ -9,20 +9,23 @@ import sympy as sp
 
 from fxtsym import plant
 from fxtsym.certify import certify_claim
-from fxtsym.claims import all_claims
-from fxtsym.claims._registry import REGISTRY
-from fxtsym.claims.arm_model import GG, JG, cartesian_printed
-from fxtsym.claims.two_link_arm import christoffel_C
+from fxtsym.claims import all_claims, certificate_specs
 from fxtsym.verify import mutations
+from fxtsym_fxttviblf.claims.arm_model import GG, JG, cartesian_printed
+from fxtsym_fxttviblf.claims.two_link_arm import christoffel_C
 
-CLAIMS = {c.id: c for c in all_claims()}
-SPECS = REGISTRY.specs()
+
+def _claims() -> dict:
+    """The live catalogue by id (read afresh on each call: no import-time copy of the registry)."""
+    return {c.id: c for c in all_claims()}
+
+
 ARM = plant.planar_arm_sympy(2)
 TABLE1 = {"m1": 1.5, "m2": 1.0, "l1": 0.3, "l2": 0.3}
 
 
 def cert(cid, printed=None, seconds=5.0):
-    return certify_claim(CLAIMS[cid], None, SPECS[cid], seconds=seconds, printed=printed)
+    return certify_claim(_claims()[cid], None, certificate_specs()[cid], seconds=seconds, printed=printed)
 
 
 def _num(point, key):
@@ -90,7 +93,7 @@ def test_prop2_certified_symbolically():
 
 
 def test_eq5_certified_and_mutations_refuted():
-    c = CLAIMS["eq5"]
+    c = _claims()["eq5"]
     assert cert("eq5")["status"] == "certified"
     bad = sp.Matrix(c.printed).copy()
     bad[0] = -bad[0]
@@ -101,7 +104,7 @@ def test_eq5_certified_and_mutations_refuted():
 def test_rbf_certified_and_its_mutations_refuted():
     r = cert("RBFNN1")
     assert r["status"] == "certified"
-    muts = mutations(CLAIMS["RBFNN1"].printed)
+    muts = mutations(_claims()["RBFNN1"].printed)
     assert muts
     for name, m in muts.items():
         assert cert("RBFNN1", printed=m)["status"] == "refuted", name

@@ -7,18 +7,19 @@ import sympy as sp
 from flint import arb
 
 from fxtsym.certify import certify_claim, compile_arb, prove
-from fxtsym.claims import all_claims
-from fxtsym.claims._registry import REGISTRY
-from fxtsym.claims._symbols import DEN, ETA, K, L2, LK2, LMAX, N, NZ2, P, Q, TH1, TH2, V1I, Z
-from fxtsym.claims.backstepping_v1 import corrected_s3_9, printed_s3_112, s3_10_condition
-from fxtsym.claims.backstepping_v2_bound import printed_s3_15
+from fxtsym.claims import all_claims, certificate_specs
+from fxtsym_fxttviblf.claims._symbols import DEN, ETA, K, L2, LK2, LMAX, N, NZ2, P, Q, TH1, TH2, V1I, Z
+from fxtsym_fxttviblf.claims.backstepping_v1 import corrected_s3_9, printed_s3_112, s3_10_condition
+from fxtsym_fxttviblf.claims.backstepping_v2_bound import printed_s3_15
 
-CLAIMS = {c.id: c for c in all_claims()}
-SPECS = REGISTRY.specs()
+
+def _claims() -> dict:
+    """The live catalogue by id (read afresh on each call: no import-time copy of the registry)."""
+    return {c.id: c for c in all_claims()}
 
 
 def cert(cid, printed=None, seconds=4.0):
-    return certify_claim(CLAIMS[cid], None, SPECS[cid], seconds=seconds, printed=printed)
+    return certify_claim(_claims()[cid], None, certificate_specs()[cid], seconds=seconds, printed=printed)
 
 
 def _violated_at(problem, cx):
@@ -60,7 +61,7 @@ def test_s3_10_holds_iff_k2_minus_eta2_at_most_1():
 
 
 def test_s3_112_coefficients_and_a_planted_error():
-    probs = SPECS["s3_112"](printed_s3_112())
+    probs = certificate_specs()["s3_112"](printed_s3_112())
     names = [p.name for p in probs]
     assert any(n.startswith("Lemma 2") for n in names) and any("kappa1" in n for n in names)
     kap = next(p for p in probs if "kappa1" in p.name)
@@ -100,7 +101,7 @@ def test_s3_15_planted_error_is_in_the_expression():
 
 @pytest.mark.slow
 def test_property_2_identity_symbolic_and_a_planted_error_refuted():
-    from fxtsym.claims._symbols import CZ, MZD, Z2
+    from fxtsym_fxttviblf.claims._symbols import CZ, MZD, Z2
 
     ok = cert("s3_13.skew")
     assert ok["status"] == "certified" and ok["method"] == "symbolic"

@@ -7,20 +7,21 @@ import pytest
 import sympy as sp
 
 from fxtsym.certify import certify_claim
-from fxtsym.claims import all_claims
-from fxtsym.claims._helpers import lemma3_n1, lemma3_n2
-from fxtsym.claims._registry import REGISTRY
-from fxtsym.claims._symbols import EBAR2, L1, L3, L5, N1, P, W, WH, WT
-from fxtsym.claims.fixed_time_lemma import SG
-from fxtsym.claims.nn_adaptation import lemma3_threshold, lemma3_threshold_bracket
-from fxtsym.claims.positivity_young_rayleigh import LMAX, LMIN
+from fxtsym.claims import all_claims, certificate_specs
+from fxtsym_fxttviblf.claims._helpers import lemma3_n1, lemma3_n2
+from fxtsym_fxttviblf.claims._symbols import EBAR2, L1, L3, L5, N1, P, W, WH, WT
+from fxtsym_fxttviblf.claims.fixed_time_lemma import SG
+from fxtsym_fxttviblf.claims.nn_adaptation import lemma3_threshold, lemma3_threshold_bracket
+from fxtsym_fxttviblf.claims.positivity_young_rayleigh import LMAX, LMIN
 
-CLAIMS = {c.id: c for c in all_claims()}
-SPECS = REGISTRY.specs()
+
+def _claims() -> dict:
+    """The live catalogue by id (read afresh on each call: no import-time copy of the registry)."""
+    return {c.id: c for c in all_claims()}
 
 
 def cert(cid, printed=None, seconds=8.0):
-    return certify_claim(CLAIMS[cid], None, SPECS[cid], seconds=seconds, printed=printed)
+    return certify_claim(_claims()[cid], None, certificate_specs()[cid], seconds=seconds, printed=printed)
 
 
 @pytest.mark.parametrize("cid", ["s3_25", "s3_26", "s3_27", "s3_36", "Lemma8"])
@@ -48,14 +49,14 @@ def test_s3_21_not_applicable():
 
 
 def _planted():
-    p25 = CLAIMS["s3_25"].printed
-    m = CLAIMS["Lemma8"].printed
+    p25 = _claims()["s3_25"].printed
+    m = _claims()["Lemma8"].printed
     return [("s3_25", p25.xreplace({N1: N1 / 2})),                        # factor 2 in n1
             ("s3_26", sp.Abs(W) ** (2 * P) - 2 * sp.Abs(WT) ** (2 * P)),    # factor 2
-            ("s3_36", CLAIMS["s3_36"].printed.xreplace({EBAR2: EBAR2 / 4})),  # factor 2 in Young's
-            ("s3_38.alpha", CLAIMS["s3_38.alpha"].printed.xreplace({P: P - 1})),  # exponent
+            ("s3_36", _claims()["s3_36"].printed.xreplace({EBAR2: EBAR2 / 4})),  # factor 2 in Young's
+            ("s3_38.alpha", _claims()["s3_38.alpha"].printed.xreplace({P: P - 1})),  # exponent
             ("Lemma8", (m[0].xreplace({LMIN: LMAX}), m[1], m[2])),          # swapped eigenvalue
-            ("Lemma1.set", sp.Min(*[a * 2 for a in CLAIMS["Lemma1.set"].printed.args]).xreplace({SG: SG / 4}))]
+            ("Lemma1.set", sp.Min(*[a * 2 for a in _claims()["Lemma1.set"].printed.args]).xreplace({SG: SG / 4}))]
 
 
 @pytest.mark.parametrize("cid,bad", _planted(), ids=[c for c, _ in _planted()])
@@ -79,12 +80,12 @@ def test_s3_25_threshold_bracket_independent():
 
 def test_s3_38_alpha_min_unused_gain_planted():
     """alpha with the min over lambda1, lambda3 only (lambda5 dropped) is refuted: V3 carries lambda5 alone."""
-    bad = CLAIMS["s3_38.alpha"].printed.xreplace({sp.Min(L1, L3, L5): sp.Min(L1, L3)})
+    bad = _claims()["s3_38.alpha"].printed.xreplace({sp.Min(L1, L3, L5): sp.Min(L1, L3)})
     assert cert("s3_38.alpha", printed=bad)["status"] == "refuted"
 
 
 def test_homogeneity_of_s3_25_residual():
-    from fxtsym.claims.nn_adaptation import _homogeneous, _s3_25_residual
+    from fxtsym_fxttviblf.claims.nn_adaptation import _homogeneous, _s3_25_residual
     q = sp.Symbol("q", positive=True)
-    assert _homogeneous(_s3_25_residual(CLAIMS["s3_25"].printed, q), (W, WH), 2 * q)
-    assert not _homogeneous(_s3_25_residual(CLAIMS["s3_25"].printed + W, q), (W, WH), 2 * q)
+    assert _homogeneous(_s3_25_residual(_claims()["s3_25"].printed, q), (W, WH), 2 * q)
+    assert not _homogeneous(_s3_25_residual(_claims()["s3_25"].printed + W, q), (W, WH), 2 * q)

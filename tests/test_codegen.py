@@ -19,9 +19,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fxtsym import codegen, config, registry
+from fxtsym import codegen, config, registry, sim
 
-NAMES = registry.CONTROLLERS
+NAMES = registry.names()
 ROOT = Path(__file__).resolve().parents[1]
 STATUS = codegen.STATUS
 DP = ctypes.POINTER(ctypes.c_double)
@@ -791,7 +791,7 @@ def _sim_pair(name, build_dir, t_final):
             return exc.partial, exc.t
 
     sym, t_sym = run(lambda: sim.simulate(None, name, t_final=t_final, compile=False))
-    cres, t_c = run(lambda: codegen.simulate_c(None, name, build_dir=build_dir, t_final=t_final))
+    cres, t_c = run(lambda: sim.simulate_c(None, name, build_dir=build_dir, t_final=t_final))
     return sym, t_sym, cres, t_c
 
 

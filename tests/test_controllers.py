@@ -11,7 +11,9 @@ from fxtsym import blf
 from fxtsym.config import ConfigError, from_dict, paper_scenario
 from fxtsym.config import ControllerSettings
 from fxtsym.controllers import build_controller, design_bound, validate
-from fxtsym.registry import CONTROLLERS
+from fxtsym.registry import names
+
+CONTROLLERS = names()
 from fxtsym.task import task_model
 from fxtsym.plant import export_plant_model
 

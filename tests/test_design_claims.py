@@ -28,7 +28,11 @@ from fxtsym.plant import PlanarArm, cartesian_coefficients, export_plant_model
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ("user_barrier", "three_link", "three_link_asymmetric")
 SAMPLES = 200
-CLAIMS = {c.id: c for c in design_claims()}
+
+
+def _claims() -> dict:
+    """The design claims by id (read afresh on each call: no import-time copy of the registry)."""
+    return {c.id: c for c in design_claims()}
 
 
 def ctx(scenario=None, samples=SAMPLES, seed=3):
@@ -36,7 +40,7 @@ def ctx(scenario=None, samples=SAMPLES, seed=3):
 
 
 def run(claim_id, scenario=None, printed=None, samples=SAMPLES):
-    return CLAIMS[claim_id].run(ctx(scenario, samples), printed=printed)
+    return _claims()[claim_id].run(ctx(scenario, samples), printed=printed)
 
 
 @pytest.fixture(scope="module")
@@ -204,7 +208,7 @@ def test_cli_verify_config_design_only_from_an_empty_directory(tmp_path, monkeyp
     assert rc == 0
     doc = json.loads((tmp_path / "v.json").read_text())
     assert doc["claims"] == [] and doc["scenario"] == str(cfg)
-    assert [r["id"] for r in doc["design"]] == [i for i in CLAIMS if i.startswith("design.barrier")]
+    assert [r["id"] for r in doc["design"]] == [i for i in _claims() if i.startswith("design.barrier")]
     assert all(r["status"] == "pass" for r in doc["design"])
     text = (tmp_path / "d.md").read_text()
     assert f"## Design claims of `{cfg}`" in text and "| `design.barrier.unbounded` |" in text

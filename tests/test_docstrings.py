@@ -42,8 +42,8 @@ from pathlib import Path
 import pytest
 from numpydoc.docscrape import NumpyDocString
 
-#: the packages whose public API is checked
-PACKAGES = ("fxtsym",)
+#: the packages whose public API is checked: the engine, and the paper's plugin (``derivations/``)
+PACKAGES = ("fxtsym", "fxtsym_fxttviblf")
 
 #: ``"module.qualname" -> why`` for callables that cannot carry numpydoc sections. Keep this small:
 #: an exemption is a hole in the check, and every entry must name an existing public callable (a test
@@ -471,6 +471,8 @@ def test_public_api_is_found():
     assert "fxtsym.admittance.desired_sx" in names
     assert "fxtsym.config._trajectory.Trajectory" in names  # private module, re-exported by fxtsym.config
     assert "fxtsym.config._trajectory.Trajectory.problems" in names
+    assert "fxtsym_fxttviblf.claims.tviblf.check_s3_7" in names  # the paper's plugin is checked too
+    assert "fxtsym.claims._registry.claim_modules" in names  # fxtsym.claim_modules, defined there
 
 
 def test_public_items_rule_on_planted_modules():

@@ -71,7 +71,9 @@ def test_reproduce_runs_every_registered_controller(name, tmp_path):
     assert main(["reproduce", "--config", str(EXAMPLES / name), "--t-final", f"{100 * sc.sim.dt:g}",
                  "--no-variants", "--quiet", "--out", str(tmp_path)]) == 0
     runs = json.loads((tmp_path / "reproduce.json").read_text())["runs"]
-    from fxtsym.registry import CONTROLLERS
+    from fxtsym.registry import names
+
+    CONTROLLERS = names()
 
     assert set(runs) == set(CONTROLLERS)
     assert all(len(r["rmse"]) == sc.m for r in runs.values())

@@ -6,7 +6,9 @@ import pytest
 
 import fxtsym
 from fxtsym.config import paper_scenario
-from fxtsym.registry import CONTROLLERS, inert_paths
+from fxtsym.registry import inert_paths, names
+
+CONTROLLERS = names()
 
 #: a value for each path that differs from the paper's and is valid
 CHANGED = {"nn.nodes": None, "nn.centers": None, "nn.width": 20.0, "nn.gamma": 50.0, "nn.sigma_gamma": 30.0,

@@ -8,8 +8,9 @@ import pytest
 import sympy as sp
 
 from fxtsym import plant
-from fxtsym.claims import (SEP, _helpers, admittance, arm_model, fixed_time_lemma, inequality_lemmas,
-                           positivity_young_rayleigh)
+from fxtsym.claims import SEP
+from fxtsym_fxttviblf.claims import (_helpers, admittance, arm_model, fixed_time_lemma, inequality_lemmas,
+                                     positivity_young_rayleigh)
 from fxtsym.verify import Context, mutations
 from conftest import PAPER, section_claims, entry_mutations, norm
 

@@ -1,4 +1,4 @@
-"""Section III claims catalogue (fxtsym.claims, Section III topics): expected statuses against independent facts,
+"""Section III claims catalogue (fxtsym_fxttviblf.claims, Section III topics): expected statuses against independent facts,
 planted errors that must be caught, and stability over seeds.
 
 Independent facts are computed here without the catalogue's own reference path: Gauss-Legendre
@@ -13,14 +13,19 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym.claims import (_helpers, _symbols, backstepping_v1, backstepping_v2, nn_adaptation, nn_theorem, nn_v3_bound,
-                           tmax, tviblf)
-from fxtsym.printed import printed_omega
 from fxtsym import blf, plant, verify
+from fxtsym.printed import printed_omega
+from fxtsym_fxttviblf.claims import (_helpers, _symbols, backstepping_v1, backstepping_v2, nn_adaptation,
+                                     nn_theorem, nn_v3_bound, tmax, tviblf)
 from conftest import PAPER, section_claims
 
 SMALL = 4000
-CLAIMS = {c.id: c for c in section_claims("III").values()}
+
+
+def _claims() -> dict:
+    """The Section III claims by id (read afresh on each call: no import-time copy of the registry)."""
+    return section_claims("III")
+
 
 #: printed is the BLF integrand itself (a definition): any mutation is another valid BLF integrand
 DEFINITIONS = {"s3_2.posdef", "s3_2.closed_form", "s3_4.leibniz", "s3_6.leibniz"}
@@ -43,14 +48,14 @@ _CACHE: dict = {}
 def result(cid: str, n: int = SMALL, seed: int = 0):
     key = (cid, n, seed)
     if key not in _CACHE:
-        _CACHE[key] = CLAIMS[cid].run(verify.Context(n, seed))
+        _CACHE[key] = _claims()[cid].run(verify.Context(n, seed))
     return _CACHE[key]
 
 
 # ----------------------------------------------------------------------------- catalogue shape
 
 def test_sec3_catalogue_covers_the_expected_ids():
-    assert set(CLAIMS) == set(STATUS_OF)
+    assert set(_claims()) == set(STATUS_OF)
 
 
 @pytest.mark.skipif(not PAPER.exists(), reason="paper source not available")
@@ -58,7 +63,7 @@ def test_sec3_ids_are_paper_labels_and_latex_is_verbatim():
     tex = PAPER.read_text()
     labels = set(re.findall(r"\\label\{([^}]*)\}", tex))
     flat = " ".join(tex.split())
-    for c in CLAIMS.values():
+    for c in _claims().values():
         assert c.id == "sec3.Tmax" or c.id.split(".")[0] in labels, c.id
         assert " ".join(c.latex.split()) in flat, c.id
 
@@ -80,27 +85,27 @@ def _mutation_cases():
     for cid, st in sorted(STATUS_OF.items()):
         if st == "fail" or cid in DEFINITIONS | NOT_SHARP:
             continue
-        for name, expr in verify.mutations(CLAIMS[cid].printed).items():
+        for name, expr in verify.mutations(_claims()[cid].printed).items():
             out.append(pytest.param(cid, name, expr, id=f"{cid}-{name}"))
     return out
 
 
 @pytest.mark.parametrize("cid, name, mutated", _mutation_cases())
 def test_sec3_planted_error_is_caught(cid, name, mutated):
-    r = CLAIMS[cid].run(verify.Context(SMALL, 0), mutated)
+    r = _claims()[cid].run(verify.Context(SMALL, 0), mutated)
     assert r.status == "fail", (cid, name, r.status, r.note)
 
 
 def test_s3_2_posdef_catches_a_sign_flipped_integrand():
-    r = CLAIMS["s3_2.posdef"].run(verify.Context(SMALL, 0), -blf.paper_integrand())
+    r = _claims()["s3_2.posdef"].run(verify.Context(SMALL, 0), -blf.paper_integrand())
     assert r.status == "fail"
 
 
 def test_mutations_of_failing_claims_do_not_crash():
     # e.g. s3_7's exponent mutation puts a negative number under a log: mpmath goes complex there
     for cid in ("s3_7", "s3_33"):
-        for expr in verify.mutations(CLAIMS[cid].printed).values():
-            assert CLAIMS[cid].run(verify.Context(200, 1), expr).status == "fail"
+        for expr in verify.mutations(_claims()[cid].printed).values():
+            assert _claims()[cid].run(verify.Context(200, 1), expr).status == "fail"
 
 
 @pytest.mark.slow
@@ -121,7 +126,7 @@ def _quad_blf(n=300, seed=3):
 
 def test_s3_5_rho_passes_over_several_seeds():
     for seed in range(3):
-        assert CLAIMS["s3_5"].run(verify.Context(3000, seed)).status == "pass"
+        assert _claims()["s3_5"].run(verify.Context(3000, seed)).status == "pass"
 
 
 def test_s3_7_omega_fails_and_corrected_matches_quadrature():

@@ -8,7 +8,8 @@ import pytest
 import sympy as sp
 
 from fxtsym import plant
-from fxtsym.claims import SEP, _symbols, admittance, constraints, human_force, table1, two_link_arm
+from fxtsym.claims import SEP
+from fxtsym_fxttviblf.claims import _symbols, admittance, constraints, human_force, table1, two_link_arm
 from fxtsym.verify import Context, mutations
 from conftest import PAPER, section_claims, entry_mutations, norm
 

@@ -5,7 +5,10 @@ import math
 import pytest
 
 from fxtsym import robustness, table2_search
-from fxtsym.registry import CONTROLLERS, REGISTRY
+from fxtsym.registry import names, specs
+
+CONTROLLERS = names()
+REGISTRY = specs()
 
 
 def _rec(c, params, scale, status="ok", **kw):

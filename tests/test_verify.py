@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym.claims import all_claims, tviblf
+from fxtsym.claims import all_claims
+from fxtsym_fxttviblf.claims import tviblf
 from fxtsym import verify
 from fxtsym.cli import main
 

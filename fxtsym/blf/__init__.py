@@ -12,7 +12,11 @@ of them are finite, smooth and accurate for every ``z1`` in the domain, ``z1 = 0
   the symmetric law is its special case ``k_l = -k_c``, ``k_u = k_c``;
 * a user barrier given as text (``[barrier] integrand``): :func:`barrier_problems` runs the
   core's checks (closes, vanishes like delta, positive definite, unbounded at the bounds) before
-  any use, :func:`barrier_derivation` returns the derivation the laws use.
+  any use, :func:`barrier_derivation` returns the derivation the laws use;
+* a barrier given as V itself (``[barrier] V``, :mod:`fxtsym.blf._vform`): :func:`parse_v`,
+  :func:`check_v`, :func:`derive_v` -- g, rho, omega and the Taylor branch by differentiating V;
+* named barriers, the public extension API (``[barrier] name``): :func:`register_barrier`,
+  :func:`barriers` (live).
 """
 from fxtsym.blf._asymmetric import (K_L, K_U, AsymmetricDerivation, asymmetric_integrand, asymmetric_points,
                                     check_asymmetric_domain, derive_asymmetric, derive_asymmetric_default)
@@ -20,6 +24,8 @@ from fxtsym.blf._casadi import (ASYM_OUTPUTS, sympy_to_casadi, tviblf_asym_funct
                                 tviblf_function, tviblf_sx)
 from fxtsym.blf._checks import (SAMPLES, BarrierCheck, BarrierError, barrier_derivation, barrier_problems,
                                 check_barrier, parse_barrier)
+from fxtsym.blf._registry import BarrierEntry, barriers, lookup_barrier, register_barrier
+from fxtsym.blf._vform import V_KEY, V_PREFIX, check_v, derive_v, parse_v, v_symbols
 from fxtsym.blf._derive import (DELTA, ETA1, K_C, X_R, Z1, BLFDerivation, BLFDomainError, BLFIntegrationError,
                                 check_domain, derive, derive_paper, paper_integrand)
 
@@ -29,4 +35,5 @@ __all__ = ["DELTA", "Z1", "X_R", "K_C", "K_L", "K_U", "ETA1",
            "derive_asymmetric_default", "check_domain", "check_asymmetric_domain", "asymmetric_points",
            "sympy_to_casadi", "tviblf_sx", "tviblf_function", "tviblf_asym_sx", "tviblf_asym_function",
            "ASYM_OUTPUTS", "BarrierError", "BarrierCheck", "parse_barrier", "check_barrier", "barrier_problems",
-           "barrier_derivation", "SAMPLES"]
+           "barrier_derivation", "SAMPLES", "V_KEY", "V_PREFIX", "parse_v", "check_v", "derive_v", "v_symbols",
+           "BarrierEntry", "register_barrier", "barriers", "lookup_barrier"]

@@ -134,6 +134,10 @@ class AsymmetricDerivation:
         Coefficients ``g_j(x_r, k_l, k_u)`` of ``g(delta) = sum_j g_j delta^j``.
     taylor_dxr, taylor_dkl, taylor_dku : tuple of sympy.Expr
         Their partial derivatives in ``x_r``, ``k_l``, ``k_u``.
+    gain_regular : bool
+        Whether ``gain`` is free of a 0/0 at ``z1 = 0`` (see :class:`fxtsym.blf.BLFDerivation`).
+    source : str
+        ``"integrand"`` or ``"V"`` (a barrier given as V).
     """
 
     integrand: sp.Expr
@@ -153,6 +157,8 @@ class AsymmetricDerivation:
     taylor_dxr: tuple = field(repr=False)
     taylor_dkl: tuple = field(repr=False)
     taylor_dku: tuple = field(repr=False)
+    gain_regular: bool = True
+    source: str = "integrand"
 
     @property
     def order(self) -> int:

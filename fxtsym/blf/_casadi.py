@@ -25,7 +25,20 @@ _CASADI_FUNCS: Mapping[str, Callable] = {
     "log": ca.log, "exp": ca.exp, "sqrt": ca.sqrt, "atanh": ca.atanh, "atan": ca.atan,
     "tanh": ca.tanh, "sin": ca.sin, "cos": ca.cos, "tan": ca.tan, "Abs": ca.fabs,
     "sign": ca.sign, "log1p": ca.log1p, "asinh": ca.asinh, "sinh": ca.sinh, "cosh": ca.cosh,
+    # --- issue 18: the rest of fxtsym.config's FORMULA_FUNCTIONS (bounds, fe, x_d) and Heaviside (fe, x_d);
+    # Heaviside(x, H0) is H0 at x = 0 (SymPy's default 1/2: (1 + sign(x))/2 then)
+    "asin": ca.asin, "acos": ca.acos, "atan2": ca.atan2,
+    "Min": lambda *a: _fold(ca.fmin, a), "Max": lambda *a: _fold(ca.fmax, a),
+    "Heaviside": lambda x, h0=0.5: ca.if_else(x > 0, 1, ca.if_else(x < 0, 0, h0)),
+    # --- end issue 18
 }
+
+
+def _fold(f, args):
+    out = args[0]
+    for a in args[1:]:
+        out = f(out, a)
+    return out
 
 
 def sympy_to_casadi(expr: sp.Expr, subs: Mapping[sp.Symbol, object]):
@@ -196,6 +209,15 @@ def _taylor_coefficients(d, pars: tuple, names: tuple) -> tuple:
     return tuple([ca.vertcat(*[c[q][j] for c in cols]) for j in range(d.order)] for q in range(len(names)))
 
 
+def _gain(d, gj, z1, near, full: dict, far: dict):
+    """``g(z1)``: the closed form, or for a ``g`` with a 0/0 at ``z1 = 0`` (a barrier given as V whose
+    ``V_z1/z1`` SymPy does not cancel) its Taylor series ``sum_j g_j z1^j`` near 0 and the closed form at the
+    safe argument elsewhere, like every other output of the core."""
+    if getattr(d, "gain_regular", True):
+        return sympy_to_casadi(d.gain, full)
+    return ca.if_else(near, _horner(list(gj), z1), sympy_to_casadi(d.gain, far))
+
+
 def tviblf_sx(z1, x_r, k_c, deriv: BLFDerivation | None = None, *, tau: float = 0.05) -> dict:
     """CasADi expressions of V, dV/dz1, dV/dx_r, dV/dk_c, rho, omega (elementwise).
 
@@ -236,7 +258,7 @@ def tviblf_sx(z1, x_r, k_c, deriv: BLFDerivation | None = None, *, tau: float = 
     cl = {name: sympy_to_casadi(getattr(d, name), far_subs) for name in ("V", "dV_dxr", "dV_dkc", "rho", "omega")}
     gj, gxr, gkc = _taylor_coefficients(d, ((X_R, x_r), (K_C, k_c)), ("taylor_gain", "taylor_dxr", "taylor_dkc"))
     w = [1.0 / (j + 2) for j in range(d.order)]
-    gain = sympy_to_casadi(d.gain, {Z1: z1, X_R: x_r, K_C: k_c})
+    gain = _gain(d, gj, z1, near, {Z1: z1, X_R: x_r, K_C: k_c}, {Z1: z_far, X_R: x_r, K_C: k_c})
     V_n = z1 * z1 * _horner([c * wj for c, wj in zip(gj, w)], z1)
     sxr = z1 * _horner([c * wj for c, wj in zip(gxr, w)], z1)
     skc = z1 * _horner([c * wj for c, wj in zip(gkc, w)], z1)
@@ -328,7 +350,7 @@ def tviblf_asym_sx(z1, x_r, k_l, k_u, deriv: AsymmetricDerivation | None = None,
         return _horner([c * wj for c, wj in zip(cs, w)], z1)
 
     full = {Z1: z1, X_R: x_r, K_L: k_l, K_U: k_u}
-    gain = sympy_to_casadi(d.gain, full)
+    gain = _gain(d, coeffs[0], z1, near, full, {Z1: z_far, X_R: x_r, K_L: k_l, K_U: k_u})
     s_xr, s_kl, s_ku = (z1 * series(c) for c in coeffs[1:])
     near_val = {"V": z1 * z1 * series(coeffs[0]), "dV_dxr": z1 * s_xr, "dV_dkl": z1 * s_kl,
                 "dV_dku": z1 * s_ku, "rho": gain - s_xr, "omega_l": s_kl, "omega_u": s_ku}

@@ -19,6 +19,7 @@ from sympy.codegen.cfunctions import log1p
 
 from fxtsym.blf._asymmetric import K_L, K_U, asymmetric_integrand, derive_asymmetric, derive_asymmetric_default
 from fxtsym.blf._derive import DELTA, K_C, X_R, Z1, BLFIntegrationError, derive, derive_paper, paper_integrand
+from fxtsym.blf._vform import V_KEY, V_PREFIX, check_v, derive_v, parse_v
 
 __all__ = ["BarrierError", "BarrierCheck", "parse_barrier", "check_barrier", "barrier_problems",
            "barrier_derivation", "SAMPLES"]
@@ -82,7 +83,8 @@ def parse_barrier(text: str, *, asymmetric: bool) -> sp.Expr:
     Parameters
     ----------
     text : str
-        SymPy expression in ``delta, x_r, k_c`` (or ``delta, x_r, k_l, k_u`` if ``asymmetric``).
+        SymPy expression in ``delta, x_r, k_c`` (or ``delta, x_r, k_l, k_u`` if ``asymmetric``);
+        ``"V=" + text``: V itself in :func:`fxtsym.blf.v_symbols` (then V is returned).
     asymmetric : bool
         Which symbols are allowed.
 
@@ -97,6 +99,8 @@ def parse_barrier(text: str, *, asymmetric: bool) -> sp.Expr:
     """
     if not text.strip():
         return asymmetric_integrand() if asymmetric else paper_integrand()
+    if text.startswith(V_PREFIX):  # a barrier given as V itself: V(z1, x_r, bounds), not an integrand
+        return parse_v(text[len(V_PREFIX):], asymmetric=asymmetric)
     from fxtsym.config import parse_formula
 
     syms = _symbols(asymmetric)
@@ -148,8 +152,8 @@ def _sample(asymmetric: bool, n: int, seed: int = 11) -> dict:
     return {DELTA: eta - xr, X_R: xr, K_C: k}
 
 
-def _positive(g: sp.Expr, asymmetric: bool) -> tuple:
-    """``(problem or None, note)`` for ``g > 0`` on the domain."""
+def _positive(g: sp.Expr, asymmetric: bool, key: str = _KEY, what: str = "g = f/delta") -> tuple:
+    """``(problem or None, note)`` for ``g > 0`` on the domain (``g`` in ``delta``; ``key`` names the TOML key)."""
     sub, eta, xr, dom, _ = _domain(asymmetric)
     try:
         gp = sp.factor(sp.cancel(sp.together(g.subs(sub).subs(DELTA, eta - xr).subs(X_R, xr))))
@@ -167,13 +171,13 @@ def _positive(g: sp.Expr, asymmetric: bool) -> tuple:
         i = int(np.argmax(bad))
         at = ", ".join(f"{s}={pts[s][i]:.6g}" for s in syms)
         v = val[i].real if abs(val[i].imag) <= 1e-12 * abs(val[i]) else val[i]
-        return (f"{_KEY} is not positive definite: g = f/delta must be > 0 on the domain {dom}, but g = {v:.6g} "
+        return (f"{key} is not positive definite: {what} must be > 0 on the domain {dom}, but g = {v:.6g} "
                 f"at {at} (found on {SAMPLES} seeded samples)"), ""
     return None, f"g > 0 on the domain: on {SAMPLES} seeded samples (SymPy could not decide the sign)"
 
 
-def _unbounded(V: sp.Expr, asymmetric: bool) -> tuple:
-    """``(problem or None, note)`` for ``V -> +oo`` as eta1 -> each bound."""
+def _unbounded(V: sp.Expr, asymmetric: bool, key: str = _KEY) -> tuple:
+    """``(problem or None, note)`` for ``V -> +oo`` as eta1 -> each bound (``key`` names the TOML key)."""
     sub, _, xr, _, ends = _domain(asymmetric)
     Vl = V.replace(log1p, lambda a: sp.log(1 + a))
     bad, how = [], "symbolic one-sided limits"
@@ -197,7 +201,7 @@ def _unbounded(V: sp.Expr, asymmetric: bool) -> tuple:
             pass
         bad.append(f"V stays bounded (V -> {shown}) as eta1 -> {name}")
     if bad:
-        return f"{_KEY} is not a barrier: " + "; ".join(bad), ""
+        return f"{key} is not a barrier: " + "; ".join(bad), ""
     return None, f"V -> +oo at both bounds: {how}"
 
 
@@ -216,7 +220,9 @@ def _sampled_limit(Vl: sp.Expr, z: sp.Expr, asymmetric: bool):
         vals.append(sp.limit(Vl.subs(Z1, z).subs(pt), _EPS, 0, "+"))
     for v in vals:
         if v not in (sp.oo, -sp.oo):
-            return sp.Float(v, 6)
+            # a finite limit SymPy leaves unevaluated (e.g. tan(1849 pi/20000)/pi): its value, shown rounded
+            num = sp.N(v, 15)
+            return sp.Float(num, 6) if num.is_Number else v
     return -sp.oo if -sp.oo in vals else sp.oo
 
 
@@ -228,7 +234,7 @@ def check_barrier(text: str, *, asymmetric: bool) -> BarrierCheck:
     ----------
     text : str
         ``[barrier] integrand``; ``""`` is the default (paper's, or :func:`asymmetric_integrand`),
-        accepted without re-checking.
+        accepted without re-checking; ``"V=" + text``: a barrier given as V (:func:`fxtsym.blf.check_v`).
     asymmetric : bool
         Read in ``delta, x_r, k_l, k_u`` (bounds ``k_l < eta1 < k_u``) instead of ``delta, x_r, k_c``.
 
@@ -237,6 +243,8 @@ def check_barrier(text: str, *, asymmetric: bool) -> BarrierCheck:
     BarrierCheck
         With one message per failed check and a note per passed one.
     """
+    if text.startswith(V_PREFIX):
+        return check_v(text[len(V_PREFIX):], asymmetric=asymmetric)
     try:
         f = parse_barrier(text, asymmetric=asymmetric)
     except BarrierError as exc:
@@ -272,22 +280,25 @@ def barrier_problems(text: str, *, asymmetric: bool) -> list:
     Parameters
     ----------
     text : str
-        ``[barrier] integrand`` as SymPy text; ``""`` = the default (no problems).
+        The barrier's key string: ``[barrier] integrand`` as SymPy text, or ``"V=" + [barrier] V`` for a
+        barrier given as V itself (:mod:`fxtsym.blf._vform`); ``""`` = the default (no problems).
     asymmetric : bool
         Whether the scenario's bounds are asymmetric (symbols ``k_l, k_u`` instead of ``k_c``).
 
     Returns
     -------
     list of str
-        One message per failed condition, each starting ``[barrier] integrand``.
+        One message per failed condition, each starting ``[barrier] integrand`` (or ``[barrier] V``).
     """
+    key = V_KEY if text.startswith(V_PREFIX) else _KEY
     try:
         return list(check_barrier(text, asymmetric=asymmetric).problems)
     except (TypeError, ValueError, ArithmeticError, RecursionError, NotImplementedError) as exc:
         # SymPy/mpmath could not decide a check (e.g. a limit it cannot evaluate numerically): refuse
-        # the integrand rather than use a barrier nobody checked
-        return [f"{_KEY} could not be checked ({type(exc).__name__}: {str(exc)[:200]}); "
-                "a barrier must close in SymPy with real limits at the bounds"]
+        # the barrier rather than use one nobody checked
+        how = ("with real limits at the bounds" if key == V_KEY
+               else "must close in SymPy with real limits at the bounds")
+        return [f"{key} could not be checked ({type(exc).__name__}: {str(exc)[:200]}); a barrier {how}"]
 
 
 @lru_cache(maxsize=32)
@@ -297,8 +308,8 @@ def barrier_derivation(text: str, *, asymmetric: bool, order: int = 16, limits=T
     Parameters
     ----------
     text : str
-        ``[barrier] integrand``; ``""`` = the paper's (s3_2) or, for asymmetric bounds,
-        :func:`fxtsym.blf.asymmetric_integrand`.
+        ``[barrier] integrand``, or ``"V=" + [barrier] V`` (a barrier given as V); ``""`` = the paper's
+        (s3_2) or, for asymmetric bounds, :func:`fxtsym.blf.asymmetric_integrand`.
     asymmetric : bool
         Asymmetric bounds ``k_l < eta1 < k_u``.
     order : int
@@ -320,4 +331,6 @@ def barrier_derivation(text: str, *, asymmetric: bool, order: int = 16, limits=T
     chk = check_barrier(text, asymmetric=asymmetric)
     if chk.problems:
         raise BarrierError(chk.problems)
+    if text.startswith(V_PREFIX):  # chk.integrand is V itself: derivatives only, no integral
+        return derive_v(chk.integrand, asymmetric=asymmetric, order=order, limits=bool(limits))
     return (derive_asymmetric if asymmetric else derive)(chk.integrand, order=order, limits=limits)

@@ -223,6 +223,11 @@ class BLFDerivation:
         Coefficients ``g_j(x_r, k_c)`` of ``g(delta) = sum_j g_j delta^j``.
     taylor_dxr, taylor_dkc : tuple of sympy.Expr
         Their partial derivatives in ``x_r`` and ``k_c``, factored.
+    gain_regular : bool
+        Whether ``gain`` is free of a 0/0 at ``z1 = 0`` (always for an integrand: ``g = f/delta`` is
+        cancelled; a barrier given as V may keep ``V_z1/z1``, then the core takes its Taylor branch).
+    source : str
+        ``"integrand"`` (closed by SymPy from ``f``) or ``"V"`` (given as V, :func:`fxtsym.blf.derive_v`).
     """
 
     integrand: sp.Expr
@@ -238,6 +243,8 @@ class BLFDerivation:
     taylor_gain: tuple = field(repr=False)
     taylor_dxr: tuple = field(repr=False)
     taylor_dkc: tuple = field(repr=False)
+    gain_regular: bool = True
+    source: str = "integrand"
 
     @property
     def order(self) -> int:

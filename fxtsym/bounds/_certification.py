@@ -7,64 +7,18 @@ its maximum. ``n >= 3`` links: branch and bound in joint space (:mod:`fxtsym.bou
 """
 from __future__ import annotations
 
-import dataclasses
 import heapq
 import math
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 import sympy as sp
 
-from fxtsym.bounds._workspace import base_radius_range, workspace_box
+from fxtsym.bounds._workspace import MatrixBound, base_radius_range, describe_box
 from fxtsym.config import BoundsSettings, Scenario
 from fxtsym.plant import planar_arm_sympy
 
 __all__ = ["MatrixBound", "lambda_max_cartesian", "lambda_max_joint", "lambda_max_mx_closed_form", "describe_box"]
-
-
-@dataclass(frozen=True)
-class MatrixBound:
-    """Upper bound of a largest eigenvalue over a workspace, and how it was obtained."""
-
-    value: float | None
-    """Certified upper bound (``None`` if unbounded or not certified)."""
-    lower: float | None
-    """An attained value at a point of the workspace (a lower bound of the supremum)."""
-    method: str
-    """How the bound was obtained (library, domain, gap, evaluations)."""
-    unbounded: bool = False
-    """The matrix is unbounded on the workspace (a singular configuration lies in it)."""
-    reason: str = ""
-    """Why it is unbounded, or why no bound was certified."""
-    r_range: tuple | None = None
-    """Base-frame radii of the workspace (two links)."""
-    c2_range: tuple | None = None
-    """``cos q_2`` over the workspace (two links)."""
-    evaluations: int = 0
-    """Interval evaluations spent."""
-    certified: bool = True
-    """``value`` is a rigorous upper bound; ``False``: only ``sampled`` is known (not a bound)."""
-    sampled: float | None = None
-    """Largest value found by sampling the workspace (never a bound)."""
-
-    def as_dict(self) -> dict:
-        """The fields as a dict.
-
-        Returns
-        -------
-        dict
-        """
-        return dataclasses.asdict(self)
-
-    @property
-    def estimate(self) -> float:
-        """The value the constants use: the certified bound, else the sampled maximum, else ``inf``."""
-        if self.value is not None:
-            return self.value
-        if self.sampled is not None and not self.unbounded:
-            return self.sampled
-        return math.inf
 
 
 @lru_cache(maxsize=1)
@@ -226,29 +180,6 @@ def _env(scenario: Scenario):
     for sym, val in zip(d["l"], scenario.lengths):
         env[sym] = iv.mpf(repr(float(val)))
     return d, env
-
-
-def describe_box(scenario: Scenario, settings: BoundsSettings) -> str:
-    """The workspace in words (for reports).
-
-    Parameters
-    ----------
-    scenario : fxtsym.config.Scenario
-    settings : fxtsym.config.BoundsSettings
-
-    Returns
-    -------
-    str
-    """
-    lo, hi = workspace_box(scenario, settings.box)
-    if scenario.constraints.asymmetric:
-        box = (f"box k_l < x < k_u, {settings.box} over the control grid = "
-               + " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(lo, hi)))
-    else:
-        box = f"box |x_i| < {settings.box} of |k_c_i(t)| = {[round(h, 6) for h in hi]}"
-    if settings.workspace == "annulus":
-        box += f" intersected with {settings.r_min} <= |p| <= {settings.r_max} (base frame)"
-    return f"{settings.workspace}: {box}"
 
 
 def lambda_max_cartesian(scenario: Scenario, settings: BoundsSettings | None = None) -> MatrixBound:

@@ -65,11 +65,12 @@ def lemma3_exponent_of(q: float, reading: str) -> float:
     return _formulas.lemma3_exponent_of(q, reading)
 
 
-def _fn(m: int, nodes: int, reading: str) -> dict:
-    return _formulas.bound_functions(int(m), int(nodes), reading)
+def _fn(m: int, nodes: int, reading: str, c_up: float = 1.0) -> dict:
+    return _formulas.bound_functions(int(m), int(nodes), reading, float(c_up))
 
 
-def lambdas(gains: Gains, nodes: int, lam_max_mx: float, *, lemma3_exponent: str = "applied") -> dict:
+def lambdas(gains: Gains, nodes: int, lam_max_mx: float, *, lemma3_exponent: str = "applied",
+            c_up: float = 1.0) -> dict:
     """``lambda_1..lambda_6`` of (s3_1111), (s3_17), (s3_31) for ``m = gains.n`` axes.
 
     Parameters
@@ -83,6 +84,9 @@ def lambdas(gains: Gains, nodes: int, lam_max_mx: float, *, lemma3_exponent: str
         ``lambda_3 = lambda_4 = 0``.
     lemma3_exponent : {"applied", "printed"}
         See :func:`lemma3_exponent_of`.
+    c_up : float, optional
+        The barrier's Lemma-2-type constant ``V1 <= c_up z1^2 g`` (:mod:`fxtsym.bounds._barrier`); 1 for
+        the paper's barrier (Lemma 2).
 
     Returns
     -------
@@ -91,7 +95,7 @@ def lambdas(gains: Gains, nodes: int, lam_max_mx: float, *, lemma3_exponent: str
     """
     g = gains
     unb = not math.isfinite(lam_max_mx)
-    lam = _fn(g.n, nodes, lemma3_exponent)["lambdas"](g.theta1, g.theta2, g.k2, g.k3, g.k4, g.k5, g.p_c, g.q_c,
+    lam = _fn(g.n, nodes, lemma3_exponent, c_up)["lambdas"](g.theta1, g.theta2, g.k2, g.k3, g.k4, g.k5, g.p_c, g.q_c,
                                                       1.0 if unb else lam_max_mx)
     out = {str(i + 1): float(x) for i, x in enumerate(np.asarray(lam).ravel())}
     if unb:  # an unbounded lambda_max(M_x) leaves no rate in (s3_17)

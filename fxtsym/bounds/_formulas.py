@@ -62,7 +62,7 @@ def lemma3_exponent_of(q, reading: str):
 
 
 def lambda_branches(theta1, theta2, k2, k3, k4, k5, p, q, m: int, nodes: int, lam_max_mx,
-                    lemma3_exponent: str = "applied") -> dict:
+                    lemma3_exponent: str = "applied", c_up=1.0) -> dict:
     """The smooth branches of ``lambda_1 .. lambda_6``: ``lambda_k`` is the minimum of ``branches[k]``.
 
     Parameters
@@ -81,6 +81,10 @@ def lambda_branches(theta1, theta2, k2, k3, k4, k5, p, q, m: int, nodes: int, la
         Upper bound of ``lambda_max(M_x)`` on the workspace (``V_2 = 1/2 z_2^T M_x z_2``, (s3_12)).
     lemma3_exponent : {"applied", "printed"}
         See :func:`lemma3_exponent_of`.
+    c_up : float or casadi expression, optional
+        The barrier's Lemma-2-type constant, ``V1 <= c_up z1^2 g`` (:mod:`fxtsym.bounds._barrier`; the
+        paper's Lemma 2: 1): (s3_112) gives ``theta1 (V1/c_up)^p``, so ``lambda_1``, ``lambda_2`` carry
+        ``c_up^(-p)``, ``c_up^(-q)``.
 
     Returns
     -------
@@ -90,8 +94,9 @@ def lambda_branches(theta1, theta2, k2, k3, k4, k5, p, q, m: int, nodes: int, la
         ``2^q k5 n_2``.
     """
     _, n2 = lemma3_constants(lemma3_exponent_of(q, lemma3_exponent))
-    return {"1": [t * m ** (1 - p) for t in theta1],
-            "2": list(theta2),
+    paper = isinstance(c_up, (int, float)) and c_up == 1  # Lemma 2 itself: the paper's expressions, bit for bit
+    return {"1": [t * m ** (1 - p) if paper else t * m ** (1 - p) * c_up ** (-p) for t in theta1],
+            "2": list(theta2) if paper else [t * c_up ** (-q) for t in theta2],
             "3": [k * m ** (1 - p) / lam_max_mx ** p for k in k2],
             "4": [k / lam_max_mx ** q for k in k3],
             "5": [2 ** p * k4 * nodes ** (1 - p) * m ** (1 - p)],
@@ -209,19 +214,27 @@ def residual_branches(alpha, beta, p, q, sigma, v) -> tuple:
     return (sigma / (alpha * (1 - v))) ** (1 / p), (sigma / (beta * (1 - v))) ** (1 / q)
 
 
-def z1_bound_expr(level):
-    """``|z1_i| <= sqrt(2 Omega)`` inside the residual set ``V <= Omega`` (``V >= V_1 >= 1/2 z1_i^2``).
+def z1_bound_expr(level, c_low=0.5):
+    """``|z1_i| <= sqrt(Omega/c_low)`` inside the residual set ``V <= Omega`` (``V >= V_1 >= c_low z1_i^2``).
+
+    The paper's barrier has ``c_low = 1/2`` (``g >= 1``): ``sqrt(2 Omega)``; another barrier's constant is
+    computed by :mod:`fxtsym.bounds._barrier`.
 
     Parameters
     ----------
     level : float or casadi expression
         ``Omega``.
+    c_low : float, optional
+        The barrier's quadratic lower bound constant.
 
     Returns
     -------
     float or casadi expression
     """
-    return ca.sqrt(2 * level) if isinstance(level, (ca.SX, ca.MX, ca.DM)) else math.sqrt(2 * level)
+    sym = isinstance(level, (ca.SX, ca.MX, ca.DM))
+    if c_low == 0.5:  # the paper's step, written as before (bit for bit)
+        return ca.sqrt(2 * level) if sym else math.sqrt(2 * level)
+    return ca.sqrt(level / c_low) if sym else math.sqrt(level / c_low)
 
 
 def v_for_residual_expr(alpha, beta, p, q, sigma, level):
@@ -258,7 +271,8 @@ def smallest(xs):
 
 
 @lru_cache(maxsize=32)
-def bound_functions(m: int, nodes: int, lemma3_exponent: str = "applied") -> dict:
+def bound_functions(m: int, nodes: int, lemma3_exponent: str = "applied", c_up: float = 1.0,
+                    c_low: float = 0.5) -> dict:
     """The formulas composed with the exact ``min``, as ``casadi.Function`` objects (the float path).
 
     Parameters
@@ -269,6 +283,8 @@ def bound_functions(m: int, nodes: int, lemma3_exponent: str = "applied") -> dic
         RBF nodes per axis.
     lemma3_exponent : {"applied", "printed"}
         See :func:`lemma3_exponent_of`.
+    c_up, c_low : float, optional
+        The barrier's constants (:func:`lambda_branches`, :func:`z1_bound_expr`); the paper's 1 and 1/2.
 
     Returns
     -------
@@ -285,7 +301,7 @@ def bound_functions(m: int, nodes: int, lemma3_exponent: str = "applied") -> dic
     a, b, v, sig, lev, W, eps_sq = S("alpha"), S("beta"), S("v"), S("sigma"), S("level"), S("W_bar"), S("eps_sq")
     lam = S("lam", 6)
     br = lambda_branches([th1[i] for i in range(m)], [th2[i] for i in range(m)], [k2[i] for i in range(m)],
-                         [k3[i] for i in range(m)], k4, k5, p, q, m, nodes, lam_mx, lemma3_exponent)
+                         [k3[i] for i in range(m)], k4, k5, p, q, m, nodes, lam_mx, lemma3_exponent, c_up)
     lam_out = ca.vertcat(*[smallest(br[k]) for k in ("1", "2", "3", "4", "5", "6")])
     L = {str(i + 1): lam[i] for i in range(6)}
     A, B = residual_branches(a, b, p, q, sig, v)
@@ -305,5 +321,5 @@ def bound_functions(m: int, nodes: int, lemma3_exponent: str = "applied") -> dic
         "tight": F("tight", [a, b, p, q], [tmax_tight_expr(a, b, p, q)]),
         "residual": F("residual", [a, b, p, q, sig, v], [ca.fmin(A, B)]),
         "v_for_residual": F("v_for_residual", [a, b, p, q, sig, lev], [v_for_residual_expr(a, b, p, q, sig, lev)]),
-        "z1": F("z1", [lev], [z1_bound_expr(lev)]),
+        "z1": F("z1", [lev], [z1_bound_expr(lev, c_low)]),
     }

@@ -29,9 +29,8 @@ import time
 import casadi as ca
 import numpy as np
 
-from fxtsym.bounds._certification import MatrixBound, describe_box
 from fxtsym.bounds._interval import IntervalProgram, box_status, centred_parts, pencil_bound
-from fxtsym.bounds._workspace import task_function, workspace_box
+from fxtsym.bounds._workspace import MatrixBound, describe_box, task_function, workspace_box
 from fxtsym.config import BoundsSettings, Scenario
 from fxtsym.task import task_origin
 

@@ -17,6 +17,8 @@ def _f(x, d=4) -> str:
     if x is None:
         return "—"
     if isinstance(x, float):
+        if math.isnan(x):  # a number voided because an inequality it rests on does not hold (see the notes)
+            return "—"
         if not math.isfinite(x):
             return "∞"
         if x == 0:
@@ -41,8 +43,12 @@ def table_rows(res) -> list:
     """
     L = res.lam
     ns = "" if res.certified or res.lam_max_Mx.unbounded else " [NOT CERTIFIED: sampled lambda_max(M_x)]"
-    rows = [("lambda_1", "s3_1111: n^(1-p) min theta1_i", L["1"]),
-            ("lambda_2", "s3_1111: min theta2_i", L["2"]),
+    bc = res.barrier
+    cu = "" if bc is None or bc.c_up == 1.0 else (
+        f" c_up^(-p), c_up = {bc.c_up:g}" if bc.c_up is not None else " [NO BOUND: barrier breaks Lemma 2 type]")
+    cq = "" if not cu else cu.replace("^(-p)", "^(-q)")
+    rows = [("lambda_1", "s3_1111: n^(1-p) min theta1_i" + cu, L["1"]),
+            ("lambda_2", "s3_1111: min theta2_i" + cq, L["2"]),
             ("lambda_3", "s3_17: min k2_i n^(1-p) / lambda_max(M_x)^p" + ns, L["3"]),
             ("lambda_4", "s3_17: min k3_i / lambda_max(M_x)^q" + ns, L["4"]),
             ("lambda_5", "s3_31: 2^p k4 l^(1-p) n^(1-p)", L["5"]),
@@ -57,12 +63,43 @@ def table_rows(res) -> list:
             ("T_max [s]", "Lemma1: 1/(alpha v (p-1)) + 1/(beta v (1-q))" + ns, res.T_max),
             ("T_tight [s]", "Gamma(m)Gamma(1-m)/((p-q) alpha^m beta^(1-m))", res.T_tight),
             ("residual set", "V <= min{(s/(a(1-v)))^(1/p), (s/(b(1-v)))^(1/q)}, s = sigma_total", res.residual_V),
+            ("abs z1_i bound [m]", _z1_label(res), res.z1_bound if res.z1_bound is not None else math.nan),
             ("lambda_max(M_x)", _mx_label(res.lam_max_Mx), res.lam_max_Mx.estimate),
             ("v_1 (model-based)", "s3_19: 2^(1-p) min(l1, l3)", res.model_based["v1"]),
             ("v_2 (model-based)", "s3_19: min(l2, l4)", res.model_based["v2"]),
             ("T_max model-based [s]", "Lemma1 with v1, v2, sigma = 0, v = 1", res.model_based["T_max"]),
             ("T_tight model-based [s]", "", res.model_based["T_tight"])]
     return rows
+
+
+def _z1_label(res) -> str:
+    bc = res.barrier
+    if bc is None or bc.c_low == 0.5:
+        return "sqrt(2 Omega) (V >= V_1 >= 1/2 z1^2)"
+    if bc.c_low is None:
+        return "NO BOUND: the barrier breaks V1 >= c_low z1^2"
+    return f"sqrt(Omega/c_low), V1 >= c_low z1^2, c_low = {bc.c_low:g}"
+
+
+def _barrier_section(res, a) -> None:
+    """The barrier's inequalities (:mod:`fxtsym.bounds._barrier`) as a report section."""
+    bc = res.barrier
+    if bc is None:
+        return
+    a("## The barrier's inequalities\n")
+    a(f"Barrier: {bc.barrier}. Constraint set: {bc.domain}. Each inequality the proof takes from the paper's "
+      "barrier is a claim of this barrier; its constant is computed for it (module `fxtsym.bounds._barrier`), "
+      "checked on an independent seeded sample, and certified by `fxtsym verify --certify --only "
+      "design.barrier.lemma2_upper design.barrier.quadratic_lower`.\n")
+    a("| inequality | used for | paper's constant | this barrier's | check | how |\n|---|---|---|---|---|---|")
+    for q in (bc.upper, bc.lower):
+        val = f"**{q.constant:g}**" if q.constant is not None else f"**none**: {q.reason}"
+        chk = q.check.get("status", "")
+        if q.check.get("samples"):
+            chk += f" ({q.check['samples']} samples)"
+        a(f"| {q.statement} | {q.used_for} | {q.paper_constant:g} | {val.replace('|', '/')} | {chk} | "
+          f"{q.how.replace('|', '/')} |")
+    a("")
 
 
 def _state(mb) -> str:
@@ -205,10 +242,19 @@ def write_report(res, path) -> Path:
       f"n1 = {l3['applied']['n1']:.6g}, n2 = {l3['applied']['n2']:.6g}. Used: {res.settings.lemma3_exponent}.")
     a(f"* sigma (s3_28) = n l (k4 W̄^(2p) + k5 n1 W̄^(2q)) = {res.sigma:.6g} with the assumed W̄ = "
       f"{res.settings.W_bar:g}; (s3_37) needs sigma + ½||ε̄||² = {res.sigma_total:.6g} (the paper drops ½||ε̄||²).")
+    bc = res.barrier
+    if bc is None or bc.c_low == 0.5:
+        z1_text = (f"since V >= V_1 >= ½ z1_i², |z1_i| <= "
+                   f"{_f(res.z1_bound if res.z1_bound is not None else math.inf, 6)} m")
+    elif bc.c_low is None:
+        z1_text = f"no |z1_i| bound: the barrier breaks {bc.lower.statement} ({bc.lower.reason})"
+    else:
+        z1_text = (f"since V >= V_1 >= c_low z1_i² with this barrier's c_low = {bc.c_low:g}, |z1_i| <= "
+                   f"{_f(res.z1_bound if res.z1_bound is not None else math.inf, 6)} m")
     a(f"* Residual set at v = {res.v:g}: V <= {_f(res.residual_V, 6)} (with the printed sigma alone: "
-      f"{_f(res.residual_V_printed_sigma, 6)}); since V >= V_1 >= ½ z1_i², |z1_i| <= "
-      f"{_f(math.sqrt(2 * res.residual_V) if math.isfinite(res.residual_V) else math.inf, 6)} m.")
+      f"{_f(res.residual_V_printed_sigma, 6)}); {z1_text}.")
     a("")
+    _barrier_section(res, a)
     a("## T_max as a function of v\n")
     a("T_max falls like 1/v while the residual set grows like (1 − v)^(−1/p) or (1 − v)^(−1/q): with sigma > 0 "
       "the v that minimises "
@@ -223,6 +269,8 @@ def write_report(res, path) -> Path:
           f"T* = {res.T_tight:.6g} s (ratio {tmax_classical(res.alpha, res.beta, res.p, res.q, 1.0) / res.T_tight:.4g}). "
           f"At v = {res.v:g} the same argument gives T*/v = {res.T_tight / res.v:.6g} s vs T_max = {res.T_max:.6g} s. "
           f"Model-based: T_max = {_f(res.model_based['T_max'], 6)} s, T* = {_f(res.model_based['T_tight'], 6)} s.\n")
+    elif math.isnan(res.T_max):
+        a(f"No T_max, no T*: {res.limiting.get('reason', '')}.\n")
     else:
         a("T_max = T* = ∞ (alpha = 0).\n")
     a("## What limits alpha and beta, and which gain to raise\n")

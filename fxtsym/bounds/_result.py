@@ -5,6 +5,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from fxtsym.bounds._barrier import barrier_constants
 from fxtsym.bounds._certification import (MatrixBound, _mass_matrices_in_c2, lambda_max_cartesian, lambda_max_joint,
                                           lambda_max_mx_closed_form)
 from fxtsym.bounds._constants import (alpha_beta, lambdas, lemma3_constants, lemma3_exponent_of, model_based_v,
@@ -88,6 +89,18 @@ class TmaxResult:
     """Comparison with closed-loop runs, if made."""
     joints: int = 2
     """Joints of the arm (``n`` above is the number of task axes ``m``)."""
+    barrier: object = None
+    """The barrier's constants (:class:`fxtsym.bounds._barrier.BarrierConstants`): ``c_up`` of the
+    Lemma-2-type bound behind ``lambda_1, lambda_2``, ``c_low`` of ``|z1| <= sqrt(Omega/c_low)``."""
+
+    @property
+    def z1_bound(self) -> float | None:
+        """``|z1_i| <= sqrt(Omega/c_low)`` in the residual set (the paper's ``sqrt(2 Omega)``); ``None`` if the
+        barrier breaks the quadratic lower bound or ``Omega`` is not finite."""
+        c_low = 0.5 if self.barrier is None else self.barrier.c_low
+        if c_low is None or not math.isfinite(self.residual_V):
+            return None
+        return math.sqrt(2 * self.residual_V) if c_low == 0.5 else math.sqrt(self.residual_V / c_low)
 
     @property
     def certified(self) -> bool:
@@ -125,8 +138,13 @@ class TmaxResult:
             "conservatism_T_max_over_T_tight_same_v": (self.T_max * self.v / self.T_tight
                                                        if math.isfinite(self.T_tight) else None),
             "residual_set": {"V_le": self.residual_V,
-                             "z1_inf_le": math.sqrt(2 * self.residual_V) if math.isfinite(self.residual_V) else None,
-                             "V_le_with_printed_sigma": self.residual_V_printed_sigma},
+                             "z1_inf_le": self.z1_bound,
+                             "V_le_with_printed_sigma": self.residual_V_printed_sigma,
+                             **({} if self.barrier is None else {
+                                 "c_low": self.barrier.c_low,
+                                 "z1_reason": (None if self.barrier.c_low is not None else
+                                               f"no bound: the barrier breaks {self.barrier.lower.statement} "
+                                               f"({self.barrier.lower.reason})")})},
             "model_based": self.model_based,
             "lambda_max_Mx": {"value": lm.value, "status": status, "certified": lm.certified,
                               "sampled": lm.sampled, "method": lm.method, "attained": lm.lower,
@@ -142,6 +160,7 @@ class TmaxResult:
             "x_r_envelope": self.envelope,
             "notes": self.notes,
             "simulation": self.simulation,
+            "barrier": None if self.barrier is None else self.barrier.to_json(),
         })
 
 
@@ -210,8 +229,11 @@ def compute(scenario: Scenario | None = None, settings: BoundsSettings | None = 
     notes = []
     lm, lm_box, lm_joint, closed_value = _mx_bounds(scenario, settings)
     Lam = lm.estimate
-    lam = lambdas(g, l, Lam, lemma3_exponent=settings.lemma3_exponent)
-    lam_M = lambdas(g, l, lm_joint.estimate, lemma3_exponent=settings.lemma3_exponent)
+    # the inequalities taken from the barrier, with the scenario's barrier's constants (the paper's: 1, 1/2)
+    bc = barrier_constants(scenario)
+    c_up = bc.c_up if bc.c_up is not None else 1.0  # a placeholder only: every number resting on it is voided below
+    lam = lambdas(g, l, Lam, lemma3_exponent=settings.lemma3_exponent, c_up=c_up)
+    lam_M = lambdas(g, l, lm_joint.estimate, lemma3_exponent=settings.lemma3_exponent, c_up=c_up)
     qq = lemma3_exponent_of(q, settings.lemma3_exponent)
     n1, n2 = lemma3_constants(qq)
     lemma3 = {"exponent_used": qq,
@@ -242,7 +264,7 @@ def compute(scenario: Scenario | None = None, settings: BoundsSettings | None = 
           "note": "(s3_14) with F_x in u (Theorem 1); with F unknown (reading model_based_known='all_but_F') "
                   "-z2^T F_x adds a residual that this bound does not cover"}
 
-    sens = sensitivity(g, l, Lam, vv, lemma3_exponent=settings.lemma3_exponent)
+    sens = sensitivity(g, l, Lam, vv, lemma3_exponent=settings.lemma3_exponent, c_up=c_up)
     if math.isfinite(T):
         term_a, term_b = 1 / (alpha * vv * (p - 1)), 1 / (beta * vv * (1 - q))
         limiting = {"alpha": _argmin_label(lam, ("1", "3", "5")), "beta": _argmin_label(lam, ("2", "4", "6")),
@@ -259,10 +281,27 @@ def compute(scenario: Scenario | None = None, settings: BoundsSettings | None = 
     curve = [{"v": x, "T_max": tmax_classical(alpha, beta, p, q, x),
               "residual_V": residual_set(alpha, beta, p, q, sig_tot, x)} for x in vs]
 
+    if bc.c_up is None:  # no Lemma-2-type constant: lambda_1, lambda_2 and all that rests on them are not bounds
+        nan = math.nan
+        for L_ in (lam, lam_M):
+            L_["1"] = L_["2"] = nan
+        alpha = beta = T = Tt = om = om_printed = nan
+        mb.update(v1=nan, v2=nan, T_max=nan, T_tight=nan, residual_V=nan)
+        curve = [{"v": c["v"], "T_max": nan, "residual_V": nan} for c in curve]
+        why = f"the barrier breaks {bc.upper.statement}: {bc.upper.reason}"
+        limiting = {"reason": f"no lambda_1, lambda_2: {why}"}
+        sens = {"model_free": [], "model_based": [], "note": f"no T_max: {why}"}
+        notes.append(f"no lambda_1, lambda_2, alpha, beta, v_1, v_2, T_max, T*, residual set: {why}")
+    if bc.c_low is None:
+        notes.append(f"no |z1| bound from the residual set: the barrier breaks {bc.lower.statement}: "
+                     f"{bc.lower.reason}")
+    notes += [f"barrier: {n_}" for n_ in bc.notes if "broken" not in n_]
     lo, hi = workspace_box(scenario, "union")
     width = max(b - a for a, b in zip(lo, hi))
-    if math.isfinite(om) and math.sqrt(2 * om) > width:
-        notes.append(f"the residual set V <= {om:.4g} allows |z1_i| up to {math.sqrt(2 * om):.3g} m, more than the "
+    zb = (math.sqrt(2 * om) if bc.c_low == 0.5 else math.sqrt(om / bc.c_low)) \
+        if bc.c_low is not None and math.isfinite(om) else None
+    if zb is not None and zb > width:
+        notes.append(f"the residual set V <= {om:.4g} allows |z1_i| up to {zb:.3g} m, more than the "
                      f"width {width:.3g} m of the constrained box: with these gains Lemma 1 says nothing "
                      f"about the final tracking error (the barrier keeps x in the box anyway)")
     if not scenario.constraints.asymmetric and scenario.readings.kc_sign == "literal":
@@ -281,7 +320,7 @@ def compute(scenario: Scenario | None = None, settings: BoundsSettings | None = 
                          f"{env['r_x0']:.4g} m leaves the annulus [{settings.r_min}, {settings.r_max}] m")
     res = TmaxResult(source, settings, p, q, m, l, lam, lam_M, n1, n2, lemma3, alpha, beta, sig, sig_tot, vv,
                      choice, T, Tt, om, om_printed, mb, lm, lm_box, lm_joint, limiting, sens, curve, env,
-                     closed_value, notes, joints=scenario.n)
+                     closed_value, notes, joints=scenario.n, barrier=bc)
     if simulate:
         from fxtsym.bounds._simulation import compare_with_simulation
 

@@ -17,7 +17,7 @@ from fxtsym.config import Gains
 __all__ = ["sensitivity", "most_sensitive"]
 
 
-def _branch_tables(gains: Gains, nodes: int, lemma3_exponent: str):
+def _branch_tables(gains: Gains, nodes: int, lemma3_exponent: str, c_up: float = 1.0):
     """Symbols, the smooth branches of every ``min`` in ``alpha, beta, v_1, v_2`` (named by their gain), values."""
     n = gains.n
     S = {}
@@ -28,7 +28,7 @@ def _branch_tables(gains: Gains, nodes: int, lemma3_exponent: str):
         S[name] = ca.SX.sym(name)
     vec = {name: [S[f"{name}[{i + 1}]"] for i in range(n)] for name in ("theta1", "theta2", "k2", "k3")}
     br = lambda_branches(vec["theta1"], vec["theta2"], vec["k2"], vec["k3"], S["k4"], S["k5"], S["p_c"], S["q_c"],
-                         n, nodes, S["lambda_max_Mx"], lemma3_exponent)
+                         n, nodes, S["lambda_max_Mx"], lemma3_exponent, c_up)
     names = {"1": [f"theta1[{i + 1}]" for i in range(n)], "2": [f"theta2[{i + 1}]" for i in range(n)],
              "3": [f"k2[{i + 1}]" for i in range(n)], "4": [f"k3[{i + 1}]" for i in range(n)],
              "5": ["k4"], "6": ["k5"]}
@@ -44,7 +44,7 @@ _GAIN_VECTORS = ("theta1", "theta2", "k2", "k3", "kappa1", "k1")
 
 
 def sensitivity(gains: Gains, nodes: int, lam_max_mx: float, v: float, *,
-                lemma3_exponent: str = "applied") -> dict:
+                lemma3_exponent: str = "applied", c_up: float = 1.0) -> dict:
     """``dT_max/d log g`` for raising each gain ``g`` (right derivative through the active ``min`` branches).
 
     ``T = A/a + B/b`` with ``a = c min_j f_j``, ``b = min_k h_k`` (smooth branches ``f_j, h_k``): for a
@@ -65,6 +65,8 @@ def sensitivity(gains: Gains, nodes: int, lam_max_mx: float, v: float, *,
         Lemma 1's ``v`` (model-free bound).
     lemma3_exponent : {"applied", "printed"}
         Where Lemma 3 is applied.
+    c_up : float, optional
+        The barrier's Lemma-2-type constant (:func:`fxtsym.bounds._formulas.lambda_branches`).
 
     Returns
     -------
@@ -74,7 +76,7 @@ def sensitivity(gains: Gains, nodes: int, lam_max_mx: float, v: float, *,
     """
     if not math.isfinite(lam_max_mx):
         return {"model_free": [], "model_based": [], "note": "T_max is infinite (lambda_max(M_x) unbounded)"}
-    S, br, vals = _branch_tables(gains, nodes, lemma3_exponent)
+    S, br, vals = _branch_tables(gains, nodes, lemma3_exponent, c_up)
     vals = dict(vals)
     vals["lambda_max_Mx"] = lam_max_mx
     keys = list(S)

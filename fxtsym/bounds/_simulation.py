@@ -21,11 +21,11 @@ def fixed_time_controllers() -> list:
     Returns
     -------
     list of str
-        Names from :data:`fxtsym.registry.REGISTRY`.
+        Registered names (:func:`fxtsym.registry.specs`) whose bound is the one ``tmax`` computes.
     """
-    from fxtsym.registry import REGISTRY
+    from fxtsym.registry import specs
 
-    return [s.name for s in REGISTRY.values() if s.fixed_time and s.time_varying]
+    return [s.name for s in specs().values() if s.fixed_time and s.time_varying and s.bound]
 
 
 def _entry_times(t, V, level):
@@ -48,7 +48,12 @@ def _visited_bounds(scenario: Scenario, res, r_lo: float, r_hi: float, nn: bool)
     if mb.unbounded:
         return {"lambda_max_Mx_visited": None, "T_max_visited": math.inf, "visited_reason": mb.reason}
     g = scenario.gains
-    lam = lambdas(g, scenario.nn.nodes, mb.value, lemma3_exponent=res.settings.lemma3_exponent)
+    bc = getattr(res, "barrier", None)
+    c_up = 1.0 if bc is None else bc.c_up
+    if c_up is None:
+        return {"lambda_max_Mx_visited": mb.value, "T_max_visited": None,
+                "visited_reason": f"no T_max: the barrier breaks {bc.upper.statement} ({bc.upper.reason})"}
+    lam = lambdas(g, scenario.nn.nodes, mb.value, lemma3_exponent=res.settings.lemma3_exponent, c_up=c_up)
     if nn:
         a, b = alpha_beta(lam, g.p_c)
         T = tmax_classical(a, b, g.p_c, g.q_c, res.v)
@@ -130,7 +135,12 @@ def _row(scenario: Scenario, res, name: str, mode: str, r) -> dict:
         z1 = np.asarray(z1, dtype=float)
         z1 = z1 if z1.ndim == 2 and z1.shape[0] == t.size else z1.T
         # sigma = 0 (model-based): Omega = {0}; 1 mm stands in for "converged"
-        zlev = math.sqrt(2 * level) if level > 0 else 1e-3
+        bc = getattr(res, "barrier", None)
+        c_low = 0.5 if bc is None else bc.c_low
+        # V >= V_1 >= c_low z1^2 (the paper's 1/2); no constant (a barrier that breaks it): 1 mm, as at sigma = 0
+        zlev = math.sqrt(level / c_low) if level > 0 and c_low is not None else 1e-3
+        if c_low == 0.5 and level > 0:
+            zlev = math.sqrt(2 * level)
         row["z1_level"] = zlev
         row["t_z1_enter"], row["t_z1_enter_and_stay"] = _entry_times(t, np.max(np.abs(z1), axis=1), zlev)
     for frac in (1e-2, 1e-4):

@@ -8,6 +8,9 @@ radii are base-frame radii ``|x + origin|``.
 """
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
+
 import math
 from functools import lru_cache
 
@@ -16,7 +19,7 @@ import numpy as np
 from fxtsym.config import T, BoundsSettings, Scenario, odd_ratio
 from fxtsym.task import task_origin
 
-__all__ = ["workspace_box", "radius_range", "base_radius_range", "reach", "tmax_problems", "reference_envelope",
+__all__ = ["MatrixBound", "describe_box", "workspace_box", "radius_range", "base_radius_range", "reach", "tmax_problems", "reference_envelope",
            "task_function"]
 
 
@@ -254,3 +257,70 @@ def reference_envelope(scenario: Scenario) -> dict:
     out["x0"] = (float(x[0] + o[0]), float(x[1] + o[1]))
     out["r_x0"] = math.hypot(*out["x0"])
     return out
+
+
+@dataclass(frozen=True)
+class MatrixBound:
+    """Upper bound of a largest eigenvalue over a workspace, and how it was obtained."""
+
+    value: float | None
+    """Certified upper bound (``None`` if unbounded or not certified)."""
+    lower: float | None
+    """An attained value at a point of the workspace (a lower bound of the supremum)."""
+    method: str
+    """How the bound was obtained (library, domain, gap, evaluations)."""
+    unbounded: bool = False
+    """The matrix is unbounded on the workspace (a singular configuration lies in it)."""
+    reason: str = ""
+    """Why it is unbounded, or why no bound was certified."""
+    r_range: tuple | None = None
+    """Base-frame radii of the workspace (two links)."""
+    c2_range: tuple | None = None
+    """``cos q_2`` over the workspace (two links)."""
+    evaluations: int = 0
+    """Interval evaluations spent."""
+    certified: bool = True
+    """``value`` is a rigorous upper bound; ``False``: only ``sampled`` is known (not a bound)."""
+    sampled: float | None = None
+    """Largest value found by sampling the workspace (never a bound)."""
+
+    def as_dict(self) -> dict:
+        """The fields as a dict.
+
+        Returns
+        -------
+        dict
+        """
+        return dataclasses.asdict(self)
+
+    @property
+    def estimate(self) -> float:
+        """The value the constants use: the certified bound, else the sampled maximum, else ``inf``."""
+        if self.value is not None:
+            return self.value
+        if self.sampled is not None and not self.unbounded:
+            return self.sampled
+        return math.inf
+
+
+def describe_box(scenario: Scenario, settings: BoundsSettings) -> str:
+    """The workspace in words (for reports).
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+    settings : fxtsym.config.BoundsSettings
+
+    Returns
+    -------
+    str
+    """
+    lo, hi = workspace_box(scenario, settings.box)
+    if scenario.constraints.asymmetric:
+        box = (f"box k_l < x < k_u, {settings.box} over the control grid = "
+               + " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(lo, hi)))
+    else:
+        box = f"box |x_i| < {settings.box} of |k_c_i(t)| = {[round(h, 6) for h in hi]}"
+    if settings.workspace == "annulus":
+        box += f" intersected with {settings.r_min} <= |p| <= {settings.r_max} (base frame)"
+    return f"{settings.workspace}: {box}"

@@ -145,7 +145,8 @@ def run_task(task: dict) -> list:
     ----------
     task : dict
         ``{"runs": [(index, scenario, controller, vary), ...], "settings": {"control", "rmse_t0",
-        "settle_tol", "lyapunov"}}``.
+        "settle_tol", "lyapunov", "plugins"}}`` (``plugins``: :func:`fxtsym.plugins.refs` of the parent,
+        loaded first).
 
     Returns
     -------
@@ -153,6 +154,9 @@ def run_task(task: dict) -> list:
         ``(index, outcome)`` per run; ``outcome`` holds ``status``, ``message``, the metrics of
         :func:`metrics` and ``wall_s``, strict-JSON ready.
     """
+    from fxtsym import plugins
+
+    plugins.load_all(task["settings"].get("plugins", ()), origin="the campaign's plugins")
     return [(i, _one(scn, ctrl, vary, task["settings"])) for i, scn, ctrl, vary in task["runs"]]
 
 

@@ -48,8 +48,12 @@ class CampaignResult:
 
 
 def _settings(spec: CampaignSpec) -> dict:
+    from fxtsym import plugins
+
+    # a worker imports fxtsym afresh (entry points load there by themselves): it must load what this
+    # process loaded by --plugin or a [plugins] table, or it would not know their laws
     return {"control": spec.run.control, "rmse_t0": spec.run.rmse_t0, "settle_tol": spec.run.settle_tol,
-            "lyapunov": spec.run.lyapunov}
+            "lyapunov": spec.run.lyapunov, "plugins": list(plugins.refs())}
 
 
 def _tk(path: str) -> str:

@@ -310,10 +310,20 @@ def _base(raw_base, root: Path, out: list) -> dict:
     p = Path(raw_base)
     p = p if p.is_absolute() else root / p
     try:
-        return read_toml(p)
+        data = read_toml(p)
     except ConfigError as exc:
         out.extend(f"[campaign] base: {m}" for m in exc.problems)
         return {}
+    pl = data.get("plugins")
+    if isinstance(pl, dict) and isinstance(pl.get("modules"), list):
+        from fxtsym import plugins
+
+        data["plugins"] = dict(pl, modules=plugins.absolute_refs(pl["modules"], p.parent))
+        try:  # the base's laws are names of the campaign too
+            plugins.load_all(data["plugins"]["modules"], origin=f"[plugins] modules of {p}")
+        except plugins.PluginError as exc:
+            out.append(f"[campaign] base: {exc}")
+    return data
 
 
 def _merge(a: dict, b: dict) -> dict:
@@ -347,12 +357,24 @@ def spec_from_dict(data: dict, root: str | Path = ".", name: str = "campaign", s
         Unknown tables or keys, unknown parameter paths (with the valid ones nearby), empty axes,
         malformed ranges or distributions, a path set twice.
     """
-    from fxtsym.registry import CONTROLLERS
+    from fxtsym.plugins import PluginError
+    from fxtsym.registry import names
 
     out: list = []
-    for k in sorted(set(data) - {"campaign", "run", "scenario", "axes", "points", "montecarlo"}):
+    pl = data.get("plugins", {})
+    if not (isinstance(pl, dict) and set(pl) <= {"modules"} and isinstance(pl.get("modules", []), list)):
+        out.append(f"[plugins] must be a table with modules = [module names or .py files], got {pl!r}")
+    else:
+        try:  # before the controllers are checked: a plugin's law is a name of the campaign
+            from fxtsym import plugins
+
+            plugins.load_all(pl.get("modules", []), origin=f"[plugins] modules of {source or 'the campaign'}",
+                             base=root)
+        except PluginError as exc:
+            raise ConfigError([str(exc)]) from None
+    for k in sorted(set(data) - {"campaign", "run", "scenario", "axes", "points", "montecarlo", "plugins"}):
         out.append(f"unknown table [{k}]; a campaign has [campaign], [run], [scenario], [axes], [[points]], "
-                   "[montecarlo]")
+                   "[montecarlo], [plugins]")
     c = data.get("campaign", {})
     run = data.get("run", {})
     for tname, t, keys in (("campaign", c, _CAMPAIGN_KEYS), ("run", run, _RUN_KEYS)):
@@ -364,6 +386,8 @@ def spec_from_dict(data: dict, root: str | Path = ".", name: str = "campaign", s
             out.append(f"[{tname}] has unknown keys {bad}; known: {list(keys)}")
     c = c if isinstance(c, dict) else {}
     run = run if isinstance(run, dict) else {}
+    base_file = _base(c.get("base"), Path(root), out)
+    CONTROLLERS = names()
     ctrls = c.get("controllers", list(CONTROLLERS))
     if isinstance(ctrls, str):
         ctrls = [ctrls]
@@ -376,7 +400,6 @@ def spec_from_dict(data: dict, root: str | Path = ".", name: str = "campaign", s
     seed = _int(out, "[campaign] seed", c.get("seed", 0), 0)
     seeds = _int(out, "[campaign] seeds", c.get("seeds", 1), 1)
     samples = _int(out, "[campaign] samples", c.get("samples", 0), 0)
-    base_file = _base(c.get("base"), Path(root), out)
     inline = data.get("scenario", {})
     if not isinstance(inline, dict) or not all(isinstance(v, dict) for v in inline.values()):
         out.append("[scenario] must hold tables of a scenario file ([scenario.gains] k4 = ...)")

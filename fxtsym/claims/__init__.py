@@ -1,73 +1,91 @@
-"""The paper's claims: every checkable formula, one module per topic, each registered by ``@claim``.
+"""The claims the verifier checks: the plugins' registry, and the engine's design claims.
 
-A claim is one decorated check function beside its printed transcription::
+A claim is one decorated check function beside its printed transcription, registered by a plugin
+through the public API::
 
-    @claim("s3_5", section="III", summary="rho of (s3_4)", printed=printed_rho,
-           latex=r"\\rho _i=\\frac{k_{c_i}}{2z_{1_i}}\\ln ...")
+    @fxtsym.claim("s3_5", section="III", summary="rho of (s3_4)", printed=printed_rho,
+                  latex=r"\\rho _i=\\frac{k_{c_i}}{2z_{1_i}}\\ln ...")
     def check_s3_5(printed, ctx):
         ...
 
-Ids are the paper's ``\\label`` names (``s3_7``), ``label.part`` where a label
-holds several formulas (``s3_111.rho``), or documented ids (``sec4.M``,
-``table1.x0``) for unlabelled formulas. The topic modules, in the paper's order:
+    @fxtsym.certificate("s3_5")
+    def certify_s3_5(printed):
+        return fxtsym.Problem(...)            # the claim on its domain (fxtsym.Domain, fxtsym.coord)
 
-* Section II: :mod:`.arm_model` (eq1)-(eq4), Properties 1-2; :mod:`.admittance` (eq10);
-  :mod:`.rbf` (RBFNN1); :mod:`.state_form` (eq5); :mod:`.fixed_time_lemma` (Lemma 1);
-  :mod:`.barrier_lemma` (Lemma 2); :mod:`.inequality_lemmas` (Lemmas 3-5);
-  :mod:`.positivity_young_rayleigh` (Lemmas 6-8).
-* Section III: :mod:`.tviblf` (s3_2)-(s3_7); :mod:`.backstepping_v1` (s3_8)-(s3_11) and
-  Remark 1; :mod:`.backstepping_v2` (s3_13)-(s3_14) and (s3_15)'s first line;
-  :mod:`.backstepping_v2_bound` (s3_15)-(s3_17); :mod:`.model_based_theorem` (s3_18), (s3_19);
-  :mod:`.nn_approximation` (s3_20), (s3_21); :mod:`.nn_adaptation` (s3_22)-(s3_28);
-  :mod:`.nn_v3_bound` (s3_29)-(s3_31); :mod:`.nn_theorem` (s3_32)-(s3_38);
-  :mod:`.tmax` (Theorem 2's T_max).
-* Section IV and the tables: :mod:`.two_link_arm`; :mod:`.table1`; :mod:`.constraints` (kc);
-  :mod:`.human_force` (fe); :mod:`.table2`.
+Ids are the paper's ``\\label`` names (``s3_7``), ``label.part`` where a label holds several formulas
+(``s3_111.rho``), or documented ids (``sec4.M``, ``table1.x0``) for unlabelled formulas; unique across
+every loaded plugin (a second registration is an error naming both), and never ``design.*``.
 
-The design claims of a scenario (its barrier, stabilising function and arm, ids ``design.*``)
-live in :mod:`.design`, on their own registry: :func:`design_claims`.
+The paper's claims are a plugin like any user's: the package ``fxtsym_fxttviblf.claims`` (the
+repository's ``derivations/``), one module per topic in the paper's order, which the paper's plugin
+declares lazily (:func:`claim_modules`); the engine never imports it by name. The catalogue
+(:func:`all_claims`) is whatever the loaded plugins register: the installed ones (entry-point group
+``fxtsym.plugins``), ``--plugin`` and a scenario's ``[plugins] modules``.
 
-Nothing in :mod:`fxtsym` imports this package except the verifier's CLI: the printed
-forms that the control laws also run live in :mod:`fxtsym.printed`.
+The design claims of a scenario (its barrier, stabilising function and arm, ids ``design.*``) are the
+engine's own, in :mod:`.design`, on their own registry: :func:`design_claims`.
+
+Nothing in :mod:`fxtsym` imports the claim modules except the verifier; registering is light
+(:mod:`._registry`), so a plugin declaring its claims costs ``fxtsym simulate`` nothing. The printed forms
+that the control laws also run live in :mod:`fxtsym.printed`.
 """
 from __future__ import annotations
 
-import importlib
+from fxtsym.claims._registry import (REGISTRY, RESERVED_PREFIX, SEP, DuplicateClaimError, certificate, claim,
+                                     claim_modules, load_claim_modules)
 
-from fxtsym.claims._registry import REGISTRY, SEP, DuplicateClaimError, claim
+__all__ = ["all_claims", "design_claims", "certificate_specs", "claim", "certificate", "claim_modules",
+           "load_claim_modules", "DuplicateClaimError", "SEP", "REGISTRY", "RESERVED_PREFIX"]
 
-__all__ = ["all_claims", "design_claims", "certificate_specs", "claim", "DuplicateClaimError", "SEP", "TOPICS"]
 
-#: the topic modules in the paper's order (registration order within each is definition order)
-TOPICS = ("arm_model", "admittance", "rbf", "state_form", "fixed_time_lemma", "barrier_lemma",
-          "inequality_lemmas", "positivity_young_rayleigh", "tviblf", "backstepping_v1", "backstepping_v2",
-          "backstepping_v2_bound", "model_based_theorem", "nn_approximation", "nn_adaptation", "nn_v3_bound",
-          "nn_theorem", "tmax", "two_link_arm", "table1", "constraints", "human_force", "table2")
+def all_claims() -> list:
+    """Every claim the loaded plugins register, grouped by plugin (installed ones first), each plugin's in
+    its registration order (the paper's: the paper's order).
 
-for _topic in TOPICS:
-    importlib.import_module(f"{__name__}.{_topic}")
+    Loads the installed plugins and imports the claim modules they declared (:func:`claim_modules`)
+    first; the registry is read afresh on each call.
 
-from fxtsym.claims.design import design_claims  # noqa: E402 -- after the paper's topics, as reported
+    Returns
+    -------
+    list of fxtsym.verify.Claim
+        A fresh catalogue (printed objects rebuilt on each call); empty when no plugin registers a claim
+        (``FXTSYM_ENTRY_POINTS=0`` and no ``--plugin``).
+
+    Raises
+    ------
+    fxtsym.plugins.PluginError
+        A declared claim module that does not import (or registers a duplicate id).
+    """
+    load_claim_modules()
+    return REGISTRY.claims()
+
+
+def design_claims() -> list:
+    """The engine's design claims of a scenario (ids ``design.*``), in report order.
+
+    Returns
+    -------
+    list of fxtsym.verify.Claim
+        Whose checks take the scenario from ``ctx.scenario``.
+    """
+    from fxtsym.claims.design import design_claims as _design
+
+    return _design()
 
 
 def certificate_specs() -> dict:
-    """The certification specs of the paper's claims (``@certificate`` beside each claim).
+    """The certification specs of the plugins' claims (``@certificate`` beside each claim).
 
     Returns
     -------
     dict
         ``claim id -> spec(printed)`` returning the :class:`fxtsym.certify.Problem` (or list of them)
         stating the claim on its domain, or a :class:`fxtsym.certify.NotApplicable`.
+
+    Raises
+    ------
+    fxtsym.plugins.PluginError
+        As :func:`all_claims`.
     """
+    load_claim_modules()
     return REGISTRY.specs()
-
-
-def all_claims() -> list:
-    """Every claim of the paper, in the paper's order.
-
-    Returns
-    -------
-    list of fxtsym.verify.Claim
-        A fresh catalogue (printed objects rebuilt on each call).
-    """
-    return REGISTRY.claims()

@@ -15,7 +15,7 @@ module                 what
                        :func:`jit` (compiled, cached ``casadi.Function`` s for :mod:`fxtsym.sim`)
 ``_twins``             Python reference twins of the C wrapper (``reference_*``)
 ``_export``            :func:`export_c`: checks first, then atomic writes and a manifest
-``_external``          :func:`external_controller`, :func:`simulate_c` (the C in the loop)
+``_external``          :func:`external_controller` (the C back in CasADi; the loop on it: :func:`fxtsym.sim.simulate_c`)
 ``_cli``               ``fxtsym export-c``
 =====================  ===================================================================
 
@@ -42,7 +42,7 @@ from fxtsym.codegen._cli import register_cli
 from fxtsym.codegen._errors import CompileError, CompilerNotFoundError, ExportError
 from fxtsym.codegen._export import (DEFAULT_OUT, ExportResult, check_out_dir, default_out_dir, export_c, planned_files,
                                     sx_op_counts)
-from fxtsym.codegen._external import external_controller, simulate_c
+from fxtsym.codegen._external import external_controller
 from fxtsym.codegen._functions import (GAIN_LIMIT, PLANT_SUBSTEPS, TAU_LIMIT, UPDATE_SCHEME, W_LIMIT_MAX, ZOH_ORDER,
                                        ControllerCode, ExportOptions, check_name, check_options, controller_code,
                                        plant_rk4, prefix_of, zoh_series_remainder)
@@ -70,5 +70,5 @@ __all__ = [
     # export, twins, the C in the loop, CLI
     "ExportResult", "export_c", "planned_files", "check_out_dir", "default_out_dir", "DEFAULT_OUT",
     "reference_init", "reference_inputs", "reference_step", "reference_update", "reference_step_update",
-    "reference_loop", "law_arguments", "torque_status", "zoh_matrices", "guard_status", "measured_rows", "format_rows", "external_controller", "simulate_c", "register_cli",
+    "reference_loop", "law_arguments", "torque_status", "zoh_matrices", "guard_status", "measured_rows", "format_rows", "external_controller", "register_cli",
 ]

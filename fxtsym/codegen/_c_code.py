@@ -256,7 +256,7 @@ def _scenario_note(scenario) -> str:
     return (f"masses {list(scenario.masses)} kg, lengths {list(scenario.lengths)} m; bounds {bounds}; readings "
             f"kc_sign={r.kc_sign}, theta={r.theta}, alpha_exponent={r.alpha_exponent}, omega={r.omega}, "
             f"x0={r.x0}, model_based_known={r.model_based_known}; barrier "
-            f"{scenario.barrier.integrand or 'the paper'}")
+            f"{scenario.barrier.describe()}")  # issue 18: any [barrier] form
 
 
 def _title(name: str) -> tuple:

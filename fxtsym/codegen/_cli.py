@@ -56,7 +56,9 @@ def register_cli(subparsers) -> None:
     subparsers : argparse._SubParsersAction
         The ``add_subparsers()`` object of the ``fxtsym`` parser.
     """
-    from fxtsym.registry import CONTROLLERS
+    from fxtsym.registry import names
+
+    CONTROLLERS = names()
 
     p = subparsers.add_parser("export-c", help="generate a standalone C99 library of a controller")
     p.add_argument("--controller", required=True, metavar="NAME",

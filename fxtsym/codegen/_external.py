@@ -1,17 +1,16 @@
-"""The generated C back inside CasADi: ``casadi.external`` of an export, and the closed loop on it."""
+"""The generated C back inside CasADi: ``casadi.external`` of an export (the closed loop on it is
+:func:`fxtsym.sim.simulate_c`)."""
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import casadi as ca
-import numpy as np
 
 from fxtsym.codegen._build import compile_shared, find_compiler
 from fxtsym.codegen._export import DEFAULT_OUT, export_c
 from fxtsym.codegen._functions import check_name, prefix_of
 
-__all__ = ["external_controller", "simulate_c"]
+__all__ = ["external_controller"]
 
 
 def external_controller(name: str, scenario=None, build_dir=None, *, cc: str | None = None,
@@ -24,7 +23,7 @@ def external_controller(name: str, scenario=None, build_dir=None, *, cc: str | N
     Parameters
     ----------
     name : str
-        Controller (:data:`fxtsym.registry.CONTROLLERS`).
+        Controller (:func:`fxtsym.registry.names`).
     scenario : fxtsym.config.Scenario, optional
         Default: the paper's.
     build_dir : path, optional
@@ -58,68 +57,3 @@ def external_controller(name: str, scenario=None, build_dir=None, *, cc: str | N
     if not (lib.is_file() and old == stamp.read_bytes()):
         compile_shared(build_dir, p, cc=cc)
     return ca.external(p + "_ctrl", str(lib.resolve()))
-
-
-def simulate_c(scenario=None, controller_name: str = "fxt-nn", *, build_dir=None, cc: str | None = None,
-               integrator: str = "rk", control: str = "zoh", options=None, t_final: float | None = None,
-               dt: float | None = None, n_sub: int | None = None, abstol: float = 1e-10, reltol: float = 1e-9):
-    """:func:`fxtsym.sim.simulate` with the controller's step replaced by its generated C.
-
-    The exported library is loaded with :func:`external_controller` and put in place of
-    :attr:`Controller.step`; :func:`fxtsym.sim.build_simulator` then builds the same closed
-    loop (a CasADi integrator, the plant (eq1) and (eq10)) around it, evaluated by CasADi's
-    virtual machine (``compile=False``: the loop calls into the loaded library).
-
-    Parameters
-    ----------
-    scenario : fxtsym.config.Scenario, optional
-        Default: the paper's.
-    controller_name : str
-        Controller (:data:`fxtsym.registry.CONTROLLERS`).
-    build_dir : path, optional
-        See :func:`external_controller`.
-    cc : str, optional
-        Compiler.
-    integrator, control, t_final, dt, n_sub, abstol, reltol
-        As :func:`fxtsym.sim.build_simulator`.
-    options : fxtsym.config.ControllerSettings, optional
-        Overrides ``scenario.controller``.
-
-    Returns
-    -------
-    fxtsym.sim.SimResult
-        With ``meta["backend"] = "c"``.
-
-    Raises
-    ------
-    fxtsym.config.ConfigError
-        Infeasible initial state or reference (as :func:`fxtsym.sim.simulate`).
-    fxtsym.sim.SimulationError
-        Non-finite state or output, with the partial result.
-    """
-    from fxtsym import config, sim
-    from fxtsym.controllers import build_controller
-
-    scenario = scenario if scenario is not None else config.paper_scenario()
-    check_name(controller_name)
-    ctrl = build_controller(controller_name, scenario, options)
-    ext = external_controller(controller_name, scenario, build_dir, cc=cc, controller=ctrl)
-    ctrl_c = dataclasses.replace(ctrl, step=ext)
-    simulator = sim.build_simulator(ctrl_c, integrator=integrator, control=control, dt=dt, t_final=t_final,
-                                    n_sub=n_sub, compile=False, abstol=abstol, reltol=reltol)
-    problems = sim.check_feasible(ctrl, simulator.N * simulator.dt, simulator.dt)
-    if problems:
-        raise config.ConfigError(problems)
-    Xs, Ls, wall, failure = simulator.simulate()
-    grid = np.arange(Xs.shape[0]) * simulator.dt
-    meta = {"backend": "c", "wall_s": wall, "build_s": simulator.build_s, "integrator": integrator,
-            "control": control, "dt": simulator.dt, "t_final": simulator.N * simulator.dt, "compiled": False,
-            "library": ext.name()}
-    res = sim.result_from_log(ctrl, Xs, Ls, grid, simulator.log_sizes, meta)
-    finite = np.isfinite(Xs).all(axis=1) & np.isfinite(Ls).all(axis=1)
-    if not finite.all() or failure is not None:
-        k = int(np.flatnonzero(~finite)[0]) if not finite.all() else failure[0]
-        why = failure[1] if failure is not None and finite.all() else "non-finite state or controller output"
-        raise sim.SimulationError(f"{controller_name} (C backend): {why} at t = {grid[k]:g} s", grid[k], Xs[k],
-                                  res.truncated(k))
-    return res

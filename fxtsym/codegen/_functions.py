@@ -212,9 +212,11 @@ def check_name(name: str) -> None:
     Raises
     ------
     ExportError
-        Naming the registered controllers (:data:`fxtsym.registry.CONTROLLERS`).
+        Naming the registered controllers (:func:`fxtsym.registry.names`).
     """
-    from fxtsym.registry import CONTROLLERS
+    from fxtsym.registry import names
+
+    CONTROLLERS = names()
 
     if name not in CONTROLLERS:
         raise ExportError(f"--controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
@@ -440,7 +442,7 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
     Parameters
     ----------
     name : str
-        One of :data:`fxtsym.registry.CONTROLLERS` (any C-identifier-like name when ``controller``
+        One of :func:`fxtsym.registry.names` (any C-identifier-like name when ``controller``
         is given).
     scenario : fxtsym.config.Scenario, optional
         Default: :func:`fxtsym.config.paper_scenario`.

@@ -19,6 +19,7 @@ table              class                           what
 ``[controller]``   :class:`ControllerSettings`     numerical choices of the laws
 ``[bounds]``       :class:`BoundsSettings`         assumptions of ``fxtsym tmax``
 ``[barrier]``      :class:`Barrier`                the IBLF integrand (s3_2)
+``[plugins]``      :class:`Plugins`                the plugins the scenario needs
 =================  ==============================  ==========================================
 """
 from fxtsym.config._admittance import Admittance
@@ -31,6 +32,7 @@ from fxtsym.config._gains import Gains
 from fxtsym.config._nn import NNConfig
 from fxtsym.config._perturbation import ForceSpike, Perturbation
 from fxtsym.config._plant import Plant
+from fxtsym.config._plugins import Plugins
 from fxtsym.config._readings import READINGS, Readings
 from fxtsym.config._scenario import TABLES, Scenario, check, from_dict, get_path, load, paper_scenario, with_paths
 from fxtsym.config._sim import CONTROL_MODES, SimSettings
@@ -40,4 +42,4 @@ __all__ = ["ConfigError", "READINGS", "NN_LAWS", "REG_SCOPES", "TABLES", "Plant"
            "Constraints", "Trajectory", "OrientationRef", "Readings", "SimSettings", "ControllerSettings",
            "BoundsSettings", "Barrier", "Scenario", "check", "paper_scenario", "load", "read_toml", "from_dict",
            "parse_number", "odd_ratio", "parse_time_expression", "parse_formula", "field_docs", "T", "Perturbation",
-           "ForceSpike", "get_path", "with_paths", "CONTROL_MODES"]
+           "ForceSpike", "Plugins", "get_path", "with_paths", "CONTROL_MODES"]

@@ -1,10 +1,15 @@
-"""``[admittance]``: the admittance model (eq10) and the human force profile (fe)."""
+"""``[admittance]``: the admittance model (eq10) and the human force profile (fe).
+
+The force is the paper's trapezoid (fe) (``a``, ``t_on`` .. ``t_off``) unless ``fe`` gives one formula in
+``t`` per task axis (:mod:`fxtsym.config._signals`); then ``fe`` wins and the trapezoid keys are unused.
+"""
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
 from fxtsym.config._base import raise_if, type_problems, vec, with_field_docs
+from fxtsym.config._signals import signal_parse_problems
 
 __all__ = ["Admittance"]
 
@@ -30,11 +35,17 @@ class Admittance:
     """Start of the ramp-down [s]."""
     t_off: float = 31.0
     """Force removed [s]."""
+    fe: tuple = ()
+    """The human force ``f_e_i(t)`` [N] per task axis as formulas in ``t`` [s] (the bounds' parser, with
+    ``Heaviside``), e.g. ``["2*(Heaviside(t - 20) - Heaviside(t - 30))", "0"]``; when given it replaces the
+    trapezoid (fe) (``a``, ``t_on`` .. ``t_off`` are then unused); ``[perturbation] spikes`` still add on top.
+    Empty = the trapezoid."""
 
     def __post_init__(self):
         raise_if(type_problems("admittance", self))
         for f in ("km", "kb", "kk", "a"):
             object.__setattr__(self, f, vec(getattr(self, f)))
+        object.__setattr__(self, "fe", (self.fe,) if isinstance(self.fe, str) else tuple(self.fe))
         raise_if(self.problems())
 
     def problems(self) -> list:
@@ -56,4 +67,5 @@ class Admittance:
                                                              <= self.t_off):
             out.append("[admittance] force profile times must satisfy t_on <= t_full <= t_release <= t_off, "
                        f"got {list(times)}")
+        out += signal_parse_problems("admittance", "fe", self.fe)
         return out

@@ -336,6 +336,10 @@ def _default(f):
     return None
 
 
+#: the list-of-formula fields whose default is empty: asymmetric bounds, and the signals fe, x_d (issue 18)
+_FORMULA_LISTS = ("lower", "upper", "fe", "x_d")
+
+
 def type_problems(table: str, obj, *, matrices=()) -> list:
     """Type of every field of a settings table, checked before any coercion (a bool is not a number).
 
@@ -378,7 +382,7 @@ def type_problems(table: str, obj, *, matrices=()) -> list:
         elif isinstance(d, str) and f.name != "iblf_bound":
             if not isinstance(v, str):
                 out.append(f"{where} must be a string, got {v!r} ({type(v).__name__})")
-        elif isinstance(d, tuple) and (not d and f.name in ("lower", "upper") or d and isinstance(d[0], str)):
+        elif isinstance(d, tuple) and (not d and f.name in _FORMULA_LISTS or d and isinstance(d[0], str)):
             if not (isinstance(v, str) or isinstance(v, (list, tuple)) and all(isinstance(e, str) for e in v)):
                 out.append(f"{where} must be a list of strings (SymPy expressions in t), got {v!r}")
         elif isinstance(d, tuple) or f.name == "iblf_bound":

@@ -21,13 +21,16 @@ T = sp.Symbol("t", real=True)
 
 
 @lru_cache(maxsize=256)
-def parse_time_expression(text: str) -> sp.Expr:
-    """A bound ``k(t)`` from its text, with ``t`` the only free symbol.
+def parse_time_expression(text: str, *, heaviside: bool = False) -> sp.Expr:
+    """A bound ``k(t)`` (or a signal ``fe``, ``x_d``) from its text, with ``t`` the only free symbol.
 
     Parameters
     ----------
     text : str
         A SymPy expression in ``t`` (``pi``, ``sin``, ``cos``, ``exp``, ... as in SymPy).
+    heaviside : bool
+        Also allow ``Heaviside`` (the signals ``[admittance] fe`` and ``[trajectory] x_d``; a bound
+        that jumps would leave the barrier's derivation).
 
     Returns
     -------
@@ -38,16 +41,18 @@ def parse_time_expression(text: str) -> sp.Expr:
     ValueError
         If the text does not parse, or has a free symbol other than ``t``.
     """
+    what = "a formula of fe or x_d" if heaviside else "a bound"
+    names = {"t": T, "Heaviside": sp.Heaviside} if heaviside else {"t": T}
     try:
-        expr = parse_formula(text, {"t": T})
+        expr = parse_formula(text, names)
     except ValueError as exc:
         if "has names" in str(exc):
             raise ValueError(f"{text!r} has symbols {str(exc).split('has names ')[1].split(';')[0]}; "
-                             "a bound may depend on t only") from None
+                             f"{what} may depend on t only") from None
         raise
     extra = sorted(str(s) for s in expr.free_symbols - {T})
     if extra:
-        raise ValueError(f"{text!r} has symbols {extra}; a bound may depend on t only")
+        raise ValueError(f"{text!r} has symbols {extra}; {what} may depend on t only")
     return expr
 
 

@@ -24,8 +24,10 @@ from fxtsym.config._controller import ControllerSettings
 from fxtsym.config._gains import Gains
 from fxtsym.config._nn import NNConfig
 from fxtsym.config._perturbation import Perturbation
+from fxtsym.config._plugins import Plugins
 from fxtsym.config._plant import Plant
 from fxtsym.config._readings import Readings
+from fxtsym.config._signals import signal_problems
 from fxtsym.config._sim import SimSettings
 from fxtsym.config._trajectory import Trajectory
 
@@ -62,6 +64,8 @@ class Scenario:
     """``[barrier]``: the IBLF integrand (the paper's by default)."""
     perturbation: Perturbation = field(default_factory=Perturbation)
     """``[perturbation]``: the simulated arm against the controller's model (default: none)."""
+    plugins: Plugins = field(default_factory=Plugins)
+    """``[plugins]``: the plugins the scenario's laws, barrier and claims come from (default: none)."""
 
     def __post_init__(self):
         raise_if(check(self))
@@ -144,8 +148,9 @@ def check(s: Scenario) -> list:
     axes = f"the task space has m = {m} axes ({'position' if m == 2 else 'pose x, y, phi'} of the {n}-link arm)"
     for name in ("theta1", "theta2", "kappa1", "k1", "k2", "k3"):
         _count(out, f"[gains] {name}", getattr(s.gains, name), m, axes)
-    for name in ("km", "kb", "kk", "a"):
+    for name in ("km", "kb", "kk") + (() if s.admittance.fe else ("a",)):  # fe given: the trapezoid's a is unused
         _count(out, f"[admittance] {name}", getattr(s.admittance, name), m, axes)
+    out += signal_problems(s)  # issue 18: [admittance] fe, [trajectory] x_d on the run's grid
     c = s.constraints
     if c.asymmetric:
         _count(out, "[constraints] upper", c.upper, m, axes)
@@ -180,11 +185,28 @@ def check(s: Scenario) -> list:
         out += reach_problems(s)
     if len(s.bounds.eps_bar) not in (1, m):
         out.append(f"[bounds] eps_bar has {len(s.bounds.eps_bar)} entries, need 1 or m = {m}")
-    if not s.barrier.is_paper:
-        from fxtsym import blf
-
-        out += blf.barrier_problems(s.barrier.integrand, asymmetric=c.asymmetric)
+    if not s.barrier.is_paper and not s.barrier.problems():
+        out += _barrier_problems(s.barrier, c.asymmetric)
     return out
+
+
+def _barrier_problems(b: Barrier, asymmetric: bool) -> list:
+    """The barrier's own conditions (:func:`fxtsym.blf.barrier_problems`); a name through the live registry."""
+    from fxtsym import blf
+
+    if b.key == "name":
+        name = b.name.strip()
+        entry = blf.barriers().get(name)  # read now: a plugin may register after import
+        if entry is None:
+            known = sorted(blf.barriers())
+            return [f"[barrier] name {name!r} is not a registered barrier; known: {known or 'none'} "
+                    "(fxtsym.blf.register_barrier)"]
+        if entry.asymmetric != asymmetric:
+            want = "asymmetric (k_l, k_u)" if entry.asymmetric else "symmetric (k_c)"
+            have = "asymmetric lower/upper" if asymmetric else "symmetric (kc)"
+            return [f"[barrier] name {name!r} is written for {want} bounds, but [constraints] are {have}"]
+        return [f"[barrier] name {name!r}: {p}" for p in blf.barrier_problems(entry.spec, asymmetric=asymmetric)]
+    return blf.barrier_problems(b.spec, asymmetric=asymmetric)
 
 
 def _table(out: list, key: str, val, base):
@@ -237,6 +259,13 @@ def from_dict(data: dict, base: Scenario | None = None) -> Scenario:
     """
     base = base if base is not None else paper_scenario()
     out, kw = [], {}
+    if isinstance(data, dict) and isinstance(data.get("plugins"), dict):
+        # before any other table: a [barrier] or a law may be the plugin's
+        t = _table(out, "plugins", data["plugins"], base.plugins)
+        if t is not None:
+            t.load()  # relative paths: the working directory (load() makes a file's absolute)
+            kw["plugins"] = t
+        data = {k: v for k, v in data.items() if k != "plugins"}
     for key, val in data.items():
         if key in TABLES:
             t = _table(out, key, val, getattr(base, key))
@@ -270,8 +299,18 @@ def load(path: str | Path | None) -> Scenario:
     """
     if path is None:
         return paper_scenario()
+    from fxtsym.plugins import PluginError
+
     try:
-        return from_dict(read_toml(path))
+        data = read_toml(path)
+        pl = data.get("plugins") if isinstance(data, dict) else None
+        if isinstance(pl, dict) and isinstance(pl.get("modules"), list):
+            from fxtsym.plugins import absolute_refs
+
+            data = dict(data, plugins=dict(pl, modules=absolute_refs(pl["modules"], Path(path).parent)))
+        return from_dict(data)
+    except PluginError as exc:
+        raise PluginError(f"{path}: {exc}") from None
     except ConfigError as exc:
         if any(str(path) in p for p in exc.problems):
             raise

@@ -63,18 +63,24 @@ Modules (each small enough to read at once; every public name is re-exported her
 * :mod:`._feasibility`: :func:`check_feasible` and its compiled twin;
 * :mod:`._cache`: the in-process and on-disk caches, :func:`clear_cache`, :func:`sim_cache_dir`;
 * :mod:`._simulate`: :func:`simulate`, :func:`result_from_log`;
-* :mod:`._parametric`: :class:`ParametricSimulator`, :func:`simulator_for`, :func:`runtime_paths`.
+* :mod:`._parametric`: :class:`ParametricSimulator`, :func:`simulator_for`, :func:`runtime_paths`;
+* :mod:`._c_backend`: :func:`simulate_c` (``--backend c``: the loop on the generated C);
+* :mod:`._sampling`: :func:`sampling_check` (is the rate high enough for the loop's fast modes? the
+  linearised sample map at the initial state, before the run; :class:`SamplingWarning`).
 """
 from __future__ import annotations
 
 from fxtsym.results import RMSE_ERROR, SimResult, SimulationError
+from fxtsym.sim._c_backend import simulate_c
 from fxtsym.sim._cache import clear_cache, sim_cache_dir
 from fxtsym.sim._common import CHUNK, CONTROL_MODES, INTEGRATORS, LOGGED, RUNTIME_PATHS
 from fxtsym.sim._feasibility import check_feasible
 from fxtsym.sim._loop import Simulator, build_simulator, sensor_noise
 from fxtsym.sim._parametric import ParametricSimulator, runtime_paths, simulator_for
+from fxtsym.sim._sampling import SamplingCheck, SamplingWarning, sampling_check
 from fxtsym.sim._simulate import result_from_log, simulate
 
-__all__ = ["SimResult", "SimulationError", "RMSE_ERROR", "simulate", "build_simulator", "Simulator", "INTEGRATORS",
+__all__ = ["SimResult", "SimulationError", "RMSE_ERROR", "simulate", "simulate_c", "build_simulator", "Simulator", "INTEGRATORS",
            "CONTROL_MODES", "LOGGED", "check_feasible", "result_from_log", "CHUNK", "RUNTIME_PATHS",
-           "runtime_paths", "ParametricSimulator", "simulator_for", "sensor_noise", "clear_cache", "sim_cache_dir"]
+           "runtime_paths", "ParametricSimulator", "simulator_for", "sensor_noise", "clear_cache", "sim_cache_dir",
+           "sampling_check", "SamplingCheck", "SamplingWarning"]

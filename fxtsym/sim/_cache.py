@@ -18,6 +18,7 @@ from fxtsym.controllers import (Controller, build_controller)
 from fxtsym.sim._common import CHUNK, RUNTIME_PATHS
 from fxtsym.sim._feasibility import _Feasibility, _REF_FUNS, _kin_function
 from fxtsym.sim._loop import Simulator, _initial_state, build_simulator
+from fxtsym.sim._sampling import _FUNCTIONS as _SAMPLING_FUNCTIONS, sampling_function
 
 
 @dataclass
@@ -60,6 +61,8 @@ class _Entry:
     bound: ca.Function
     ctrl: Controller | None = None
     feas: dict = field(default_factory=dict)
+    samp: ca.Function | None = None
+    """The loop's one-sample map and Jacobians (:func:`fxtsym.sim._sampling.sampling_function`; issue 18)."""
 
 
 class _LRU(OrderedDict):
@@ -114,6 +117,7 @@ def clear_cache(disk: bool = True) -> None:
 
     _MEMORY.clear()
     _REF_FUNS.clear()
+    _SAMPLING_FUNCTIONS.clear()
     _SIMULATORS.clear()
     if disk:
         shutil.rmtree(cache_dir(), ignore_errors=True)
@@ -122,7 +126,7 @@ def clear_cache(disk: bool = True) -> None:
 #: what builds a loop (hashed into every disk-cache key): the modules that make the controller, the arm,
 #: the admittance model and the loop, the settings, the shipped scenario and the JIT driver
 _LOOP_SOURCES = ("admittance.py", "controllers.py", "design.py", "plant.py", "rbfnn.py", "registry.py", "sim",
-                 "task.py", "blf", "config", "codegen/_build.py", "data/paper.toml")
+                 "task.py", "blf", "config", "codegen/_build.py", "data/paper.toml", "plugins.py")
 
 
 def _source_hash() -> str:
@@ -139,6 +143,31 @@ def _source_hash() -> str:
                     h.update(f.read_bytes())
         _SOURCE_HASH.append(h.hexdigest())
     return _SOURCE_HASH[0]
+
+
+def plugin_key(controller_name: str, scenario: Scenario) -> str:
+    """The hash of the plugin code a loop is built from: the law's plugin, the scenario's ``[plugins]`` and
+    every plugin that registered a barrier (a plugin's constants are part of the law, not of the scenario).
+
+    Parameters
+    ----------
+    controller_name : str
+    scenario : fxtsym.config.Scenario
+
+    Returns
+    -------
+    str
+        :func:`fxtsym.plugins.fingerprint` of those plugins.
+    """
+    from fxtsym import plugins
+    from fxtsym.registry import spec
+
+    scenario.plugins.load()
+    mods = set(scenario.plugins.modules)
+    names = {spec(controller_name).plugin}
+    names |= {p.name for p in plugins.loaded()
+              if p.ref in mods or any(r.startswith("barrier:") for r in p.registered)}
+    return plugins.fingerprint(names)
 
 
 def _key(*parts) -> str:
@@ -182,6 +211,8 @@ def _save_entry(key: str, e: _Entry) -> None:
         s.log.save(str(tmp / "log.casadi"))
         e.kin.save(str(tmp / "kin.casadi"))
         e.bound.save(str(tmp / "bound.casadi"))
+        if e.samp is not None:  # issue 18: the sampling check's map
+            e.samp.save(str(tmp / "samp.casadi"))
         dest = root / key
         if dest.exists():
             shutil.rmtree(dest, ignore_errors=True)
@@ -201,6 +232,7 @@ def _load_entry(key: str, scenario: Scenario) -> _Entry | None:
         log = ca.Function.load(str(d / "log.casadi"))
         kin = ca.Function.load(str(d / "kin.casadi"))
         bound = ca.Function.load(str(d / "bound.casadi"))
+        samp = ca.Function.load(str(d / "samp.casadi")) if (d / "samp.casadi").is_file() else None
         i = meta["info"]
         kd = i["k_c_design"]
         if kd is not None:
@@ -211,7 +243,7 @@ def _load_entry(key: str, scenario: Scenario) -> _Entry | None:
                         True, 0.0, meta["nx"], meta["log_sizes"], meta["chunk"], meta["abstol"], meta["reltol"],
                         meta["rk_chunk"], meta["n_par"], meta["noisy"], meta["library"])
         feas = {tuple(json.loads(k)): v for k, v in meta["feas"].items()}
-        return _Entry(sim, info, kin, bound, None, feas)
+        return _Entry(sim, info, kin, bound, None, feas, samp)
     except Exception:  # noqa: BLE001 -- any damage means: rebuild
         shutil.rmtree(d, ignore_errors=True)
         return None
@@ -229,7 +261,7 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
     dt_v = float(scenario.sim.dt if dt is None else dt)
     rg = None if runtime_gains is None else sorted(runtime_gains)
     key = _key(mode, struct_key, controller_name, repr(options), integrator, control, dt_v, n_sub, compile != False,  # noqa: E712
-               abstol, reltol, CHUNK, rg)
+               abstol, reltol, CHUNK, rg, plugin_key(controller_name, scenario))
     e = _MEMORY.get(key)
     if e is None and integrator == "rk" and compile is not False:
         e = _load_entry(key, scenario)
@@ -241,13 +273,15 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
                               compile=compile, abstol=abstol, reltol=reltol, mode=mode, runtime_gains=runtime_gains)
         info = _info(ctrl)
         # keep what a run needs, not the controller's symbolic graphs
-        e = _Entry(replace(sim, ctrl=info), info, _kin_function(ctrl), ctrl.bound)
+        e = _Entry(replace(sim, ctrl=info), info, _kin_function(ctrl), ctrl.bound,
+                   samp=sampling_function(ctrl, control=sim.control, n_sub=sim.n_sub, integrator=integrator,
+                                          strict=False))
         _MEMORY[key] = e
         _save_entry(key, e)
     tf = float(scenario.sim.t_final if t_final is None else t_final)
     N = int(round(tf / e.sim.dt))
     if N != e.sim.N:
-        e = _Entry(replace(e.sim, N=N), e.info, e.kin, e.bound, e.ctrl, e.feas)
+        e = _Entry(replace(e.sim, N=N), e.info, e.kin, e.bound, e.ctrl, e.feas, e.samp)
     return key, e
 
 

@@ -33,7 +33,9 @@ def runtime_paths(scenario: Scenario, controller: str) -> tuple:
     ConfigError
         Unknown controller.
     """
-    from fxtsym.registry import CONTROLLERS, spec
+    from fxtsym.registry import names, spec
+
+    CONTROLLERS = names()
 
     if controller not in CONTROLLERS:
         raise ConfigError([f"controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}"])
@@ -78,8 +80,8 @@ class ParametricSimulator:
     vary : tuple of str
         Paths (of :data:`RUNTIME_PATHS`) that runs may change.
     **sim_kw
-        ``integrator`` (``"rk"`` only), ``control``, ``options``, ``n_sub``, ``compile``, ``allow_infeasible``
-        as for :func:`simulate`.
+        ``integrator`` (``"rk"`` only), ``control``, ``options``, ``n_sub``, ``compile``, ``allow_infeasible``,
+        ``check_sampling`` as for :func:`simulate` (the rate is checked once, here, at the base scenario).
 
     Raises
     ------
@@ -94,7 +96,8 @@ class ParametricSimulator:
         if bad:
             raise ConfigError([f"vary: {p!r} is not a runtime path (one of {', '.join(RUNTIME_PATHS)}); "
                                "changing it needs another simulator" for p in bad])
-        unknown = set(sim_kw) - {"integrator", "control", "options", "n_sub", "compile", "allow_infeasible"}
+        unknown = set(sim_kw) - {"integrator", "control", "options", "n_sub", "compile", "allow_infeasible",
+                                 "check_sampling"}
         if unknown:
             raise ConfigError([f"ParametricSimulator: unknown option(s) {sorted(unknown)}"])
         if sim_kw.get("integrator", "rk") != "rk":
@@ -122,6 +125,16 @@ class ParametricSimulator:
         self._layout = _param_layout(e.info.n, e.info.m, len(scenario.perturbation.spikes))
         self._feas = _Feasibility(scenario, e.info.m, e.kin, e.info.k_c_design, e.bound, e.sim.N * e.sim.dt, e.sim.dt,
                                   self.allow_infeasible)
+        # issue 18: the rate checked once per built loop, at the base scenario (a campaign warns once per
+        # structure, i.e. per controller, not per run)
+        from fxtsym.sim._sampling import evaluate, warn
+
+        #: the :class:`fxtsym.sim.SamplingCheck` of the base scenario's initial state
+        self.sampling = evaluate(e.samp, _initial_state(scenario, e.info.xa0, e.info.n_W),
+                                 (e.info.n, e.info.m, e.info.n_W), controller=controller, dt=e.sim.dt,
+                                 control=self.control, n_sub=e.sim.n_sub, integrator="rk")
+        if sim_kw.get("check_sampling", True):
+            warn(self.sampling, stacklevel=3)
 
     @property
     def build_s(self) -> float:

@@ -10,6 +10,7 @@ from fxtsym.config import ConfigError, ControllerSettings, Scenario, paper_scena
 from fxtsym.controllers import (Controller, validate)
 from fxtsym.results import SimResult, SimulationError
 from fxtsym.sim._cache import _entry, _feasibility_problems, _structure
+from fxtsym.sim._sampling import evaluate as _sampling_check, warn as _sampling_warn
 from fxtsym.sim._common import LOGGED
 from fxtsym.sim._loop import Simulator, _initial_state, _validate_build, sensor_noise
 
@@ -105,7 +106,7 @@ def _finish(info, scenario, options, sim: Simulator, Xs, Ls, wall, failure, *, i
 def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str = "rk", control: str | None = None,
              options: ControllerSettings | None = None, t_final: float | None = None, dt: float | None = None,
              n_sub: int | None = None, compile: bool | str = "auto", abstol: float = 1e-10, reltol: float = 1e-9,
-             allow_infeasible: bool = False, X0=None) -> SimResult:
+             allow_infeasible: bool = False, X0=None, check_sampling: bool = True) -> SimResult:
     """Simulate ``controller_name`` on ``scenario`` (default: the paper's Section IV).
 
     Every input is validated before the loop is built: controller name, readings,
@@ -138,6 +139,10 @@ def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str
     X0 : array, optional
         Initial closed-loop state (default ``[q0, dq0, x_d(0), dx_d(0), 0]`` plus the offsets of
         ``[perturbation]``); not checked.
+    check_sampling : bool
+        Before the run, linearise the loop's sample map at the initial state (:func:`fxtsym.sim.sampling_check`,
+        a few ms on the cached map) and issue a :class:`fxtsym.sim.SamplingWarning` naming a rate that would
+        do if the rate is too low for the loop's fast modes.
 
     Returns
     -------
@@ -173,6 +178,9 @@ def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str
             raise ConfigError(problems)
     X0v = _initial_state(scenario, e.info.xa0, e.info.n_W, X0)
     noise = sensor_noise(scenario, sim.N) if sim.noisy else None
+    if check_sampling:  # issue 18: a rate too low for the fast modes, said before the run
+        _sampling_warn(_sampling_check(e.samp, X0v, (e.info.n, e.info.m, e.info.n_W), controller=controller_name,
+                                       dt=sim.dt, control=control, n_sub=sim.n_sub, integrator=integrator))
     Xs, Ls, wall, failure = sim.simulate(X0v, noise=noise)
     return _finish(e.info, scenario, options, sim, Xs, Ls, wall, failure, integrator=integrator, control=control,
                    abstol=abstol, reltol=reltol, allow_infeasible=allow_infeasible)

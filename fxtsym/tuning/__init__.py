@@ -18,10 +18,11 @@ from fxtsym.tuning._loop import check_in_loop
 from fxtsym.tuning._nlp import GainNLP, NLPSolution
 from fxtsym.tuning._proxy import InitialState, effort_proxy, initial_state, proxy_values
 from fxtsym.tuning._report import DESIGNED_TOML, scenario_toml, write_outputs
-from fxtsym.tuning._targets import (BOUND_KINDS, CONTROLLERS, EXIT_FEASIBLE, EXIT_INFEASIBLE, DesignTargets,
+from fxtsym.tuning._targets import (BOUND_KINDS, EXIT_FEASIBLE, EXIT_INFEASIBLE, DesignTargets,
+                                    design_controllers,
                                     q_candidates, residual_box)
 
 __all__ = ["design", "DesignResult", "DesignTargets", "certify", "residual_lower_bound", "check_in_loop", "GainNLP",
            "NLPSolution", "InitialState", "initial_state", "effort_proxy", "proxy_values", "scenario_toml",
-           "write_outputs", "DESIGNED_TOML", "BOUND_KINDS", "CONTROLLERS", "EXIT_FEASIBLE", "EXIT_INFEASIBLE",
+           "write_outputs", "DESIGNED_TOML", "BOUND_KINDS", "design_controllers", "EXIT_FEASIBLE", "EXIT_INFEASIBLE",
            "q_candidates", "residual_box", "register_cli"]

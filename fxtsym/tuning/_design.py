@@ -11,7 +11,8 @@ import numpy as np
 
 from fxtsym.bounds import _constants as C
 from fxtsym.bounds._certification import lambda_max_cartesian
-from fxtsym.bounds._formulas import alpha_factor, lambda_branches, lemma3_constants, lemma3_exponent_of
+from fxtsym.bounds._formulas import (alpha_factor, lambda_branches, lemma3_constants, lemma3_exponent_of,
+                                     z1_bound_expr)
 from fxtsym.config import ConfigError, Gains, Scenario
 from fxtsym.tuning._loop import check_in_loop
 from fxtsym.tuning._nlp import GAIN_RANGE, GainNLP
@@ -78,7 +79,8 @@ class DesignResult:
                 "wall_s": self.wall_s, "notes": self.notes}
 
 
-def certify(gains: Gains, v: float, *, nodes: int, lam_max_mx: float, settings, nn: bool) -> dict:
+def certify(gains: Gains, v: float, *, nodes: int, lam_max_mx: float, settings, nn: bool, c_up: float = 1.0,
+            c_low: float = 0.5) -> dict:
     """The bounds of the gains by the float path of ``fxtsym tmax`` (:mod:`fxtsym.bounds._constants`).
 
     Parameters
@@ -94,6 +96,10 @@ def certify(gains: Gains, v: float, *, nodes: int, lam_max_mx: float, settings, 
         ``W_bar``, ``eps_bar``, ``lemma3_exponent``.
     nn : bool
         NN law (``alpha, beta, sigma, v``) or model-based (``v_1, v_2``, ``sigma = 0``, ``v = 1``).
+    c_up, c_low : float, optional
+        The scenario's barrier's constants (:func:`fxtsym.bounds._barrier.barrier_constants`): ``V1 <= c_up
+        z1^2 g`` (``lambda_1, lambda_2``) and ``V1 >= c_low z1^2`` (``|z1| <= sqrt(Omega/c_low)``); the
+        paper's barrier's 1 and 1/2.
 
     Returns
     -------
@@ -102,7 +108,7 @@ def certify(gains: Gains, v: float, *, nodes: int, lam_max_mx: float, settings, 
         ``v1``/``v2``), ``sigma_total``, ``residual_V``, ``z1_bound``, ``lambda``, ``v``.
     """
     p, q = gains.p_c, gains.q_c
-    lam = C.lambdas(gains, nodes, lam_max_mx, lemma3_exponent=settings.lemma3_exponent)
+    lam = C.lambdas(gains, nodes, lam_max_mx, lemma3_exponent=settings.lemma3_exponent, c_up=c_up)
     if nn:
         a, b = C.alpha_beta(lam, p)
         _, sig = C.sigma_bound(gains, nodes, settings.W_bar, settings.eps_vector(gains.n),
@@ -112,11 +118,12 @@ def certify(gains: Gains, v: float, *, nodes: int, lam_max_mx: float, settings, 
     om = C.residual_set(a, b, p, q, sig, v)
     Tt = C.tmax_tight(a, b, p, q)
     return {"T_max": C.tmax_classical(a, b, p, q, v), "T_tight": Tt, "T_tight_v": Tt / v, "alpha": a, "beta": b,
-            "sigma_total": sig, "residual_V": om, "z1_bound": math.sqrt(2 * om) if math.isfinite(om) else math.inf,
+            "sigma_total": sig, "residual_V": om,
+            "z1_bound": float(z1_bound_expr(om, c_low)) if math.isfinite(om) else math.inf,
             "lambda": lam, "v": v, "rates": "alpha, beta (s3_38)" if nn else "v1, v2 (s3_19)"}
 
 
-def residual_lower_bound(p: float, q: float, m: int, nodes: int, settings) -> dict:
+def residual_lower_bound(p: float, q: float, m: int, nodes: int, settings, c_low: float = 0.5) -> dict:
     """A lower bound of the residual set's ``|z1_i|`` bound over *all* gains and ``v``, for fixed ``(p, q)``.
 
     ``alpha <= 3^(1-p) lambda_5`` and ``sigma >= m l k_4 W^(2p)`` give ``sigma/alpha >= C_A`` independent of
@@ -133,6 +140,9 @@ def residual_lower_bound(p: float, q: float, m: int, nodes: int, settings) -> di
         Task axes and RBF nodes per axis.
     settings : fxtsym.config.BoundsSettings
         ``W_bar``, ``lemma3_exponent``.
+    c_low : float, optional
+        The barrier's ``V1 >= c_low z1^2`` (the paper's 1/2: ``sqrt(2 Omega)``); ``lambda_5, lambda_6`` and
+        ``sigma`` do not involve the barrier.
 
     Returns
     -------
@@ -146,7 +156,7 @@ def residual_lower_bound(p: float, q: float, m: int, nodes: int, settings) -> di
     CA = m * nodes * W ** (2 * p) / (alpha_factor(p) * br["5"][0])
     CB = m * nodes * n1 * W ** (2 * q) / br["6"][0]
     om = min(CA ** (1 / p), CB ** (1 / q))
-    return {"C_A": CA, "C_B": CB, "Omega_lb": om, "z1_lb": math.sqrt(2 * om)}
+    return {"C_A": CA, "C_B": CB, "Omega_lb": om, "z1_lb": float(z1_bound_expr(om, c_low))}
 
 
 class _Ctx:
@@ -154,7 +164,9 @@ class _Ctx:
 
     def __init__(self, scenario: Scenario, targets: DesignTargets):
         self.sc, self.t = scenario, targets
-        self.nn = targets.controller == "fxt-nn"
+        from fxtsym.registry import spec
+
+        self.nn = spec(targets.controller).nn  # Theorem 2's bound for an NN law, Theorem 1's otherwise
         st = scenario.bounds
         lm = lambda_max_cartesian(scenario, st)
         if lm.unbounded or lm.value is None:
@@ -167,8 +179,17 @@ class _Ctx:
         ref = {k: getattr(g, k) for k in ("theta1", "theta2", "kappa1", "k1", "k2", "k3", "k4", "k5")}
         ref["v"] = st.v if st.v is not None else 0.5
         e = st.eps_vector(self.m)
+        # the inequalities the bound takes from the barrier, with this barrier's constants (paper: 1, 1/2)
+        from fxtsym.bounds._barrier import barrier_constants
+
+        bc = barrier_constants(scenario)
+        broken = [q for q in ((bc.upper,) + ((bc.lower,) if self.nn else ())) if q.constant is None or not q.holds]
+        if broken:
+            raise ConfigError([f"[barrier]: {q.statement} does not hold for this barrier ({q.reason}); no gains "
+                               f"give a certified bound resting on it ({q.used_for})" for q in broken])
+        self.c_up, self.c_low = bc.c_up, bc.c_low if bc.c_low is not None else 0.5
         self.nlp = GainNLP(self.m, self.l, self.lam, self.s0, self.nn, targets.bound, st.W_bar, float(e @ e),
-                           st.lemma3_exponent, ref)
+                           st.lemma3_exponent, ref, c_up=self.c_up)
         self.exps = [(p, float(q), q) for p in P_CANDIDATES for q in q_candidates(g.q_c)]
         self.E = targets.error_bound(scenario)
         self.solves = 0
@@ -177,7 +198,8 @@ class _Ctx:
         return Gains(p_c=sol.p, q_c=sol.q, **sol.gains)
 
     def cert(self, gains: Gains, v: float) -> dict:
-        return certify(gains, v, nodes=self.l, lam_max_mx=self.lam, settings=self.sc.bounds, nn=self.nn)
+        return certify(gains, v, nodes=self.l, lam_max_mx=self.lam, settings=self.sc.bounds, nn=self.nn,
+                       c_up=self.c_up, c_low=self.c_low)
 
     def bound_of(self, c: dict) -> float:
         return c["T_max"] if self.t.bound == "classical" else c["T_tight_v"]
@@ -186,7 +208,7 @@ class _Ctx:
         """Every ``(p, q)`` (and residual branch): the solutions whose float-path bounds meet the constraints."""
         out = []
         branches = (1, 2) if (self.nn and (residual or objective == "residual")) else (0,)
-        level = 0.5 * (self.E * _T_SAFETY) ** 2 if residual else None
+        level = self.c_low * (self.E * _T_SAFETY) ** 2 if residual else None  # |z1| <= sqrt(level/c_low) <= E
         for p, qf, qfrac in self.exps:
             for br in branches:
                 sol = self.nlp.solve(p, qf, T=None if T is None else T * _T_SAFETY, level=level, branch=br,
@@ -260,7 +282,7 @@ def design(scenario: Scenario, targets: DesignTargets, *, source: str = "paper (
     say(f"NLP over {len(ctx.exps)} (p_c, q_c) pairs: {len(cands)} feasible for T_bound <= {T:g} s"
         + (f", |z1| bound <= {E:.4g} m" if residual else ""))
     if ctx.nn:
-        lbs = [dict(p_c=p, q_c=str(qq), **residual_lower_bound(p, qf, ctx.m, ctx.l, scenario.bounds))
+        lbs = [dict(p_c=p, q_c=str(qq), **residual_lower_bound(p, qf, ctx.m, ctx.l, scenario.bounds, ctx.c_low))
                for p, qf, qq in ctx.exps]
         best_lb = min(lbs, key=lambda d: d["z1_lb"])
         analysis["residual_lower_bound"] = {"best": best_lb, "all": lbs}
@@ -268,7 +290,8 @@ def design(scenario: Scenario, targets: DesignTargets, *, source: str = "paper (
             W_star = scenario.bounds.W_bar * E / best_lb["z1_lb"]
             if best_lb["z1_lb"] > E:
                 binding.append(
-                    f"residual set: for every admissible (p_c, q_c) and all gains and v, |z1| <= sqrt(2 Omega) is at "
+                    f"residual set: for every admissible (p_c, q_c) and all gains and v, |z1| <= "
+                    f"{'sqrt(2 Omega)' if ctx.c_low == 0.5 else f'sqrt(Omega/c_low), c_low = {ctx.c_low:g},'} is at "
                     f"least {best_lb['z1_lb']:.4g} m (p_c = {best_lb['p_c']:g}, q_c = {best_lb['q_c']}) > E = {E:.4g} m. "
                     f"sigma/alpha >= C_A and sigma/beta >= C_B do not depend on the gains (k4 and k5 scale both "
                     f"sides), only on W_bar = {scenario.bounds.W_bar:g}, l = {ctx.l}, m = {ctx.m}; the bound scales "

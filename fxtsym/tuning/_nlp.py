@@ -98,10 +98,13 @@ class GainNLP:
         ``[bounds] lemma3_exponent``.
     ref : dict
         The scenario's own gains (the regulariser's reference and the start point).
+    c_up : float, optional
+        The barrier's Lemma-2-type constant ``V1 <= c_up z1^2 g`` in ``lambda_1, lambda_2``
+        (:func:`fxtsym.bounds._barrier.barrier_constants`; the paper's Lemma 2: 1).
     """
 
     def __init__(self, m: int, nodes: int, lam_max_mx: float, s0: InitialState, nn: bool, bound: str, W_bar: float,
-                 eps_sq: float, lemma3_exponent: str, ref: dict):
+                 eps_sq: float, lemma3_exponent: str, ref: dict, c_up: float = 1.0):
         self.m, self.nn, self.bound = m, nn, bound
         names, lo, hi = [], [], []
 
@@ -131,7 +134,7 @@ class GainNLP:
         k5 = ca.exp(Y["k5"]) if nn else ref["k5"]
         v = ca.exp(Y["v"]) if nn else 1.0
         br = lambda_branches(G["theta1"], G["theta2"], G["k2"], G["k3"], k4, k5, p, q, m, nodes, lam_max_mx,
-                             lemma3_exponent)
+                             lemma3_exponent, c_up)  # c_up: the barrier's Lemma-2-type constant (1: the paper's)
         A, B = ca.exp(Y["log_a"]), ca.exp(Y["log_b"])
         a_of, b_of = (ALPHA_OF, BETA_OF) if nn else (V1_OF, V2_OF)
         alpha = (alpha_factor(p) if nn else v1_factor(p)) * A

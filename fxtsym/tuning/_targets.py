@@ -7,11 +7,22 @@ from fractions import Fraction
 
 from fxtsym.config import ConfigError, Scenario
 
-__all__ = ["DesignTargets", "CONTROLLERS", "BOUND_KINDS", "P_CANDIDATES", "q_candidates", "residual_box",
+__all__ = ["DesignTargets", "design_controllers", "BOUND_KINDS", "P_CANDIDATES", "q_candidates", "residual_box",
            "EXIT_FEASIBLE", "EXIT_INFEASIBLE"]
 
-#: controllers with a fixed-time bound: the model-based (Theorem 1) and the NN law (Theorem 2)
-CONTROLLERS = ("fxt-nn", "fxt")
+def design_controllers() -> tuple:
+    """The registered laws a design applies to: fixed-time, time-varying, and declaring that the bound of their
+    kind holds (Theorem 1 for a model-based law, Theorem 2 for an NN law: :attr:`ControllerSpec.bound`).
+
+    Returns
+    -------
+    tuple of str
+    """
+    from fxtsym.registry import specs
+
+    return tuple(n for n, s in specs().items() if s.fixed_time and s.time_varying and s.bound)
+
+
 #: which settling-time bound the design constrains
 BOUND_KINDS = ("classical", "tight")
 #: ``p_c`` with ``2 p_c - 1`` an odd integer (Lemma 5 in (s3_26)), ``p_c > 1``
@@ -118,8 +129,9 @@ class DesignTargets:
             out.append(f"--u-max must be a finite number > 0 [N], got {self.u_max!r}")
         if self.bound not in BOUND_KINDS:
             out.append(f"--bound must be one of {', '.join(BOUND_KINDS)}, got {self.bound!r}")
-        if self.controller not in CONTROLLERS:
-            out.append(f"--controller must be one of {', '.join(CONTROLLERS)} (the fixed-time laws with a "
+        known = design_controllers()
+        if self.controller not in known:
+            out.append(f"--controller must be one of {', '.join(known)} (the fixed-time laws with a "
                        f"certified bound), got {self.controller!r}")
         if not (isinstance(self.pareto, int) and not isinstance(self.pareto, bool) and 0 <= self.pareto <= 50):
             out.append(f"--pareto must be an integer in [0, 50], got {self.pareto!r}")

@@ -5,9 +5,10 @@ transcription, not corrected) and a check that compares it with an
 independent computation. Checks take the printed object as an argument, so a
 test can hand in a mutated formula and watch the claim turn to ``fail``.
 
-The claims themselves live in :mod:`fxtsym.claims` (one module per topic,
-each claim registered by ``@claim`` beside its check); this package provides
-the machinery, and imports no claim. Three private modules, each small enough to
+The claims themselves come from plugins (the paper's is the first: one module per topic, each claim
+registered by ``@fxtsym.claim`` beside its check, on the registry of :mod:`fxtsym.claims`) and from
+the engine's design claims (:mod:`fxtsym.claims.design`); this package provides the machinery, and
+imports no claim. Three private modules, each small enough to
 read at once, and every public name re-exported here (``fxtsym.verify.X``):
 
 * :mod:`._claim`: statuses, :class:`Claim`, :class:`Result`, :class:`Context`, :func:`run`;

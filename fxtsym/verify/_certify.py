@@ -31,6 +31,25 @@ def _symbolic_check(claim):
     return r if r.status == "pass" and r.method.startswith("symbolic") else None
 
 
+def _certify(claim, result, spec, seconds: float) -> dict:
+    """:func:`fxtsym.certify.certify_claim`, with a problem it cannot handle reported on the claim.
+
+    A plugin's spec is the plugin's code: a :class:`fxtsym.certify.Problem` that breaks branch and bound
+    (a plain ``int`` scale, a symbol outside its domain) is reported as this claim's not-applicable
+    certificate, naming the exception, instead of ending the whole run as an internal error.
+    """
+    from fxtsym.certify import certify_claim
+
+    t0 = time.perf_counter()
+    try:
+        return certify_claim(claim, result, spec, seconds=seconds)
+    except Exception as exc:  # noqa: BLE001 -- one claim's broken problem is its certificate, not the run's end
+        return {"status": "not-applicable", "method": "none", "domain": None, "boxes": 0, "max_depth": 0,
+                "proven_fraction": None, "counterexample": None, "seconds": round(time.perf_counter() - t0, 3),
+                "note": f"certification raised {type(exc).__name__}: {exc} (check the claim's @certificate "
+                        f"spec)", "unproven": []}
+
+
 def certify_results(results, specs: Mapping, *, budget: float = 480.0, progress: Callable | None = None) -> dict:
     """Certify every claim of a run, sharing ``budget`` seconds among those with a domain.
 
@@ -43,7 +62,7 @@ def certify_results(results, specs: Mapping, *, budget: float = 480.0, progress:
     results : list of tuple
         ``(claim, result, seconds)`` (:func:`fxtsym.verify.run`; ``result`` may be ``None``).
     specs : mapping
-        ``claim id -> spec(printed)`` (:meth:`fxtsym.claims._registry.Registry.specs`).
+        ``claim id -> spec(printed)`` (:func:`fxtsym.claims.certificate_specs`).
     budget : float, optional
         Seconds for all the branch and bound together.
     progress : callable, optional
@@ -59,8 +78,6 @@ def certify_results(results, specs: Mapping, *, budget: float = 480.0, progress:
     ValueError
         If ``budget`` is not positive.
     """
-    from fxtsym.certify import certify_claim
-
     if not budget > 0:
         raise ValueError(f"budget must be > 0 seconds, got {budget!r}")
     t0 = time.perf_counter()
@@ -76,7 +93,7 @@ def certify_results(results, specs: Mapping, *, budget: float = 480.0, progress:
             todo.remove(c.id)
         if r is None and _needs_check(spec):
             r = _symbolic_check(c)  # certification alone: a check that proves symbolically is still kept
-        out[c.id] = certify_claim(c, r, spec, seconds=share)
+        out[c.id] = _certify(c, r, spec, share)
         if progress and out[c.id]["status"] != "partial":  # partial ones are reported after the second pass
             progress(c, out[c.id])
         given[c.id] = (r, share)
@@ -89,7 +106,7 @@ def certify_results(results, specs: Mapping, *, budget: float = 480.0, progress:
         r, first = given[c.id]
         more = left / (len(again) - i)
         if more > 1.5 * first:
-            cert = certify_claim(c, r, specs[c.id], seconds=more)
+            cert = _certify(c, r, specs[c.id], more)
             if cert["status"] != "partial" or (cert["proven_fraction"] or 0) >= (out[c.id]["proven_fraction"] or 0):
                 cert["seconds"] = round(cert["seconds"] + out[c.id]["seconds"], 3)
                 out[c.id] = cert

@@ -71,7 +71,7 @@ class Context:
         Seed of :attr:`rng`.
     scenario : fxtsym.config.Scenario, optional
         The scenario the design claims (:mod:`fxtsym.claims.design`) check; ``None`` is the
-        paper's (:func:`fxtsym.config.paper_scenario`). The paper's claims ignore it.
+        paper's (:func:`fxtsym.config.paper_scenario`). The plugins' claims of printed formulas ignore it.
 
     Raises
     ------
@@ -96,7 +96,7 @@ class Context:
 
 @dataclass(frozen=True)
 class Claim:
-    """One checkable formula of the paper.
+    """One checkable formula (of a plugin's paper, or of the scenario's design).
 
     Attributes
     ----------
@@ -113,6 +113,9 @@ class Claim:
         ``check(printed, ctx) -> Result``.
     summary : str
         One line saying what is claimed.
+    plugin : str
+        The plugin that registered it (:attr:`fxtsym.plugins.Plugin.name`); ``""`` for the engine's
+        design claims and for claims registered by code outside any plugin.
     """
 
     id: str
@@ -121,6 +124,7 @@ class Claim:
     printed: Any
     check: Callable[[Any, Context], Result]
     summary: str = ""
+    plugin: str = ""
 
     def run(self, ctx: Context, printed: Any = None) -> Result:
         """Run the check on the printed formula, or on ``printed`` (e.g. a mutation).
@@ -185,7 +189,7 @@ def run(claims: Iterable[Claim], *, samples: int = 100_000, seed: int = 0,
     Parameters
     ----------
     claims : iterable of Claim
-        The catalogue (e.g. :func:`fxtsym.claims.all_claims`).
+        The catalogue (e.g. :func:`fxtsym.claims.all_claims` + :func:`fxtsym.claims.design_claims`).
     samples : int, optional
         Samples per numeric check.
     seed : int, optional

@@ -30,7 +30,15 @@ def _cmd_verify(args) -> int:
     if args.config is not None and not Path(args.config).is_file():
         raise UsageError(f"--config {args.config}: no such file")
     scenario = load(args.config)  # ConfigError (a ValueError) names the table and key, before any work
-    claims = all_claims() + design_claims()
+    # the catalogue is whatever the loaded plugins register (installed ones, --plugin, [plugins] modules):
+    # their declared claim modules are imported here, a broken one is a PluginError (exit 2) before any check
+    plugin_claims = all_claims()
+    specs = certificate_specs() if args.certify else None
+    if not plugin_claims:  # a bare engine: not an error, the design claims still have something to check
+        print("fxtsym: no loaded plugin registers claims (installed plugins are off with FXTSYM_ENTRY_POINTS=0; "
+              "--plugin adds one)" + ("" if args.only else ": checking the scenario's design claims only"),
+              file=sys.stderr)
+    claims = plugin_claims + design_claims()
     t0 = time.perf_counter()
 
     def progress(c, r):
@@ -54,12 +62,13 @@ def _cmd_verify(args) -> int:
                       file=sys.stderr)
 
         sampled = None if args.samples == 0 else results
-        certs = verify.certify_results(sampled or [(c, None, 0.0) for c, _, _ in results], certificate_specs(),
+        certs = verify.certify_results(sampled or [(c, None, 0.0) for c, _, _ in results], specs,
                                        budget=budget, progress=cprogress)
     wall = time.perf_counter() - t0
     out = Path(args.report)
+    plugins = getattr(args, "plugin", None) or []  # the --plugin values: the report's command line repeats them
     verify.write_markdown(results, out, samples=args.samples, seed=args.seed, wall=wall, scenario=args.config,
-                          certificates=certs)
+                          certificates=certs, plugins=plugins)
     if args.json:
         verify.write_json(results, Path(args.json), scenario=args.config, certificates=certs)
     counts = {s: sum(1 for _, r, _ in results if r.status == s) for s in verify.STATUSES}
@@ -89,16 +98,18 @@ def register_cli(sub) -> None:
     sub : argparse._SubParsersAction
         The ``fxtsym`` parser's subcommands.
     """
-    v = sub.add_parser("verify", help="check every formula of the paper, and the design claims of a scenario, "
-                                      "against an independent computation")
+    v = sub.add_parser("verify", help="check every claim of the loaded plugins (the paper's formulas; --plugin "
+                                      "adds yours), and the design claims of a scenario, against an independent "
+                                      "computation")
     v.add_argument("--samples", type=int, default=100_000, help="samples per numeric claim (default 1e5)")
     v.add_argument("--seed", type=int, default=0, help="seed of the samplers")
     v.add_argument("--config", metavar="FILE", default=None,
                    help="scenario TOML whose design (barrier, stabilising function, arm) the design.* claims "
-                        "check (default: the paper's); the paper's claims are checked as printed either way")
+                        "check (default: the paper's); the plugins' claims are checked as printed either way")
     v.add_argument("--json", metavar="PATH", help="also write the results as JSON")
     v.add_argument("--only", nargs="+", metavar="ID",
-                   help="claim ids (or label prefixes) to run; 'design' runs the design claims only")
+                   help="claim ids (or label prefixes) to run, a plugin's as well; 'design' runs the design claims "
+                        "only")
     v.add_argument("--report", default="reports/derivations.md", help="Markdown report path")
     v.add_argument("--quiet", action="store_true", help="no per-claim progress lines")
     v.add_argument("--certify", action="store_true",

@@ -1,9 +1,9 @@
 """Design claims: what the *scenario's* own design must satisfy, checked on it.
 
-The paper's claims (:mod:`fxtsym.claims`) check its printed formulas; these check the design a
-scenario file describes -- the paper's, or a user's n-link arm, ``[barrier] integrand`` and
-symmetric or asymmetric ``[constraints]`` -- against independent computations, each pass/fail with a
-counterexample like every claim. They are registered by ``@design_claim`` (a sibling of ``@claim``
+The plugins' claims (the paper's: its plugin's ``claims`` package, on the registry of :mod:`fxtsym.claims`)
+check printed formulas; these, the engine's own, check the design a scenario file describes -- the
+paper's, or a user's n-link arm, ``[barrier] integrand`` and symmetric or asymmetric ``[constraints]`` --
+against independent computations, each pass/fail with a counterexample like every claim. They are registered by ``@design_claim`` (a sibling of ``@claim``
 on its own registry), have ids ``design.<topic>.<what>`` and take the scenario from
 ``ctx.scenario`` (:class:`fxtsym.verify.Context`; ``None`` = the paper's). Their ``printed`` object
 is a :class:`~fxtsym.claims.design._common.Subject` built from the scenario when the claim runs;

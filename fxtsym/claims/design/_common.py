@@ -22,6 +22,7 @@ from fxtsym.claims._registry import Registry
 from fxtsym.verify import Context
 
 __all__ = ["DESIGN", "design_claim", "Subject", "resolve", "scenario_of", "barrier_of", "is_asymmetric",
+           "float_safe_near_zero",
            "bound_names", "param_symbols", "barrier_samples", "graded_nodes", "quadrature", "mp_values",
            "MAX_QUAD", "MAX_MP"]
 
@@ -101,20 +102,41 @@ def barrier_of(scenario):
     Parameters
     ----------
     scenario : fxtsym.config.Scenario
-        Its ``[barrier] integrand``, ``[constraints]`` (symmetric or asymmetric) and
-        ``[controller] blf_order``.
+        Its ``[barrier]`` (``integrand``, ``V`` or a registered ``name``), ``[constraints]`` (symmetric or
+        asymmetric) and ``[controller] blf_order``.
 
     Returns
     -------
     fxtsym.blf.BLFDerivation or fxtsym.blf.AsymmetricDerivation
     """
-    text, asym = scenario.barrier.integrand, scenario.constraints.asymmetric
+    text, asym = scenario.barrier.spec, scenario.constraints.asymmetric  # integrand, "V=...", or a name's
     order = scenario.controller.blf_order
     try:
         return blf.barrier_derivation(text, asymmetric=asym, order=order, limits=False)
     except blf.BarrierError:
         f = blf.parse_barrier(text, asymmetric=asym)
+        if text.startswith(blf.V_PREFIX):  # a barrier given as V: f is V itself
+            return blf.derive_v(f, asymmetric=asym, order=order, limits=False)
         return (blf.derive_asymmetric if asym else blf.derive)(f, order=order, limits=False)
+
+
+def float_safe_near_zero(d) -> bool:
+    """Whether the derivation's ``g`` and integrand are free of a 0/0 at ``z1 = 0`` in float64.
+
+    A barrier given as V whose ``V_z1/z1`` SymPy does not cancel (e.g. a tan-BLF) cancels catastrophically
+    in float64 for ``|z1|`` far below the width: float64 references (quadrature of the integrand) are then
+    taken at ``|z1| >= 1e-3`` of the width, and the laws' Taylor branch there is checked against mpmath
+    (``design.barrier.limits``).
+
+    Parameters
+    ----------
+    d : fxtsym.blf.BLFDerivation or fxtsym.blf.AsymmetricDerivation
+
+    Returns
+    -------
+    bool
+    """
+    return bool(getattr(d, "gain_regular", True))
 
 
 def is_asymmetric(d) -> bool:

@@ -1,10 +1,16 @@
 """Design claims on the scenario's barrier: the derivation the laws use, checked independently.
 
-The subject is the derivation of the scenario's integrand ``f = delta g(delta + x_r)`` (the
-paper's (s3_2), a user ``[barrier] integrand``, or the asymmetric core's), exactly as the laws get
-it (:func:`fxtsym.claims.design._common.barrier_of`). Independent references: Gauss-Legendre
-quadrature of the integrand (and, by the Leibniz rule with fixed limits, of its SymPy partials),
-mpmath at 50 digits near ``z1 = 0`` and at the bounds.
+The subject is the derivation of the scenario's barrier -- an integrand ``f = delta g(delta + x_r)``
+(the paper's (s3_2), a user ``[barrier] integrand``, or the asymmetric core's), or V itself (``[barrier]
+V`` or a registered ``name``; its integrand is ``dV/dz1``) -- exactly as the laws get it
+(:func:`fxtsym.claims.design._common.barrier_of`). Independent references: Gauss-Legendre quadrature of
+the integrand (and, by the Leibniz rule with fixed limits, of its SymPy partials), mpmath at 50 digits
+near ``z1 = 0`` and at the bounds, CasADi AD of V (the derivative identities of g, rho, omega).
+
+Two claims check the inequalities ``fxtsym tmax`` and ``fxtsym design`` take from the barrier
+(:mod:`fxtsym.bounds._barrier`): ``V1 <= c_up z1^2 g`` (Lemma 2 type) and ``V1 >= c_low z1^2``, with the
+constants computed for the scenario's barrier: the sampled check, and arb branch and bound on the
+TVIBLF domain's bounded part (symmetric bounds; a short budget: ``fxtsym verify`` reports its status).
 """
 from __future__ import annotations
 
@@ -20,6 +26,7 @@ from fxtsym.claims.design._common import (
     barrier_samples,
     bound_names,
     design_claim,
+    float_safe_near_zero,
     is_asymmetric,
     mp_values,
     param_symbols,
@@ -29,7 +36,8 @@ from fxtsym.claims.design._common import (
 )
 from fxtsym.verify import Context, Result, compare, evaluate, result_from_compare
 
-__all__ = ["BARRIER", "check_posdef", "check_quadrature", "check_partials", "check_limits", "check_unbounded"]
+__all__ = ["BARRIER", "CONSTANTS", "check_posdef", "check_quadrature", "check_partials", "check_limits",
+           "check_unbounded", "check_identities", "check_lemma2_upper", "check_quadratic_lower", "constants_of"]
 
 #: the scenario's barrier derivation, as the laws use it
 BARRIER = Subject("the scenario's barrier derivation", barrier_of)
@@ -46,6 +54,8 @@ def _width(s: dict) -> np.ndarray:
 
 
 def _samples(d, ctx: Context, **kw) -> dict:
+    if not float_safe_near_zero(d):  # V_z1/z1 uncancelled (a barrier given as V): float64 references away from 0
+        kw["z0"] = (1e-3, 1e-2)
     return barrier_samples(ctx, is_asymmetric(d), min(ctx.samples, MAX_QUAD), **kw)
 
 
@@ -194,7 +204,10 @@ def check_partials(subject, ctx: Context) -> Result:
     for name, expr in parts.items():
         df = sp.factor(sp.diff(d.integrand, symbols[name]))  # factored: no cancellation in float64
         b = quadrature(df, d, s)
-        scale = quadrature(sp.Abs(df), d, s)
+        # the scale of the cancelling contributions; a barrier given as V whose integrand dV/dz1 SymPy cannot
+        # cancel keeps a difference of O(1) terms: its float64 rounding is relative to their magnitudes
+        mags = df if float_safe_near_zero(d) else sp.Add(*[sp.Abs(t) for t in sp.Add.make_args(sp.expand(df))])
+        scale = quadrature(sp.Abs(mags), d, s)
         c, r = _refined_compare(expr, d, s, near, b, scale)
         redone += r
         c.worst["partial"] = f"dV/d{name}"
@@ -269,7 +282,8 @@ def check_limits(subject, ctx: Context) -> Result:
     pars = [s["x_r"]] + [s[b] for b in bnames]
     at0 = np.asarray(core.map(n)(np.zeros(n), *pars)).reshape(len(names), n)
     att = np.asarray(core.map(n)(zt, *pars)).reshape(len(names), n)
-    g0 = evaluate(d.gain, syms, {**s, "z1": np.zeros(n)})
+    # g(x_r) = g_0 (the closed form of g may be 0/0 at z1 = 0 for a barrier given as V)
+    g0 = evaluate(d.gain if float_safe_near_zero(d) else d.taylor_gain[0], syms, {**s, "z1": np.zeros(n)})
     rows = []  # (rel error, quantity, where, value, reference, index)
     with mpmath.workdps(50):
         pts = {h: [(mpmath.mpf(float(sg * 1e-12 * wi)), *(mpmath.mpf(float(p[i])) for p in pars))
@@ -355,3 +369,175 @@ def check_unbounded(subject, ctx: Context) -> Result:
     why = ("V not increasing towards the bound" if not np.isfinite(ratio)
            else f"V's increase per decade decays (last/first = {ratio:.3g}): V stays bounded")
     return Result("fail", method, counterexample=cx, note=why)
+
+
+@design_claim("design.barrier.identities", section=_SECTION, printed=BARRIER,
+              summary="g, rho, omega and the partials the laws use equal their definitions from V "
+                      "(CasADi AD of V; symbolic where SymPy closes it)",
+              latex=(r"g=\frac{1}{z_1}\frac{\partial V_1}{\partial z_1},\ "
+                     r"\rho=g-\frac{1}{z_1}\frac{\partial V_1}{\partial x_r},\ "
+                     r"\omega=\frac{1}{z_1}\frac{\partial V_1}{\partial k_c}+\frac{z_1 g}{k_c}"))
+def check_identities(subject, ctx: Context) -> Result:
+    """The derivation's ``dV/dz1, dV/dx_r, dV/dk``, ``g``, ``rho``, ``omega`` against CasADi AD of its ``V``.
+
+    The identities that make the stabilising function (s3_9) turn (s3_8) into (s3_10) for any barrier:
+    ``V_z1 = z1 g``, ``V_xr = z1 (g - rho)``, ``V_kc = z1 (omega - z1 g/k_c)`` (asymmetric: ``V_kl = z1
+    omega_l``, ``V_ku = z1 omega_u``). Symbolically where ``sympy.cancel`` closes the difference (rational
+    forms); otherwise on samples with ``|z1| >= 1e-3`` of the width (the ``z1 -> 0`` branch is
+    ``design.barrier.limits``), the derivation's closed forms in float64 (mpmath where float64 disagrees)
+    against the gradient of ``V`` by CasADi AD. Errors are relative to the sum of the magnitudes.
+
+    Parameters
+    ----------
+    subject : Subject or derivation
+        The scenario's barrier derivation, or a planted one.
+    ctx : fxtsym.verify.Context
+        Samples, seeded generator and scenario.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    import casadi as ca
+
+    d = resolve(subject, ctx)
+    asym = is_asymmetric(d)
+    syms = param_symbols(d)
+    z = syms[0]
+    bn = bound_names(d)
+    parts = {"x_r": d.dV_dxr, **{b: getattr(d, f"dV_d{b.replace('_', '')}") for b in bn}}
+    # each identity as (name, derivation's side, the definition's partial of V, its multiplier)
+    ids = [("dV/dz1 = z1 g", z * d.gain, 0), ("dV/dz1 (stored)", d.dV_dz1, 0),
+           ("dV/dx_r = z1 (g - rho)", z * (d.gain - d.rho), 1), ("dV/dx_r (stored)", parts["x_r"], 1)]
+    if asym:
+        ids += [("dV/dk_l = z1 omega_l", z * d.omega_l, 2), ("dV/dk_u = z1 omega_u", z * d.omega_u, 3),
+                ("dV/dk_l (stored)", parts["k_l"], 2), ("dV/dk_u (stored)", parts["k_u"], 3)]
+    else:
+        ids += [("dV/dk_c = z1 (omega - z1 g/k_c)", z * (d.omega - z * d.gain / syms[2]), 2),
+                ("dV/dk_c (stored)", parts["k_c"], 2)]
+    symbolic = []
+    for name, expr, j in ids:
+        diff = expr - sp.diff(d.V, syms[j])
+        try:
+            if diff.is_rational_function(*syms) and sp.cancel(sp.together(diff)) == 0:
+                symbolic.append(name)
+        except (sp.PolynomialError, NotImplementedError, TypeError, ValueError):
+            pass
+    s = _samples(d, ctx)
+    w = _width(s)
+    keep = np.abs(s["z1"]) >= 1e-3 * w
+    s = {k: v[keep] for k, v in s.items()}
+    X = [ca.SX.sym(str(x)) for x in syms]
+    sub = dict(zip(syms, X))
+    terms = [blf.sympy_to_casadi(t, sub) for t in sp.Add.make_args(d.V)]
+    Vx = sum(terms[1:], terms[0])
+    # float64 rounds AD's gradient relative to the magnitudes of V's additive terms' gradients
+    mag = sum((ca.fabs(ca.gradient(t, ca.vertcat(*X))) for t in terms[1:]), ca.fabs(ca.gradient(terms[0], ca.vertcat(*X))))
+    grad = ca.Function("grad", X, [ca.gradient(Vx, ca.vertcat(*X)), mag])
+    n = s["z1"].size
+    G, M = (np.asarray(v).reshape(len(syms), n) for v in grad.map(n)(*[s[str(x)] for x in syms]))
+    worst, notes = None, []
+    for name, expr, j in ids:  # sampled against AD for every identity (symbolic ones included: AD is independent)
+        near = np.zeros(n, dtype=bool)
+        a = _closed(expr, d, s, near)
+        with np.errstate(all="ignore"):
+            err = np.abs(a - G[j]) / np.maximum(np.abs(G[j]), 1e-300)
+        a, _ = _refine(expr, d, s, a, ~(err <= 1e-2 * RTOL_QUAD))
+        c = compare(a, G[j], s, scale=M[j] + np.abs(a))
+        c.worst["identity"] = name
+        notes.append(f"{name}: {c.max_rel:.2g}")
+        if worst is None or not c.finite or c.max_rel > worst.max_rel:
+            worst = c
+    method = (f"CasADi AD of V on {n} samples with |z1| >= 1e-3 width (mpmath where float64 disagreed); "
+              f"symbolic (sympy.cancel) for {len(symbolic)} of {len(ids)}")
+    return result_from_compare(worst, method, rtol=RTOL_QUAD, note="max rel err " + ", ".join(notes),
+                               fail_note="the laws' design terms are not the derivatives of V")
+
+
+def constants_of(scenario):
+    """The barrier's constants for ``fxtsym tmax`` (:func:`fxtsym.bounds._barrier.barrier_constants`).
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+
+    Returns
+    -------
+    fxtsym.bounds._barrier.BarrierConstants
+    """
+    from fxtsym.bounds._barrier import barrier_constants
+
+    return barrier_constants(scenario, certify=0.0)
+
+
+#: the inequalities fxtsym tmax takes from the scenario's barrier, with their computed constants
+CONSTANTS = Subject("the scenario's barrier constants (fxtsym tmax)", constants_of)
+#: seconds of arb branch and bound per inequality inside ``fxtsym verify``
+CERT_SECONDS = 4.0
+
+
+def _bound_claim(subject, ctx: Context, which: str) -> Result:
+    from fxtsym.bounds import _barrier as B
+
+    bc = resolve(subject, ctx)
+    q = bc.upper if which == "upper" else bc.lower
+    sc = scenario_of(ctx)
+    head = f"{q.statement}; constant computed on {bc.domain}: {q.how}"
+    if q.constant is None:
+        cx = q.check.get("worst_point") or q.where
+        return Result("fail", head, counterexample={k: v for k, v in cx.items() if not isinstance(v, dict)},
+                      note=f"broken: {q.reason}; tmax prints no bound resting on it ({q.used_for})")
+    cert = None
+    if not sc.constraints.asymmetric and CERT_SECONDS > 0:
+        d = barrier_of(sc)
+        cert = B._certificate(d, False, dict(B.constraint_set(sc)), q.constant, which, CERT_SECONDS)
+    note = (f"c = {q.constant:g} (the paper's barrier: {q.paper_constant:g}); sampled check {q.check['status']} on "
+            f"{q.check['samples']} independent samples (worst margin {q.check['worst_margin']:.3g})")
+    if cert is not None:
+        note += (f"; arb branch and bound on {cert.get('domain', 'the TVIBLF box')}: {cert['status']}"
+                 + (f", proven fraction {cert['proven_fraction']:.3g}" if cert.get("proven_fraction") is not None
+                    else "") + (f" ({cert['note'][:120]})" if cert.get("note") else ""))
+    if q.check["status"] != "pass" or (cert is not None and cert["status"] == "refuted"):
+        cx = (cert or {}).get("counterexample") or q.check.get("worst_point")
+        return Result("fail", head, counterexample=cx, note=note)
+    return Result("pass", head, 0.0, 0.0, note=note)
+
+
+@design_claim("design.barrier.lemma2_upper", section=_SECTION, printed=CONSTANTS,
+              summary="V1 <= c_up z1^2 g on the constraint set (Lemma 2 type; lambda_1, lambda_2 of fxtsym tmax)",
+              latex=r"V_1\le c_{up}\,z_1^2\,g\quad(\text{Lemma 2: } c_{up}=1)")
+def check_lemma2_upper(subject, ctx: Context) -> Result:
+    """The Lemma-2-type bound ``V1 <= c_up z1^2 g`` with the constant ``fxtsym tmax`` uses for this barrier.
+
+    Parameters
+    ----------
+    subject : Subject or BarrierConstants
+        The scenario's barrier constants, or a planted one.
+    ctx : fxtsym.verify.Context
+        Scenario.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    return _bound_claim(subject, ctx, "upper")
+
+
+@design_claim("design.barrier.quadratic_lower", section=_SECTION, printed=CONSTANTS,
+              summary="V1 >= c_low z1^2 on the constraint set (the residual set's |z1| <= sqrt(Omega/c_low))",
+              latex=r"V_1\ge c_{low}\,z_1^2\quad(\text{paper: } c_{low}=1/2,\ |z_1|\le\sqrt{2\Omega})")
+def check_quadratic_lower(subject, ctx: Context) -> Result:
+    """The quadratic lower bound ``V1 >= c_low z1^2`` with the constant ``fxtsym tmax`` uses for this barrier.
+
+    Parameters
+    ----------
+    subject : Subject or BarrierConstants
+        The scenario's barrier constants, or a planted one.
+    ctx : fxtsym.verify.Context
+        Scenario.
+
+    Returns
+    -------
+    fxtsym.verify.Result
+    """
+    return _bound_claim(subject, ctx, "lower")

@@ -1,0 +1,360 @@
+"""Plugins: the way a design (the paper's, or a researcher's own) enters fxtsym.
+
+A plugin is a Python module, package or file that, when imported, registers what it brings through the
+public API: control laws (:func:`fxtsym.law`), claims with their certificate domains (:func:`fxtsym.claim`,
+:func:`fxtsym.certificate`) and barriers (:func:`fxtsym.register_barrier`). Nothing else is special about
+it; the paper itself is such a plugin (the distribution's entry point ``fxtsym.plugins``).
+
+Three ways in, all through :func:`load`:
+
+* ``--plugin MODULE_OR_FILE`` on every command (repeatable);
+* ``[plugins] modules = [...]`` in a scenario or campaign file (paths relative to that file);
+* the entry-point group ``fxtsym.plugins`` of installed distributions, loaded once, on the first use of a
+  registry (:func:`load_entry_points`; ``FXTSYM_ENTRY_POINTS=0`` turns it off).
+
+Loading is idempotent (one plugin named twice is imported once) and every failure is a
+:class:`PluginError` (a ``ValueError``: exit 2 on the command line) that names the plugin, its file and
+what broke, never the plugin's traceback. Each loaded plugin keeps the hash of the files it consists of
+(its own and the local modules it imported), which the simulator and C caches key on
+(:func:`fingerprint`), and :func:`refs` says what a worker process must load to see the same registries.
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import importlib
+import importlib.util
+import os
+import sys
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["Plugin", "PluginError", "load", "load_all", "load_entry_points", "loaded", "refs", "fingerprint",
+           "current", "absolute_refs", "ENTRY_POINT_GROUP"]
+
+#: the entry-point group of installed plugins
+ENTRY_POINT_GROUP = "fxtsym.plugins"
+
+
+class PluginError(ValueError):
+    """A plugin that cannot be loaded or registers something invalid (names the plugin and its file)."""
+
+
+@dataclass
+class Plugin:
+    """One loaded plugin.
+
+    Attributes
+    ----------
+    name : str
+        The import name (file plugins: ``fxtsym_plugin_<stem>_<hash>``).
+    ref : str
+        What was asked for: a module name or an absolute file path.
+    origin : str
+        Where it was named (``--plugin``, ``[plugins] modules`` of a file, an entry point).
+    files : tuple of str
+        Its source files: the module or package, and the local modules it imported (not the
+        standard library, not installed distributions, not fxtsym).
+    digest : str
+        SHA-256 over :attr:`files` (path and content).
+    registered : list of str
+        What it registered (``law:fxt-smc``, ``claim:s3_7``, ``barrier:log``), in order.
+    """
+
+    name: str
+    ref: str
+    origin: str
+    files: tuple = ()
+    digest: str = ""
+    registered: list = field(default_factory=list)
+
+    @property
+    def label(self) -> str:
+        """``ref`` as a user wrote it, with its file where that differs."""
+        f = self.files[0] if self.files else ""
+        return self.ref if (not f or f == self.ref) else f"{self.ref} ({f})"
+
+
+_LOADED: dict[str, Plugin] = {}  # by ref
+_STACK: list[Plugin] = []  # plugins being imported (registrations are attributed to the innermost)
+_EP = {"state": "new"}  # entry points: new -> loading -> done
+
+
+def current() -> Plugin | None:
+    """The plugin whose import is running (registrations are attributed to it), or ``None``.
+
+    Returns
+    -------
+    Plugin or None
+    """
+    return _STACK[-1] if _STACK else None
+
+
+def note(kind: str, name: str) -> None:
+    """Record that the running plugin registered ``kind:name`` (called by the registries).
+
+    Parameters
+    ----------
+    kind : str
+        ``"law"``, ``"claim"``, ``"certificate"`` or ``"barrier"``.
+    name : str
+    """
+    p = current()
+    if p is not None:
+        p.registered.append(f"{kind}:{name}")
+
+
+def _site_roots() -> tuple:
+    import sysconfig
+
+    roots = {sys.prefix, sys.base_prefix, sys.exec_prefix}
+    for k in ("stdlib", "platstdlib", "purelib", "platlib"):
+        with contextlib.suppress(KeyError):
+            roots.add(sysconfig.get_paths()[k])
+    roots.add(str(Path(__file__).resolve().parent))  # fxtsym itself: its sources are keyed separately
+    return tuple(str(Path(r).resolve()) for r in roots if r)
+
+
+def _local_files(before: set, main: list) -> tuple:
+    """``main`` and the source files of the modules imported since ``before`` that are the user's own."""
+    roots = _site_roots()
+    out = list(main)
+    for name in sorted(set(sys.modules) - before):
+        f = getattr(sys.modules.get(name), "__file__", None)
+        if not f or not f.endswith(".py"):
+            continue
+        f = str(Path(f).resolve())
+        if f not in out and not any(f.startswith(r + os.sep) for r in roots):
+            out.append(f)
+    return tuple(out)
+
+
+def _digest(files) -> str:
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.encode())
+        with contextlib.suppress(OSError):
+            h.update(Path(f).read_bytes())
+    return h.hexdigest()
+
+
+def _is_path(ref: str) -> bool:
+    return ref.endswith(".py") or os.sep in ref or "/" in ref or Path(ref).is_dir()
+
+
+def _where(exc: BaseException, files) -> str:
+    """``file:line`` of the innermost frame of ``exc`` inside the plugin's files (else the innermost)."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    inside = [f for f in frames if str(Path(f.filename).resolve()) in set(files)] or frames[-1:]
+    return f"{inside[-1].filename}:{inside[-1].lineno}" if inside else ""
+
+
+def load(ref: str, *, origin: str = "--plugin", base: str | os.PathLike | None = None) -> Plugin:
+    """Import plugin ``ref`` once (a module name, a ``.py`` file or a package directory).
+
+    Parameters
+    ----------
+    ref : str
+        An importable module name (``my_lab.laws``) or a path (``laws.py``, ``plugins/my_pkg``).
+    origin : str
+        Where it was named, for messages (``--plugin``, ``[plugins] modules in FILE``, ``entry point X``).
+    base : path-like, optional
+        Directory relative paths are taken from (the directory of the file that names them).
+
+    Returns
+    -------
+    Plugin
+
+    Raises
+    ------
+    PluginError
+        ``ref`` is not a string, the file or module does not exist, or importing it raised (the message
+        names the plugin, the file and line, and the exception).
+    """
+    if not isinstance(ref, str) or not ref.strip():
+        raise PluginError(f"{origin}: a plugin must be a module name or a .py file, got {ref!r}")
+    ref = ref.strip()
+    load_entry_points()  # the installed plugins first: a name clash is then blamed on the newcomer
+    if _is_path(ref):
+        path = Path(ref).expanduser()
+        if not path.is_absolute():
+            path = Path(base or ".") / path
+        path = path.resolve()
+        key = str(path)
+        if key in _LOADED:
+            return _LOADED[key]
+        target = path / "__init__.py" if path.is_dir() else path
+        if not target.is_file():
+            raise PluginError(f"{origin}: plugin file {ref!r} not found ({target})")
+        if target.suffix != ".py":
+            raise PluginError(f"{origin}: plugin {ref!r} must be a .py file or a package directory")
+        name = f"fxtsym_plugin_{path.stem if path.suffix else path.name}_{hashlib.sha256(key.encode()).hexdigest()[:8]}"
+        name = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
+        spec = importlib.util.spec_from_file_location(
+            name, target, submodule_search_locations=[str(path)] if path.is_dir() else None)
+        plugin = Plugin(name, key, origin, (str(target),))
+        return _run(plugin, lambda: _exec_spec(spec, name))
+    if ref in _LOADED:
+        return _LOADED[ref]
+    try:
+        spec = importlib.util.find_spec(ref)
+    except (ImportError, ValueError) as exc:
+        raise PluginError(f"{origin}: plugin module {ref!r} cannot be found: {exc}") from None
+    if spec is None:
+        raise PluginError(f"{origin}: plugin module {ref!r} is not importable (no such module on sys.path; "
+                          f"a file needs its path, e.g. ./{ref.replace('.', '/')}.py)")
+    main = [str(Path(spec.origin).resolve())] if spec.origin and spec.origin.endswith(".py") else []
+    if spec.submodule_search_locations:  # a package: every module of it is its source
+        for loc in spec.submodule_search_locations:
+            main += sorted(str(p.resolve()) for p in Path(loc).rglob("*.py") if str(p.resolve()) not in main)
+    plugin = Plugin(ref, ref, origin, tuple(main))
+    return _run(plugin, lambda: importlib.import_module(ref))
+
+
+def _exec_spec(spec, name):
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        sys.modules.pop(name, None)
+        raise
+    return module
+
+
+def _run(plugin: Plugin, importer) -> Plugin:
+    before = set(sys.modules)
+    _STACK.append(plugin)
+    try:
+        importer()
+    except PluginError as exc:  # a nested plugin's own error: keep its words, say who named it
+        raise PluginError(f"plugin {plugin.label} (named by {plugin.origin}): {exc}") from None
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a plugin's error is the user's, shown in one line
+        where = _where(exc, plugin.files)
+        raise PluginError(f"plugin {plugin.label} (named by {plugin.origin}) failed to load"
+                          f"{' at ' + where if where else ''}: {type(exc).__name__}: {exc}") from None
+    finally:
+        _STACK.pop()
+    plugin.files = _local_files(before, list(plugin.files))
+    plugin.digest = _digest(plugin.files)
+    _LOADED[plugin.ref] = plugin
+    return plugin
+
+
+def absolute_refs(refs, here) -> list:
+    """``refs`` with every relative path made absolute against directory ``here`` (module names kept).
+
+    A scenario's ``[plugins] modules`` are relative to its file; stored absolute, a copy of the scenario
+    (a campaign run, a worker, a designed scenario) finds the same files.
+
+    Parameters
+    ----------
+    refs : list
+        As read from the file (non-strings are kept for the validation to report).
+    here : path-like
+
+    Returns
+    -------
+    list
+    """
+    here = Path(here).resolve()
+    return [str((here / r).expanduser().resolve()) if isinstance(r, str) and r.strip() and _is_path(r.strip())
+            and not Path(r.strip()).expanduser().is_absolute() else r for r in refs]
+
+
+def load_all(refs, *, origin: str = "--plugin", base=None) -> list:
+    """:func:`load` each of ``refs`` in order.
+
+    Parameters
+    ----------
+    refs : iterable of str
+    origin : str
+    base : path-like, optional
+
+    Returns
+    -------
+    list of Plugin
+
+    Raises
+    ------
+    PluginError
+    """
+    if isinstance(refs, str):
+        refs = [refs]
+    return [load(r, origin=origin, base=base) for r in refs]
+
+
+def load_entry_points() -> list:
+    """Load every plugin of the entry-point group :data:`ENTRY_POINT_GROUP`, once per process.
+
+    Called by the registries on their first use, so an installed plugin (the paper's) is there for every
+    command and every worker without being named. ``FXTSYM_ENTRY_POINTS=0`` skips them (a bare engine).
+
+    Returns
+    -------
+    list of Plugin
+        The plugins loaded by this call (empty after the first).
+
+    Raises
+    ------
+    PluginError
+        An entry point that does not load (naming the distribution and the entry point).
+    """
+    if _EP["state"] != "new" or os.environ.get("FXTSYM_ENTRY_POINTS", "1") == "0":
+        return []
+    _EP["state"] = "loading"
+    from importlib.metadata import entry_points
+
+    out = []
+    try:
+        eps = sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name)
+        for ep in eps:
+            dist = getattr(getattr(ep, "dist", None), "name", "?")
+            out.append(load(ep.value.split(":")[0], origin=f"entry point {ep.name!r} of distribution {dist!r}"))
+    finally:
+        _EP["state"] = "done"
+    return out
+
+
+def loaded() -> tuple:
+    """The loaded plugins, in load order.
+
+    Returns
+    -------
+    tuple of Plugin
+    """
+    return tuple(_LOADED.values())
+
+
+def refs() -> tuple:
+    """What a worker process must :func:`load_all` to have this process's registries (entry points load
+    by themselves there).
+
+    Returns
+    -------
+    tuple of str
+        Module names and absolute file paths, in load order, without the entry-point plugins.
+    """
+    return tuple(p.ref for p in _LOADED.values() if not p.origin.startswith("entry point"))
+
+
+def fingerprint(names=None) -> str:
+    """SHA-256 over the files of the loaded plugins (``names``: only those import names).
+
+    Parameters
+    ----------
+    names : iterable of str, optional
+        :attr:`Plugin.name` values; default every loaded plugin.
+
+    Returns
+    -------
+    str
+    """
+    keep = None if names is None else set(names)
+    h = hashlib.sha256()
+    for p in _LOADED.values():
+        if keep is None or p.name in keep:
+            h.update(p.name.encode())
+            h.update(p.digest.encode())
+    return h.hexdigest()

@@ -1,0 +1,170 @@
+"""The plugin API (issue 18): a user's law written outside the repository, loaded by ``--plugin``, by a
+scenario's ``[plugins]`` table, by a campaign (its pool workers load the same plugin) and by the entry-point
+group of an installed distribution; the caches key on the plugin's source; bad plugins are refused by name."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fxtsym
+from fxtsym.cli import main
+
+LAW = textwrap.dedent('''
+    import fxtsym
+
+    K = {K}
+
+    @fxtsym.law("{name}", title="FxT+SMC test", kind="model")
+    def law(b):
+        return fxtsym.LawTerms(u=b.model_compensation() + b.feedback() - K * b.smooth_sign(b.z2, 0.05))
+''')
+
+
+def _plugin(path: Path, name: str, K: float = 2.0) -> Path:
+    path.write_text(LAW.format(K=K, name=name))
+    return path
+
+
+def _cli(args, cwd, env=None):
+    e = dict(os.environ, **(env or {}))
+    return subprocess.run([sys.executable, "-m", "fxtsym.cli", *map(str, args)], cwd=cwd, env=e,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_plugin_law_equals_the_paper_law_plus_its_term(tmp_path):
+    """(s3_14) + ``-K sat(z2)``: the plugin's step differs from the paper's fxt by exactly ``J^T (-K sat(z2))``."""
+    _plugin(tmp_path / "smc_eq.py", "smc-eq", K=3.0)
+    fxtsym.load_plugin(str(tmp_path / "smc_eq.py"))
+    assert "smc-eq" in fxtsym.controller_names()
+    sc = fxtsym.paper_scenario()
+    a, b = fxtsym.build_controller("fxt", sc), fxtsym.build_controller("smc-eq", sc)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q = np.array([0.3, 1.9]) + rng.normal(0, 0.05, 2)
+        args = dict(t=0.7, q=q, dq=rng.normal(0, 0.3, 2), fe=rng.normal(0, 1, 2), xa=rng.normal(0, 0.02, 4),
+                    W=np.zeros(0))
+        oa, ob = a.step(**args), b.step(**args)
+        z2 = np.asarray(oa["z2"]).ravel()
+        assert np.allclose(np.asarray(ob["z2"]).ravel(), z2, rtol=0, atol=1e-15)
+        du = -3.0 * z2 / np.sqrt(z2**2 + 0.05**2)
+        assert np.allclose(np.asarray(ob["u"]).ravel() - np.asarray(oa["u"]).ravel(), du, rtol=1e-12, atol=1e-12)
+
+
+def test_plugin_law_runs_through_simulate_help_and_a_pool_campaign(tmp_path):
+    """The registry is live: ``--help`` lists the law, ``simulate`` and a 2-worker campaign run it."""
+    _plugin(tmp_path / "smc_cli.py", "smc-cli")
+    r = _cli(["--plugin", "smc_cli.py", "--help"], tmp_path)
+    assert r.returncode == 0 and "smc-cli" in r.stdout and "FxT+SMC test" in r.stdout
+    r = _cli(["simulate", "--plugin", "smc_cli.py", "--controller", "smc-cli", "--t-final", "0.3", "--out", "o"],
+             tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "o" / "smc-cli.json").read_text())["controller"] == "smc-cli"
+    (tmp_path / "c.toml").write_text('[campaign]\nname = "p"\ncontrollers = ["smc-cli"]\n[run]\nt_final = 0.3\n'
+                                     'lyapunov = false\n[axes]\n"gains.k1[0]" = [5.0, 9.0]\n')
+    r = _cli(["campaign", "c.toml", "--plugin", "smc_cli.py", "--workers", "2", "--out", "camp", "--quiet",
+              "--no-figures"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    recs = [json.loads(x) for x in (tmp_path / "camp" / "runs.jsonl").read_text().splitlines()]
+    assert [x["status"] for x in recs] == ["ok", "ok"] and {x["controller"] for x in recs} == {"smc-cli"}
+
+
+def test_scenario_plugins_table_is_relative_to_its_file_and_reaches_campaign_workers(tmp_path):
+    """``[plugins] modules`` of a base scenario in another directory: a campaign's workers find the plugin."""
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "scn").mkdir()
+    _plugin(tmp_path / "lib" / "smc_rel.py", "smc-rel")
+    (tmp_path / "scn" / "s.toml").write_text('[plugins]\nmodules = ["../lib/smc_rel.py"]\n[sim]\nt_final = 0.3\n')
+    (tmp_path / "c.toml").write_text('[campaign]\nname = "r"\nbase = "scn/s.toml"\ncontrollers = ["smc-rel", "fxt"]\n'
+                                     '[run]\nlyapunov = false\n[axes]\n"gains.k4" = [1.0]\n')
+    r = _cli(["campaign", "c.toml", "--workers", "2", "--out", "camp", "--quiet", "--no-figures"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    recs = [json.loads(x) for x in (tmp_path / "camp" / "runs.jsonl").read_text().splitlines()]
+    assert sorted(x["controller"] for x in recs) == ["fxt", "smc-rel"] and all(x["status"] == "ok" for x in recs)
+    sc = fxtsym.load(tmp_path / "scn" / "s.toml")
+    assert sc.plugins.modules == (str((tmp_path / "lib" / "smc_rel.py").resolve()),)
+
+
+def test_simulator_cache_key_covers_the_plugin_source(tmp_path):
+    """Issue 18's cache bug: change one constant of the plugin, the same run gives the new law's max|u|; restore
+    it, the old value comes back (from the cache, whose entries now differ by the plugin's hash)."""
+    env = {"FXTSYM_CACHE_DIR": str(tmp_path / "cache")}
+    plug = tmp_path / "smc_cache.py"
+
+    def max_u(K, out):
+        _plugin(plug, "smc-cache", K=K)
+        r = _cli(["simulate", "--plugin", plug, "--controller", "smc-cache", "--t-final", "0.3", "--out", out],
+                 tmp_path, env)
+        assert r.returncode == 0, r.stderr
+        return json.loads((tmp_path / out / "smc-cache.json").read_text())["max_abs_u"]
+
+    a, b, c = max_u(2.0, "a"), max_u(60.0, "b"), max_u(2.0, "c")
+    assert a != b and a == c
+    assert len(list((tmp_path / "cache" / "sim").iterdir())) >= 2  # one entry per plugin source
+
+
+def test_entry_point_plugin_of_an_installed_distribution_is_loaded_without_naming_it(tmp_path):
+    """The entry-point group ``fxtsym.plugins``: a distribution on the path brings its law to every command."""
+    site = tmp_path / "site"
+    (site / "labplug-0.1.dist-info").mkdir(parents=True)
+    (site / "labplug-0.1.dist-info" / "METADATA").write_text("Metadata-Version: 2.1\nName: labplug\nVersion: 0.1\n")
+    (site / "labplug-0.1.dist-info" / "entry_points.txt").write_text("[fxtsym.plugins]\nlab = labplug\n")
+    _plugin(site / "labplug.py", "lab-smc")
+    env = {"PYTHONPATH": str(site)}
+    r = _cli(["--help"], tmp_path, env)
+    assert r.returncode == 0 and "lab-smc" in r.stdout and "labplug" in r.stdout
+    r = _cli(["simulate", "--controller", "lab-smc", "--t-final", "0.2", "--out", "o"], tmp_path, env)
+    assert r.returncode == 0, r.stderr
+    r = _cli(["--help"], tmp_path, dict(env, FXTSYM_ENTRY_POINTS="0"))
+    assert "lab-smc" not in r.stdout and "fxt-nn" not in r.stdout  # a bare engine: no plugin at all
+
+
+BAD = {
+    "import": ("import fxtsym\nx = 1\nraise RuntimeError('lab setup missing')\n", "bad_import.py:3",
+               "RuntimeError: lab setup missing"),
+    "twice": ("import fxtsym\n@fxtsym.law('fxt')\ndef f(b):\n    return fxtsym.LawTerms(u=b.feedback())\n",
+              "law 'fxt' is registered twice", "derivations/fxtsym_fxttviblf/laws.py"),
+    "shape": ("import fxtsym\n@fxtsym.law('bad-shape')\ndef f(b):\n    return fxtsym.LawTerms(u=b.feedback()[0])\n",
+              "u must have shape (2, 1)", "bad_shape.py:2"),
+    "raises": ("import fxtsym\n@fxtsym.law('bad-raises')\ndef f(b):\n    return fxtsym.LawTerms(u=b.no_such)\n",
+               "bad_raises.py:4", "AttributeError"),
+    "returns": ("import fxtsym\n@fxtsym.law('bad-returns')\ndef f(b):\n    return b.feedback()\n",
+                "must return fxtsym.LawTerms", "bad_returns.py:2"),
+    "stray": ("import casadi as ca\nimport fxtsym\n@fxtsym.law('bad-stray')\ndef f(b):\n"
+              "    return fxtsym.LawTerms(u=b.feedback() + ca.SX.sym('kx'))\n", "not inputs of the step: kx",
+              "bad_stray.py:3"),
+    "name": ("import fxtsym\n@fxtsym.law('9 lives')\ndef f(b):\n    return fxtsym.LawTerms(u=b.feedback())\n",
+             "law name must start with a letter", "bad_name.py"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_plugin_is_refused_with_exit_2_naming_file_and_condition(tmp_path, case):
+    text, *needles = BAD[case]
+    f = tmp_path / f"bad_{case}.py"
+    f.write_text(text)
+    ctrl = {"shape": "bad-shape", "raises": "bad-raises", "returns": "bad-returns", "stray": "bad-stray"}.get(case, "fxt")
+    r = _cli(["simulate", "--plugin", f.name, "--controller", ctrl, "--t-final", "0.2", "--out", "o"], tmp_path)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1
+    for n in needles:
+        assert n in r.stderr, r.stderr
+    # nothing written (the output directory's lock file aside, issue 22)
+    assert not list((tmp_path / "o").glob("*"))
+
+
+def test_missing_plugin_and_bad_plugins_table_are_named(tmp_path):
+    """A plugin that does not exist (``--plugin``, a scenario's and a campaign's table) is named with its origin."""
+    assert main(["tmax", "--plugin", str(tmp_path / "nope.py"), "--no-sim"]) == 2
+    (tmp_path / "s.toml").write_text('[plugins]\nmodules = ["missing_lab_plugin_xyz"]\n')
+    with pytest.raises(fxtsym.PluginError, match=r"s\.toml.*missing_lab_plugin_xyz.*not importable"):
+        fxtsym.load(tmp_path / "s.toml")
+    (tmp_path / "t.toml").write_text('[plugins]\nmodules = "one.py"\n')
+    with pytest.raises(fxtsym.ConfigError, match=r"\[plugins\] modules must be a list"):
+        fxtsym.load(tmp_path / "t.toml")
