@@ -122,12 +122,14 @@ __all__ = ["__version__", "Scenario", "Plant", "Gains", "Admittance", "NNConfig"
 #   fxtsym.claim_modules(*names)                                         claim modules imported by the verifier
 #   Context, Result, compare, inequality, result_from_compare, lambdify  (fxtsym.verify)
 #   Problem, Domain, coord, NotApplicable                                (fxtsym.certify)
+#   register_barrier, barriers                                           (fxtsym.blf, a barrier of a plugin)
 _LAZY = {
     "claim": "fxtsym.claims", "certificate": "fxtsym.claims", "claim_modules": "fxtsym.claims",
     "Context": "fxtsym.verify", "Result": "fxtsym.verify", "compare": "fxtsym.verify",
     "inequality": "fxtsym.verify", "result_from_compare": "fxtsym.verify", "lambdify": "fxtsym.verify",
     "Problem": "fxtsym.certify", "Domain": "fxtsym.certify", "coord": "fxtsym.certify",
     "NotApplicable": "fxtsym.certify",
+    "register_barrier": "fxtsym.blf", "barriers": "fxtsym.blf",
 }
 
 

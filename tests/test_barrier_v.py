@@ -308,3 +308,21 @@ def test_barrier_examples_run_verify_simulate_tmax_export(name, tmp_path, capsys
     if shutil.which("cc") or shutil.which("gcc"):
         assert main(["export-c", "--controller", "fxt", "--config", cfg, "--out", str(tmp_path / "c"),
                      "--build"]) == 0
+
+
+def test_asymmetric_V_identities_s3_10_and_constants():
+    """[barrier] V in k_l, k_u: the log-BLF of the state for asymmetric bounds, (s3_10) holds with its g."""
+    from fxtsym.bounds._barrier import barrier_constants
+
+    V = ("log((k_u - x_r)*(x_r - k_l)/((k_u - eta1)*(eta1 - k_l)))/2 "
+         "- z1*(1/(k_u - x_r) - 1/(x_r - k_l))/2")
+    base = load(ROOT / "examples" / "three_link_asymmetric.toml")
+    sc = replace(base, barrier=Barrier(V=V))
+    for cid in ("design.barrier.identities", "design.barrier.limits", "design.alpha.s3_10"):
+        r = _run(cid, sc, samples=300)
+        assert r.status == "pass", (cid, r.note, r.counterexample)
+    bc = barrier_constants(sc)
+    # g(0) = phi''(x_r) = (1/(k_u - x_r)^2 + 1/(x_r - k_l)^2)/2 >= 4/(k_u - k_l)^2 (at the centre): c_low = 2/w_max^2
+    assert bc.c_up == 1.0 and bc.c_low is not None and bc.c_low != 0.5
+    with pytest.raises(ConfigError, match=r"\[barrier\] V has names \['k_c'\]"):
+        replace(base, barrier=Barrier(V=LOG_V))  # k_c with asymmetric [constraints]

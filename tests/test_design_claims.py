@@ -64,7 +64,9 @@ def test_design_claim_ids_are_namespaced_and_unique():
     assert len(ids) == len(set(ids)) and all(i.startswith(verify.DESIGN_PREFIX) for i in ids)
     assert {"design.barrier.posdef", "design.barrier.quadrature", "design.barrier.partials",
             "design.barrier.limits", "design.barrier.unbounded", "design.alpha.s3_10", "design.arm.Mx_spd",
-            "design.arm.prop2", "design.arm.eq4"} == set(ids)
+            "design.arm.prop2", "design.arm.eq4",
+            # issue 18: V's derivative identities and the inequalities fxtsym tmax takes from the barrier
+            "design.barrier.identities", "design.barrier.lemma2_upper", "design.barrier.quadratic_lower"} == set(ids)
 
 
 def test_only_design_prefix_selects_the_design_claims_only():
@@ -80,7 +82,11 @@ def test_only_design_prefix_selects_the_design_claims_only():
 def test_every_design_claim_passes_on_the_shipped_scenarios(name, scenarios):
     res = verify.run(design_claims(), samples=SAMPLES, seed=1, scenario=scenarios[name])
     bad = [(c.id, r.status, r.note, r.counterexample) for c, r, _ in res if r.status != "pass"]
-    assert not bad
+    # issue 18: examples/user_barrier.toml breaks the Lemma-2-type bound (V1/(z1^2 g) unbounded as x_r -> k_c):
+    # a finding, the one expected failure (tests/test_barrier_v.py checks it independently)
+    expected = [b for b in bad if name == "user_barrier" and b[0] == "design.barrier.lemma2_upper"
+                and "grows without bound" in b[2]]
+    assert bad == expected and (name != "user_barrier" or expected)
 
 
 # ---------------------------------------------------------------------------------------- barrier
@@ -209,7 +215,9 @@ def test_cli_verify_config_design_only_from_an_empty_directory(tmp_path, monkeyp
     doc = json.loads((tmp_path / "v.json").read_text())
     assert doc["claims"] == [] and doc["scenario"] == str(cfg)
     assert [r["id"] for r in doc["design"]] == [i for i in _claims() if i.startswith("design.barrier")]
-    assert all(r["status"] == "pass" for r in doc["design"])
+    # issue 18: the user barrier breaks V1 <= c_up z1^2 g (a finding, not a crash: exit 0)
+    assert all(r["status"] == "pass" for r in doc["design"] if r["id"] != "design.barrier.lemma2_upper")
+    assert next(r for r in doc["design"] if r["id"] == "design.barrier.lemma2_upper")["status"] == "fail"
     text = (tmp_path / "d.md").read_text()
     assert f"## Design claims of `{cfg}`" in text and "| `design.barrier.unbounded` |" in text
 

@@ -114,3 +114,13 @@ def test_design_applies_to_the_example_law_and_not_to_a_law_without_a_bound(plug
     assert "smc-unbounded" not in design_controllers()
     with pytest.raises(fxtsym.ConfigError, match=r"--controller must be one of .*got 'smc-unbounded'"):
         DesignTargets(t_max=10.0, controller="smc-unbounded")
+
+
+def test_reproduce_runs_the_plugin_law_beside_the_paper_s(tmp_path, plugin):
+    """``reproduce`` runs every registered law: the plugin's row has no published value ("—")."""
+    assert main(["reproduce", "--plugin", str(PLUGIN), "--no-variants", "--t-final", "0.1", "--quiet",
+                 "--out", str(tmp_path)]) == 0
+    runs = json.loads((tmp_path / "reproduce.json").read_text())["runs"]
+    assert "fxt-smc" in runs and "fxt" in runs
+    row = [ln for ln in (tmp_path / "table2.md").read_text().splitlines() if ln.startswith("| FxTTVIBLF+SMC | 1 |")]
+    assert row and "| — | — |" in row[0]

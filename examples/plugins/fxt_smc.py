@@ -9,8 +9,9 @@ only (``fxtsym.*``); the paper's own plugin (``fxtsym_fxttviblf``) is written th
 * **claim** ``fxt_smc.dissipation``: the term only removes energy, ``z2 * z2/sqrt(z2^2 + W_S^2) >= 0``
   (so the added term enters dV2/dt as ``-K_S z2^T sat(z2) <= 0`` and Theorem 1's inequality (s3_18) keeps
   holding: the law may keep the paper's fixed-time bound); sampled, and certified by arb on a box.
-* **barrier** ``log-blf``: the classic log barrier ``V = 1/2 log(k_c^2/(k_c^2 - z1^2))`` in the error,
-  selected in a scenario by ``[barrier] name = "log-blf"``.
+* **barrier** ``smc-log``: the log-BLF written in the state, as a Bregman divergence so that it vanishes at
+  the moving reference (``examples/barriers/log_blf.toml`` explains the form), selected in a scenario by
+  ``[barrier] name = "smc-log"``.
 """
 import numpy as np
 import sympy as sp
@@ -88,3 +89,8 @@ def certify_dissipation(printed):
     z = fxtsym.coord("z2")
     dom = fxtsym.Domain("|z2| <= 10 m/s", ((z, -10.0, 10.0),), subs={Z2: z})
     return fxtsym.Problem("z2 sat(z2) >= 0", dom, -printed, touch=({z: 0},))
+
+
+fxtsym.register_barrier(
+    "smc-log", V="log((k_c**2 - x_r**2)/(k_c**2 - eta1**2))/2 - x_r*z1/(k_c**2 - x_r**2)",
+    description="log-BLF in the state, minus its value and slope at x_r (V1(0) = 0, V1 -> inf at |eta1| = k_c)")

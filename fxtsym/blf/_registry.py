@@ -104,6 +104,9 @@ def register_barrier(name: str, *, V: str | None = None, integrand: str | None =
         raise ValueError(f"{where}: " + "; ".join(problems))
     entry = BarrierEntry(name, form, text, asym, description)
     _REGISTRY[name] = entry
+    from fxtsym import plugins
+
+    plugins.note("barrier", name)  # attributed to the plugin being imported (the caches key on its source)
     return entry
 
 

@@ -327,6 +327,19 @@ def _check_v(text: str, V: sp.Expr, asymmetric: bool, key: str):
     return BarrierCheck(text, asymmetric, V, tuple(problems), tuple(notes))
 
 
+def _poles(gain: sp.Expr):
+    """The partial-fraction form of a rational ``g`` in ``z1`` with exact slopes (``(const, ((A, c, s, p), ...))``),
+    or ``None``."""
+    from fxtsym.blf._casadi import _pole_form
+
+    form = _pole_form(gain)
+    if form is None:
+        return None
+    const, poles = form
+    # _pole_form keeps float slopes (CasADi's); SymPy's coefficients take them exact
+    return const, tuple((A, c, sp.nsimplify(sl), pw) for A, c, sl, pw in poles)
+
+
 def _cancelled(expr: sp.Expr) -> sp.Expr:
     """``expr`` with ``z1`` cancelled where it is rational in ``z1`` (then no 0/0 at ``z1 = 0``)."""
     try:
@@ -386,7 +399,16 @@ def derive_v(V: sp.Expr, *, asymmetric: bool, order: int = 16, limits=True):
         omegas = (_cancelled(dV[K_C] / Z1 + Z1 * gain / K_C),)
     # V = sum_j g_j z1^(j+2)/(j+2) (the core's convention; V's z1^0, z1^1 terms vanish, checked), so
     # g_j = V^(j+2)(0)/(j+1)!: successive derivatives (sympy.series is far slower on logarithms)
-    if regular and gain.is_rational_function(Z1):  # the integrand core's exact recurrence (fast, cancelled)
+    form = _poles(gain) if regular else None
+    if form is not None:
+        # g = A_0 + sum_i A_i (c_i + s_i z1)^(-p_i) (partial fractions in z1): each coefficient a short sum of
+        # products, well conditioned up to the bounds (the expanded numerators of the integrand core's
+        # recurrence cancel catastrophically in float64 near a bound for V-derived gains)
+        const, poles = form
+        taylor = tuple((const if j == 0 else 0) + sum(A * (-sl) ** j * sp.binomial(pw + j - 1, j) * c ** (-pw - j)
+                                                      for A, c, sl, pw in poles) for j in range(order))
+        dtaylor = tuple(tuple(sp.diff(t, s) for t in taylor) for s in (X_R, *bounds))
+    elif regular and gain.is_rational_function(Z1):  # the integrand core's exact recurrence
         taylor, *dtaylor = _taylor(gain.subs(Z1, DELTA), order, (X_R, *bounds))
     else:
         taylor, D = [], sp.diff(V_z, Z1)

@@ -11,6 +11,9 @@ axes (``m = 2`` for two links, ``3`` (x, y, phi) for ``n >= 3``), from the scena
 * ``lambda_max(M_x)`` over the workspace, which ``lambda_3, lambda_4`` need: certified by interval
   arithmetic (closed form for two links; joint-space branch and bound with python-flint for ``n >= 3``),
   or, where no bound is proven, a sampled maximum labelled ``certified = False`` (never a bound).
+* The inequalities taken from the barrier (:func:`barrier_constants`): ``V1 <= c_up z1^2 g`` (Lemma 2 type,
+  in ``lambda_1, lambda_2``) and ``V1 >= c_low z1^2`` (the residual set's ``|z1|`` bound), with constants
+  computed for the scenario's barrier; a broken one voids every number resting on it.
 * Which ``lambda`` limits ``alpha`` and ``beta``, and ``dT_max/d log g`` for every gain (:func:`sensitivity`).
 
 Readings (the paper treats the gains as scalars; Table I gives them per axis): ``theta_1, theta_2, k_2,
@@ -20,6 +23,7 @@ reported); (s3_25) applies Lemma 3 at ``2 q_c - 1`` (``[bounds] lemma3_exponent`
 ``sigma + 1/2 ||eps_bar||^2`` (``sigma_total``). The constrained box contains ``x = 0`` where the 2-link
 ``J`` is singular, so the default workspace is the annulus ``r_min <= |x| <= r_max`` within the box.
 """
+from fxtsym.bounds._barrier import BarrierConstants, BarrierInequality, barrier_constants
 from fxtsym.bounds._certification import MatrixBound, describe_box, lambda_max_cartesian, lambda_max_joint, \
     lambda_max_mx_closed_form
 from fxtsym.bounds._cli import register_cli
@@ -35,7 +39,7 @@ from fxtsym.bounds._workspace import (base_radius_range, radius_range, reach, re
 from fxtsym.config import BoundsSettings
 from fxtsym.task import task_origin
 
-__all__ = ["BoundsSettings", "MatrixBound", "TmaxResult", "tmax_problems", "lemma3_constants", "lemma3_exponent_of",
+__all__ = ["BarrierConstants", "BarrierInequality", "barrier_constants", "BoundsSettings", "MatrixBound", "TmaxResult", "tmax_problems", "lemma3_constants", "lemma3_exponent_of",
            "lambdas", "alpha_beta", "model_based_v", "sigma_bound", "tmax_classical", "tmax_tight", "residual_set",
            "v_for_residual", "workspace_box", "radius_range", "base_radius_range", "reach", "task_origin",
            "lambda_max_cartesian", "lambda_max_joint", "lambda_max_mx_closed_form", "lambda_max_nd", "describe_box",

@@ -266,13 +266,14 @@ def _extremes(d, asymmetric: bool, bset: dict) -> dict:
 
 
 def _boundary_probe(d, asymmetric: bool, frac: tuple) -> dict:
-    """``sup V1/(z1^2 g)`` towards the boundary the grid's supremum sits at, in mpmath (60 digits).
+    """``sup V1/(z1^2 g)`` towards the boundary the grid's supremum sits at, in mpmath (150 digits).
 
     The coordinate at the edge (``x_r`` or ``eta1``, as a fraction of the width) is taken ``10^-7``,
     ``10^-14``, ``10^-28``, ``10^-56`` from its bound; at each depth the other coordinate maximises the
-    ratio over 64 fractions clustered towards both ends and at ``t^(1/2)``, ``t^(1/4)`` from each. A supremum that converges has increments per
-    doubling of ``log(1/distance)`` that shrink (ratio ``r <= 0.6``); its limit is estimated as
-    ``v_4 + Delta_4 r/(1 - r)``. Increments that do not shrink: the ratio grows without bound.
+    ratio over 64 fractions clustered towards both ends and at ``t^(1/2)``, ``t^(1/4)`` from each. A
+    supremum that converges has increments per doubling of ``log(1/distance)`` that shrink (ratio
+    ``r <= 0.6``); its limit is estimated as ``v_4 + Delta_4 r/(1 - r)``. Increments that do not shrink:
+    the ratio grows without bound (e.g. like ``log(1/distance)``).
     """
     import mpmath
     from sympy.codegen.cfunctions import log1p
@@ -386,6 +387,27 @@ def _sampled_check(d, asymmetric: bool, bset: dict, c: float, kind: str) -> dict
             "worst_point": _where(pts, i)}
 
 
+def _numerically_homogeneous(expr, syms) -> bool:
+    """A cheap necessary test of homogeneity (same ``log2`` scaling ratio at three points) before the symbolic
+    one of :func:`fxtsym.certify.homogeneity_degree`, whose simplification can explode on a residual that
+    is not homogeneous."""
+    f = sp.lambdify(syms, expr, "mpmath")
+    import mpmath
+
+    degs = []
+    with mpmath.workdps(30):
+        for pt in ((0.1, 0.2, 0.7), (-0.15, 0.3, 0.9), (0.05, -0.4, 0.6)):
+            try:
+                a = f(*[mpmath.mpf(v) for v in pt])
+                b = f(*[2 * mpmath.mpf(v) for v in pt])
+            except (ZeroDivisionError, ValueError, TypeError):
+                return False
+            if not (isinstance(a, mpmath.mpf) and isinstance(b, mpmath.mpf)) or a == 0 or (a > 0) != (b > 0):
+                return False
+            degs.append(float(mpmath.log(b / a, 2)))
+    return max(degs) - min(degs) < 1e-9
+
+
 def _certificate(d, asymmetric: bool, bset: dict, c: float, kind: str, seconds: float) -> dict:
     """Arb branch and bound of ``V1/z1^2 - c g <= 0`` (upper, Taylor branch at ``z1 = 0``) or of the sufficient
     condition ``2 c - g <= 0`` of ``V1 >= c z1^2`` (lower; ``V1 = int_0^{z1} delta g``)."""
@@ -414,7 +436,7 @@ def _certificate(d, asymmetric: bool, bset: dict, c: float, kind: str, seconds: 
         sing = Singular(z, 2, k - sp.Abs(x), terms=10, part=part)
     try:
         cone = ()
-        if homogeneity_degree(res, (z, x, k)) is not None:
+        if _numerically_homogeneous(res, (z, x, k)) and homogeneity_degree(res, (z, x, k)) is not None:
             # homogeneous in (z1, x_r, k_c) (a scale-free barrier): the slice k_c = 1 covers the cone, so the
             # search is 2-D (as the paper's TVIBLF certificates)
             a_, e_ = coord("a"), coord("e")
@@ -505,7 +527,8 @@ def _constants(spec: str, asym: bool, bkey: tuple, order: int, certify: float, w
     notes = []
     for q in (up, low):
         if q.constant is not None and q.constant != q.paper_constant:
-            notes.append(f"{q.id}: this barrier's constant is {q.constant:g}, the paper's barrier's {q.paper_constant:g}")
+            notes.append(f"{q.id}: this barrier's constant is {q.constant:g}, the paper's barrier's "
+                         f"{q.paper_constant:g}")
         if q.constant is None:
             notes.append(f"{q.id} broken: {q.reason}")
     return BarrierConstants(what, dom, up, low, tuple(notes))

@@ -261,7 +261,8 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
     dt_v = float(scenario.sim.dt if dt is None else dt)
     rg = None if runtime_gains is None else sorted(runtime_gains)
     key = _key(mode, struct_key, controller_name, repr(options), integrator, control, dt_v, n_sub, compile != False,  # noqa: E712
-               abstol, reltol, CHUNK, rg, plugin_key(controller_name, scenario))
+               abstol, reltol, CHUNK, rg, plugin_key(controller_name, scenario),
+               scenario.barrier.spec)  # a [barrier] name stands for the registered text: key on the text
     e = _MEMORY.get(key)
     if e is None and integrator == "rk" and compile is not False:
         e = _load_entry(key, scenario)

@@ -432,7 +432,8 @@ def check_identities(subject, ctx: Context) -> Result:
     terms = [blf.sympy_to_casadi(t, sub) for t in sp.Add.make_args(d.V)]
     Vx = sum(terms[1:], terms[0])
     # float64 rounds AD's gradient relative to the magnitudes of V's additive terms' gradients
-    mag = sum((ca.fabs(ca.gradient(t, ca.vertcat(*X))) for t in terms[1:]), ca.fabs(ca.gradient(terms[0], ca.vertcat(*X))))
+    xs = ca.vertcat(*X)
+    mag = sum((ca.fabs(ca.gradient(t, xs)) for t in terms[1:]), ca.fabs(ca.gradient(terms[0], xs)))
     grad = ca.Function("grad", X, [ca.gradient(Vx, ca.vertcat(*X)), mag])
     n = s["z1"].size
     G, M = (np.asarray(v).reshape(len(syms), n) for v in grad.map(n)(*[s[str(x)] for x in syms]))

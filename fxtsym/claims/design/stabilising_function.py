@@ -10,7 +10,8 @@ the time derivative of ``V1`` into
 ``sig(z1)^(2q-1)`` that the law runs (exactly (s3_10) for ``eps = 0``). The reference ``dV1/dt``
 is CasADi forward AD of ``V1`` *by quadrature of the integrand* (graded Gauss-Legendre), along
 ``(deta1, dx_r, dk...) = (eta2, dx_r, dk...)``: independent of the core's closed forms and of its
-Taylor branch, which the law uses.
+Taylor branch, which the law uses. For a barrier given as V itself (``[barrier] V``) the reference is
+V's own SymPy partials (mpmath near ``z1 = 0`` and the bounds).
 """
 from __future__ import annotations
 
@@ -79,6 +80,23 @@ def _quadrature_rate(d):
     return ca.Function("dV1dt", [eta1, xr, *ks, eta2, dxr, *dks], [ca.sum1(terms), ca.sum1(ca.fabs(terms))])
 
 
+def _v_rate(d, smp: dict, eta2, rates: dict) -> tuple:
+    """``dV1/dt = V_z1 (eta2 - dx_r) + V_xr dx_r + sum_b V_kb dk_b`` from SymPy's partials of a V given itself.
+
+    Independent of the derivation's stored partials, g, rho, omega and the core's Taylor branch; evaluated
+    with mpmath (40 digits), since V's raw partials cancel in float64. Returns ``(dV1/dt, sum of |terms|)``.
+    """
+    from fxtsym.verify import evaluate
+
+    syms = (blf.Z1, blf.X_R, *(getattr(blf, b.upper()) for b in bound_names(d)))
+    pts = {"z1": smp["z1"], "x_r": smp["x_r"], **{b: smp[b] for b in bound_names(d)}}
+    # V's raw partials cancel in float64 (near z1 = 0, near a bound, and between V's terms): all in mpmath
+    precise = np.ones(smp["z1"].size, dtype=bool)
+    mult = [eta2 - rates["dx_r"], rates["dx_r"], *[rates["d" + b] for b in bound_names(d)]]
+    terms = [evaluate(sp.diff(d.V, s_), syms, pts, precise=precise) * k for s_, k in zip(syms, mult)]
+    return sum(terms), sum(np.abs(t) for t in terms)
+
+
 @design_claim("design.alpha.s3_10", section="design: stabilising function", printed=DESIGN_FUNCTION,
               summary="alpha substituted in dV1/dt gives (s3_10) for the scenario's barrier",
               latex=(r"\dot V_1=z_1 g z_2-\kappa_1 z_1^2 g-\theta_1 (z_1^2 g)^{p}-\theta_2 (z_1^2 g)^{q},"
@@ -122,14 +140,24 @@ def check_s3_10_form(subject, ctx: Context) -> Result:
     out = fn.map(n)(**kw)
     alpha = np.asarray(out["alpha"]).ravel()
     eta2 = rates["z2"] + alpha
-    rate_fn = _quadrature_rate(d).map(n * m)
-    args = [smp["eta1"], smp["x_r"], *[smp[b] for b in bound_names(d)], eta2, rates["dx_r"],
-            *[rates["d" + b] for b in bound_names(d)]]
-    lhs, scale = (np.asarray(v).ravel() for v in rate_fn(*args))
+    if getattr(d, "source", "integrand") == "V":  # issue 18: V given itself -- its own partials are the reference
+        lhs, scale = _v_rate(d, smp, eta2, rates)
+    else:
+        rate_fn = _quadrature_rate(d).map(n * m)
+        args = [smp["eta1"], smp["x_r"], *[smp[b] for b in bound_names(d)], eta2, rates["dx_r"],
+                *[rates["d" + b] for b in bound_names(d)]]
+        lhs, scale = (np.asarray(v).ravel() for v in rate_fn(*args))
     g_of = sp.lambdify((blf.DELTA, *([blf.X_R, blf.K_L, blf.K_U] if asym else [blf.X_R, blf.K_C])),
                        sp.cancel(d.integrand / blf.DELTA), "numpy")
     z1 = smp["z1"]
     g = np.broadcast_to(g_of(z1, smp["x_r"], *[smp[b] for b in bound_names(d)]), z1.shape)
+    if getattr(d, "source", "integrand") == "V":  # V_z1/z1 of a V given itself cancels in float64: mpmath
+        from fxtsym.verify import evaluate
+
+        syms = (blf.Z1, blf.X_R, *(getattr(blf, b.upper()) for b in bound_names(d)))
+        g = evaluate(sp.diff(d.V, blf.Z1) / blf.Z1, syms, {"z1": z1, "x_r": smp["x_r"],
+                                                          **{b: smp[b] for b in bound_names(d)}},
+                     precise=np.ones(z1.size, dtype=bool))
     gains = scenario.gains
     th1, th2 = (np.repeat(np.asarray(t, float), n) for t in effective_theta(scenario))
     kap = np.repeat(np.asarray(gains.kappa1, float), n)
@@ -142,7 +170,9 @@ def check_s3_10_form(subject, ctx: Context) -> Result:
                "alpha": alpha}
     c = compare(lhs, rhs, samples, scale=scale)
     rd = scenario.readings
-    method = (f"CasADi AD of V1 by graded Gauss-Legendre quadrature; {n} points x {m} axes "
+    how = ("SymPy partials of the given V in mpmath" if getattr(d, "source", "integrand") == "V"
+           else "CasADi AD of V1 by graded Gauss-Legendre quadrature")
+    method = (f"{how}; {n} points x {m} axes "
               f"(alpha_exponent={rd.alpha_exponent!r}, omega={rd.omega!r}, eps={eps:g})")
     fail = ("the law does not give (s3_10)"
             + (": reading alpha_exponent='printed' (the paper's printed D^(p+1)) divides the fixed-time "
