@@ -31,7 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fxtsym import codegen, config, registry
+from fxtsym import codegen, config
+from fxtsym.laws import registry
 from fxtsym._io import write_json, write_text
 from fxtsym.codegen._build import GENERATED_CFLAGS
 from fxtsym.codegen._twins import law_arguments, reference_inputs

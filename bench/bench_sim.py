@@ -18,7 +18,7 @@ import numpy as np
 from bench import numpy_reference as R
 from fxtsym import sim
 from fxtsym.config import paper_scenario
-from fxtsym.registry import names
+from fxtsym.laws.registry import names
 
 
 def main(argv=None) -> int:

@@ -2,7 +2,7 @@
 
 Everything here is re-derived by hand from Sections II-IV of the paper and the team's
 "shared conventions for the closed loop"; nothing is imported from ``fxtsym.blf``,
-``fxtsym.plant``, ``fxtsym.controllers`` or ``fxtsym.sim`` (only the scenario numbers are
+``fxtsym.models.plant``, ``fxtsym.laws.controllers`` or ``fxtsym.sim`` (only the scenario numbers are
 read from :func:`fxtsym.config.paper_scenario`). The point is independence: a second,
 structurally different implementation of the same conventions.
 

@@ -29,11 +29,11 @@ from importlib.metadata import PackageNotFoundError, version
 from fxtsym.config import (Admittance, Barrier, BoundsSettings, ConfigError, Constraints, ControllerSettings,
                            Gains, NNConfig, Plant, Readings, Scenario, SimSettings, Trajectory, load,
                            paper_scenario)
-from fxtsym.controllers import Controller, LawBlocks, LawTerms, build_controller
+from fxtsym.laws.controllers import Controller, LawBlocks, LawTerms, build_controller
 from fxtsym.plugins import PluginError
 from fxtsym.plugins import load as load_plugin
-from fxtsym.registry import REGISTRY, ControllerSpec, law, register
-from fxtsym.registry import names as controller_names
+from fxtsym.laws.registry import REGISTRY, ControllerSpec, law, register
+from fxtsym.laws.registry import names as controller_names
 from fxtsym.sim import SimResult, SimulationError, simulate
 
 try:

@@ -466,7 +466,7 @@ def report_set(out_dir, kind: str, *, command: str | None = None, option: str = 
     """Write a multi-file report as one set: staged, renamed into place, manifest last, under the directory's lock.
 
     Inside the block every :func:`atomic_path`/:func:`write_text`/:func:`write_json` (and so
-    ``savefig`` through ``fxtsym.plots``) to a path inside ``out_dir`` goes to the staging directory;
+    ``savefig`` through ``fxtsym.reproduction.plots``) to a path inside ``out_dir`` goes to the staging directory;
     on success the files are renamed into place and ``<kind>.manifest.json`` is written last; on an
     exception or Ctrl-C the staging directory is removed and the previous report is untouched.
     Enter it before the long work: it checks the directory (:func:`writable_dir`) and takes the lock.

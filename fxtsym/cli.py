@@ -15,10 +15,10 @@ import sys
 __all__ = ["main", "console", "build_parser", "preload_plugins", "SUBCOMMANDS", "COMMANDS"]
 
 #: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
-SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim_cli", "fxtsym.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen",
+SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim.cli", "fxtsym.reproduction.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen",
                "fxtsym.campaign")
 #: the module of each subcommand: ``fxtsym simulate ...`` imports only its own (not matplotlib, not the claims)
-COMMANDS = {"verify": "fxtsym.verify._cli", "simulate": "fxtsym.sim_cli", "reproduce": "fxtsym.reproduce",
+COMMANDS = {"verify": "fxtsym.verify._cli", "simulate": "fxtsym.sim.cli", "reproduce": "fxtsym.reproduction.reproduce",
             "tmax": "fxtsym.bounds", "design": "fxtsym.tuning", "export-c": "fxtsym.codegen", "campaign": "fxtsym.campaign"}
 
 
@@ -60,7 +60,7 @@ def _laws_epilog(only) -> str | None:
     """The registered laws (with the plugin each comes from) for ``fxtsym --help``."""
     if only in COMMANDS:
         return None
-    from fxtsym.registry import specs
+    from fxtsym.laws.registry import specs
 
     rows = [f"  {n:<12} {s.title:<16} {s.plugin or '(registered in code)'}" for n, s in specs().items()]
     return "controllers (--controller NAME; plugins add more):\n" + "\n".join(rows) if rows else None

@@ -226,6 +226,8 @@ def _exec_spec(spec, name):
 def _run(plugin: Plugin, importer) -> Plugin:
     before = set(sys.modules)
     _STACK.append(plugin)
+    # a plugin's folder is the user's: no __pycache__ written beside their files by importing them
+    dont_write, sys.dont_write_bytecode = sys.dont_write_bytecode, True
     try:
         importer()
     except PluginError as exc:  # a nested plugin's own error: keep its words, say who named it
@@ -236,6 +238,7 @@ def _run(plugin: Plugin, importer) -> Plugin:
                           f"{' at ' + where if where else ''}: {type(exc).__name__}: {exc}") from None
     finally:
         _STACK.pop()
+        sys.dont_write_bytecode = dont_write
     plugin.files = _local_files(before, list(plugin.files))
     plugin.digest = _digest(plugin.files)
     _LOADED[plugin.ref] = plugin

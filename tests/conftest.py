@@ -9,6 +9,7 @@ from pathlib import Path
 # never to the user's ~/.cache/fxtsym (set before fxtsym is imported; a test may point it elsewhere)
 os.environ.setdefault("FXTSYM_CACHE_DIR", str(Path(tempfile.gettempdir()) / f"fxtsym-test-cache-{os.getuid()}"))
 
+import pytest  # noqa: E402
 import sympy as sp  # noqa: E402
 
 from fxtsym.claims import all_claims  # noqa: E402
@@ -61,3 +62,46 @@ def section_claims(section: str) -> dict:
     """``id -> Claim`` of the claims whose check lives in a topic module of ``section`` (II, III, IV)."""
     mods = {f"fxtsym_fxttviblf.claims.{m}" for m in SECTION_TOPICS[section]}
     return {c.id: c for c in all_claims() if c.check.__module__ in mods}
+
+
+def _registries_snapshot():
+    """Every registry a plugin fills (laws, claims, barriers, loaded plugins) and the imported modules."""
+    import dataclasses
+    import sys
+
+    from fxtsym import plugins
+    from fxtsym.blf import _registry as barriers
+    from fxtsym.claims import _registry as claims
+    from fxtsym.laws import registry as laws
+
+    all_claims()  # the paper's lazy claim modules first: they stay (a module is imported once per process)
+    return (dict(laws.REGISTRY), dict(claims.REGISTRY._entries), dict(claims.REGISTRY._specs),
+            [dataclasses.replace(p) for p in claims._PENDING], dict(barriers._REGISTRY), dict(plugins._LOADED),
+            set(sys.modules))
+
+
+def _registries_restore(saved):
+    import sys
+
+    from fxtsym import plugins
+    from fxtsym.blf import _registry as barriers
+    from fxtsym.claims import _registry as claims
+    from fxtsym.laws import registry as laws
+
+    for live, old in ((laws.REGISTRY, saved[0]), (claims.REGISTRY._entries, saved[1]),
+                      (claims.REGISTRY._specs, saved[2]), (barriers._REGISTRY, saved[4]), (plugins._LOADED, saved[5])):
+        live.clear()
+        live.update(old)
+    claims._PENDING[:] = saved[3]
+    for name in set(sys.modules) - saved[6]:
+        if name.startswith(("fxtsym_plugin_", "fxtsym_claims_")):
+            del sys.modules[name]
+
+
+@pytest.fixture(scope="module")
+def isolated_registries():
+    """A test module that loads plugins in this process leaves no law, claim or barrier of theirs behind
+    (xdist runs several test files in one process: the next file sees the paper's registries only)."""
+    saved = _registries_snapshot()
+    yield
+    _registries_restore(saved)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym import admittance as adm
+from fxtsym.models import admittance as adm
 from fxtsym.config import Admittance, ConfigError, paper_scenario
 
 

@@ -27,8 +27,8 @@ from scipy.integrate import solve_ivp
 
 from fxtsym import bounds, cli, config
 from fxtsym.config import ConfigError, Gains, paper_scenario
-from fxtsym.plant import PlanarArm, export_plant_model
-from fxtsym.task import task_model
+from fxtsym.models.plant import PlanarArm, export_plant_model
+from fxtsym.models.task import task_model
 
 # simple gains: n = 2 axes, p = 3, q = 3/5 (odd ratio, > 1/2), l = 2 nodes, lambda_max(M_x) = 2
 SIMPLE = Gains(p_c=3.0, q_c=0.6, theta1=(4.0, 8.0), theta2=(1.0, 2.0), kappa1=(1.0, 1.0), k1=(1.0, 1.0),

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from fxtsym import codegen, config
-from fxtsym.controllers import build_controller
+from fxtsym.laws.controllers import build_controller
 
 STATUS = codegen.STATUS
 needs_cc = pytest.mark.skipif(not codegen.compiler_available(), reason="no C compiler: C API tests skipped")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym import plant
+from fxtsym.models import plant
 from fxtsym.certify import certify_claim
 from fxtsym.claims import all_claims, certificate_specs
 from fxtsym.verify import mutations

@@ -233,7 +233,7 @@ def _rel(a, b) -> float:
 @needs_cxx
 def test_cpp_client_reproduces_simulate_backend_c_over_60_s(cpp_loop, tmp_path):
     """The client (own arm model, RK4 with tau held and f_e at the stage times, rk4 admittance) and
-    `fxtsym simulate --backend c` (the symbolic plant of fxtsym.plant, CasADi's RK4) agree to 1e-10."""
+    `fxtsym simulate --backend c` (the symbolic plant of fxtsym.models.plant, CasADi's RK4) agree to 1e-10."""
     traj = tmp_path / "traj.txt"
     r = _run([cpp_loop, "--t-final", "60", "--admittance", "rk4", "--trajectory", traj, "--every", "100"])
     got = _parse(r.stdout)

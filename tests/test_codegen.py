@@ -19,7 +19,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fxtsym import codegen, config, registry, sim
+from fxtsym import codegen, config, sim
+from fxtsym.laws import registry
 
 NAMES = registry.names()
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,12 +10,12 @@ import pytest
 from fxtsym import blf
 from fxtsym.config import ConfigError, from_dict, paper_scenario
 from fxtsym.config import ControllerSettings
-from fxtsym.controllers import build_controller, design_bound, validate
-from fxtsym.registry import names
+from fxtsym.laws.controllers import build_controller, design_bound, validate
+from fxtsym.laws.registry import names
 
 CONTROLLERS = names()
-from fxtsym.task import task_model
-from fxtsym.plant import export_plant_model
+from fxtsym.models.task import task_model
+from fxtsym.models.plant import export_plant_model
 
 DESIGN_IN = ("eta1", "eta2", "x_r", "dx_r", "ddx_r", "k_c", "dk_c", "ddk_c")
 

@@ -1,10 +1,10 @@
-"""The stabilising function (s3_9) for the paper's, a user and the asymmetric barrier (fxtsym.design)."""
+"""The stabilising function (s3_9) for the paper's, a user and the asymmetric barrier (fxtsym.laws.stabilising)."""
 import casadi as ca
 import numpy as np
 import pytest
 
 from fxtsym import blf
-from fxtsym.design import ASYMMETRIC_INPUTS, OUTPUTS, SYMMETRIC_INPUTS, design_function
+from fxtsym.laws.stabilising import ASYMMETRIC_INPUTS, OUTPUTS, SYMMETRIC_INPUTS, design_function
 
 M = 2
 KAPPA1, THETA1, THETA2, P_C, Q_C = (5.0, 3.0), (10.0, 20.0), (0.01, 0.02), 1.5, 0.6

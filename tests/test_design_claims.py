@@ -23,7 +23,7 @@ from fxtsym.claims.design.arm import task_of
 from fxtsym.claims.design.stabilising_function import design_of
 from fxtsym.cli import main
 from fxtsym.config import Barrier, ConfigError, Scenario, load, paper_scenario
-from fxtsym.plant import PlanarArm, cartesian_coefficients, export_plant_model
+from fxtsym.models.plant import PlanarArm, cartesian_coefficients, export_plant_model
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ("user_barrier", "three_link", "three_link_asymmetric")

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 import fxtsym
-from fxtsym import diagnostics
+from fxtsym.sim import diagnostics
 from fxtsym.config import paper_scenario
-from fxtsym.controllers import design_bound
+from fxtsym.laws.controllers import design_bound
 
 
 @pytest.fixture(scope="module")

@@ -467,8 +467,8 @@ def test_numpydoc_sections_of_public_callables(module):
 def test_public_api_is_found():
     # guards the discovery itself: a walker that finds nothing would pass every module vacuously
     names = {f"{m}.{q}" for m, items in _ITEMS.items() for q in items}
-    assert "fxtsym.rbfnn.signed_power" in names
-    assert "fxtsym.admittance.desired_sx" in names
+    assert "fxtsym.laws.rbfnn.signed_power" in names
+    assert "fxtsym.models.admittance.desired_sx" in names
     assert "fxtsym.config._trajectory.Trajectory" in names  # private module, re-exported by fxtsym.config
     assert "fxtsym.config._trajectory.Trajectory.problems" in names
     assert "fxtsym_fxttviblf.claims.tviblf.check_s3_7" in names  # the paper's plugin is checked too

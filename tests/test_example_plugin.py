@@ -18,7 +18,7 @@ CAMPAIGN = ('[campaign]\nname = "smc"\ncontrollers = ["fxt-smc"]\n[run]\nt_final
 
 
 @pytest.fixture(scope="module")
-def plugin():
+def plugin(isolated_registries):
     import fxtsym
 
     return fxtsym.load_plugin(str(PLUGIN))

@@ -15,7 +15,7 @@ import pytest
 
 from fxtsym import codegen, config
 from fxtsym.cli import main
-from fxtsym.controllers import build_controller
+from fxtsym.laws.controllers import build_controller
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 FILES = sorted(p.name for p in EXAMPLES.glob("*.toml"))
@@ -71,7 +71,7 @@ def test_reproduce_runs_every_registered_controller(name, tmp_path):
     assert main(["reproduce", "--config", str(EXAMPLES / name), "--t-final", f"{100 * sc.sim.dt:g}",
                  "--no-variants", "--quiet", "--out", str(tmp_path)]) == 0
     runs = json.loads((tmp_path / "reproduce.json").read_text())["runs"]
-    from fxtsym.registry import names
+    from fxtsym.laws.registry import names
 
     CONTROLLERS = names()
 
@@ -99,4 +99,7 @@ def test_verify_design_claims_pass_for_the_example(name, tmp_path):
     assert main(["verify", "--config", str(EXAMPLES / name), "--only", "design", "--samples", "400", "--quiet",
                  "--report", str(tmp_path / "d.md"), "--json", str(js)]) == 0
     rows = json.loads(js.read_text())["design"]
-    assert len(rows) == 9 and {r["status"] for r in rows} == {"pass"}, [(r["id"], r["status"]) for r in rows]
+    # the user barrier breaks the Lemma-2-type bound V1 <= c z1^2 g for every finite c (a finding, see tmax)
+    fails = {"design.barrier.lemma2_upper"} if name == "user_barrier.toml" else set()
+    assert len(rows) == 12 and {r["id"] for r in rows if r["status"] != "pass"} == fails, \
+        [(r["id"], r["status"]) for r in rows]

@@ -210,7 +210,7 @@ def test_tmax_writes_no_nan_and_its_set(tmp_path, capsys):
 # ---------------------------------------------------------------- the Python API: ConfigError, the same text
 
 def _build_fxt_none():
-    from fxtsym.controllers import build_controller
+    from fxtsym.laws.controllers import build_controller
 
     return build_controller("fxt", None)
 
@@ -264,7 +264,7 @@ def test_tviblf_outside_the_set_is_the_documented_nan_status():
 
 
 def test_internal_error_is_one_line_not_a_traceback(tmp_path, capsys, monkeypatch):
-    import fxtsym.sim_cli as sc
+    import fxtsym.sim.cli as sc
 
     def boom(*a, **k):
         raise RuntimeError("planted bug")

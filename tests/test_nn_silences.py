@@ -3,9 +3,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fxtsym import rbfnn, sim
+from fxtsym import sim
+from fxtsym.laws import rbfnn
 from fxtsym.config import ConfigError, get_path, paper_scenario, with_paths
-from fxtsym.controllers import build_controller
+from fxtsym.laws.controllers import build_controller
 
 RNG = np.random.default_rng(5)
 W0, S0, Z0 = RNG.normal(size=6), RNG.uniform(0.1, 1, size=3), RNG.normal(size=2)

@@ -4,8 +4,8 @@ import pytest
 
 from fxtsym import sim
 from fxtsym.config import ConfigError, Perturbation, paper_scenario, with_paths
-from fxtsym.plant import PlanarArm, true_arm_function
-from fxtsym.task import task_model
+from fxtsym.models.plant import PlanarArm, true_arm_function
+from fxtsym.models.task import task_model
 
 T = 0.6
 

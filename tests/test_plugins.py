@@ -38,6 +38,9 @@ def _cli(args, cwd, env=None):
                           capture_output=True, text=True, timeout=600)
 
 
+pytestmark = pytest.mark.usefixtures("isolated_registries")
+
+
 def test_plugin_law_equals_the_paper_law_plus_its_term(tmp_path):
     """(s3_14) + ``-K sat(z2)``: the plugin's step differs from the paper's fxt by exactly ``J^T (-K sat(z2))``."""
     _plugin(tmp_path / "smc_eq.py", "smc-eq", K=3.0)
@@ -156,7 +159,7 @@ def test_bad_plugin_is_refused_with_exit_2_naming_file_and_condition(tmp_path, c
     for n in needles:
         assert n in r.stderr, r.stderr
     # nothing written (the output directory's lock file aside, issue 22)
-    assert not list((tmp_path / "o").glob("*"))
+    assert [p.name for p in (tmp_path / "o").glob("*") if p.name != ".fxtsym.lock"] == []
 
 
 def test_missing_plugin_and_bad_plugins_table_are_named(tmp_path):

@@ -5,7 +5,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fxtsym import rbfnn
+from fxtsym.laws import rbfnn
 from fxtsym.config import paper_scenario
 
 

@@ -6,7 +6,7 @@ import pytest
 
 import fxtsym
 from fxtsym.config import paper_scenario
-from fxtsym.registry import inert_paths, names
+from fxtsym.laws.registry import inert_paths, names
 
 CONTROLLERS = names()
 

@@ -5,7 +5,8 @@ import types
 import numpy as np
 import pytest
 
-from fxtsym import reproduce, sim
+from fxtsym import sim
+from fxtsym.reproduction import reproduce
 from fxtsym.cli import main
 
 
@@ -41,7 +42,7 @@ def test_reproduce_short_horizon_matches_independent_runs(tmp_path):
     assert runs["iblf"]["min_margin_law"] == pytest.approx(float(r_iblf.law_margin().min()), rel=1e-12)
     assert runs["iblf"]["min_margin_law"] < runs["iblf"]["min_margin"]
     # the Lyapunov diagnostics of each run, against the diagnostics of an independent run
-    from fxtsym.diagnostics import lyapunov
+    from fxtsym.sim.diagnostics import lyapunov
 
     d = lyapunov(sim.simulate(None, "fxt", t_final=2.0), rate=True)
     assert runs["fxt"]["lyapunov"]["rate_violations"] == d["rate_violations"]

@@ -68,7 +68,7 @@ def shrinking(tmp_path_factory):
 
 def test_zoh_sample_map_is_the_simulator_step_and_M_its_jacobian():
     """Phi(X0, 0; dt) = the simulator's first sample (to rounding); M = dPhi/dX (against central differences)."""
-    from fxtsym.controllers import build_controller
+    from fxtsym.laws.controllers import build_controller
     from fxtsym.sim._sampling import sampling_function
 
     sc = config.paper_scenario()
@@ -112,7 +112,7 @@ def test_three_link_shrinking_bounds_warns_at_1khz_before_diverging_and_its_sugg
 
 
 def test_paper_scenario_at_1khz_does_not_warn_for_any_controller_and_costs_milliseconds():
-    from fxtsym.registry import names
+    from fxtsym.laws.registry import names
 
     sc = config.paper_scenario()
     for name in names():

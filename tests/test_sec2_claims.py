@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym import plant
+from fxtsym.models import plant
 from fxtsym.claims import SEP
 from fxtsym_fxttviblf.claims import (_helpers, admittance, arm_model, fixed_time_lemma, inequality_lemmas,
                                      positivity_young_rayleigh)

@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym import blf, plant, verify
-from fxtsym.printed import printed_omega
+from fxtsym import blf, verify
+from fxtsym.models import plant
+from fxtsym.laws.printed import printed_omega
 from fxtsym_fxttviblf.claims import (_helpers, _symbols, backstepping_v1, backstepping_v2, nn_adaptation,
                                      nn_theorem, nn_v3_bound, tmax, tviblf)
 from conftest import PAPER, section_claims

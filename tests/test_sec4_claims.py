@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym import plant
+from fxtsym.models import plant
 from fxtsym.claims import SEP
 from fxtsym_fxttviblf.claims import _symbols, admittance, constraints, human_force, table1, two_link_arm
 from fxtsym.verify import Context, mutations

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from fxtsym import admittance as adm
+from fxtsym.models import admittance as adm
 from fxtsym import codegen, config
 from fxtsym.cli import main
 
@@ -42,7 +42,7 @@ def _sympy(texts, order=0):
 
 def test_eq10_reference_in_the_built_controller_is_the_formula_and_its_sympy_derivatives():
     """The controller's human_force = fe(t); its step at e = 0 gives x_d(t) and ddx_r = ddx_d + fe / k_m (eq10)."""
-    from fxtsym.controllers import build_controller
+    from fxtsym.laws.controllers import build_controller
 
     sc = _formula_scenario()
     ctrl = build_controller("fxt", sc)
@@ -211,7 +211,7 @@ def test_export_c_reference_scenario_compiles_the_formulas(tmp_path):
 
 def test_reproduce_config_runs_the_formulas(tmp_path):
     """``fxtsym reproduce --config``: the scenario's formulas reach the runs (fe logged, x_d in the figures' data)."""
-    import fxtsym.reproduce as rp
+    import fxtsym.reproduction.reproduce as rp
     from fxtsym import sim
 
     sc = _formula_scenario()

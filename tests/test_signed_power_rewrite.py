@@ -1,7 +1,7 @@
 """The ``exp(c log b)`` form of the non-differentiated signed powers (issue 9) against ``pow``.
 
-``fxtsym.rbfnn.signed_power(..., differentiated=False)`` (the weight law (s3_22)) writes a non-integer power
-as ``exp(c log b)``; ``fxtsym.rbfnn._FAST_POWERS = False`` keeps the unmodified ``pow`` form. The two agree
+``fxtsym.laws.rbfnn.signed_power(..., differentiated=False)`` (the weight law (s3_22)) writes a non-integer power
+as ``exp(c log b)``; ``fxtsym.laws.rbfnn._FAST_POWERS = False`` keeps the unmodified ``pow`` form. The two agree
 to 1e-12 relative on 10^4 values (0, subnormal, tiny, huge, negative) and on the whole fxt-nn step over 10^4
 states; the differentiated form (inside the stabilising function (s3_9) and its AD derivative) is untouched.
 """
@@ -11,8 +11,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fxtsym import config, design, rbfnn
-from fxtsym.controllers import STEP_OUTPUTS, build_controller
+from fxtsym import config
+from fxtsym.laws import stabilising as design
+from fxtsym.laws import rbfnn
+from fxtsym.laws.controllers import STEP_OUTPUTS, build_controller
 
 N = 10_000
 RTOL = 1e-12

@@ -8,7 +8,7 @@ import pytest
 from fxtsym import sim
 from fxtsym.config import ConfigError, paper_scenario, with_paths
 from fxtsym.codegen import compiler_available
-from fxtsym.controllers import build_controller
+from fxtsym.laws.controllers import build_controller
 
 T = 0.4
 VARY = ("gains.k1", "gains.theta1", "nn.gamma", "nn.sigma_gamma", "perturbation.mass_scale", "perturbation.q_noise",

@@ -1,9 +1,9 @@
 """The speed rewrites of issue 9 against the unmodified formulations, on 10^4 random states inside the set.
 
 Each rewrite is exact algebra (or has a stated tolerance) and keeps its unmodified formulation behind a
-private switch: ``fxtsym.design._FUSED_POWERS`` (the fixed-time powers of (s3_9) as one ``exp(e log B)``),
+private switch: ``fxtsym.laws.stabilising._FUSED_POWERS`` (the fixed-time powers of (s3_9) as one ``exp(e log B)``),
 ``fxtsym.blf._casadi._POLE_TAYLOR`` (the Taylor coefficients of the (s3_2) core from the partial fractions
-of ``g``), ``fxtsym.plant._ANGLE_ADDITION`` (``sin``/``cos`` of joint-angle sums by angle addition, (eq1) and
+of ``g``), ``fxtsym.models.plant._ANGLE_ADDITION`` (``sin``/``cos`` of joint-angle sums by angle addition, (eq1) and
 the task map of Section IV); the ``blf_order`` default of the core is checked against order 16.
 """
 import contextlib
@@ -13,10 +13,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fxtsym import codegen, config, design, plant
+from fxtsym import codegen, config
+from fxtsym.laws import stabilising as design
+from fxtsym.models import plant
 from fxtsym.blf import _casadi as core
-from fxtsym.controllers import build_controller
-from fxtsym.plant import PlanarArm
+from fxtsym.laws.controllers import build_controller
+from fxtsym.models.plant import PlanarArm
 
 N = 10_000
 M = 2

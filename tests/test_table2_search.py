@@ -4,8 +4,9 @@ import math
 
 import pytest
 
-from fxtsym import robustness, table2_search
-from fxtsym.registry import names, specs
+from fxtsym.reproduction import robustness
+from fxtsym.reproduction import table2_search
+from fxtsym.laws.registry import names, specs
 
 CONTROLLERS = names()
 REGISTRY = specs()

@@ -15,11 +15,11 @@ import pytest
 import sympy as sp
 from numpydoc.docscrape import FunctionDoc
 
-from fxtsym import plant as plant_mod
-from fxtsym import task as task_mod
+from fxtsym.models import plant as plant_mod
+from fxtsym.models import task as task_mod
 from fxtsym.config import ConfigError, Plant, from_dict, load
-from fxtsym.plant import PlanarArm, cartesian_coefficients, planar_arm_sympy
-from fxtsym.task import dynamically_consistent_coefficients, null_space_torque, task_model
+from fxtsym.models.plant import PlanarArm, cartesian_coefficients, planar_arm_sympy
+from fxtsym.models.task import dynamically_consistent_coefficients, null_space_torque, task_model
 
 #: the 4-link example of the report: tip 0.32 m from the base, phi(0) = 0
 Q0_FOUR = (math.pi / 4, 5 * math.pi / 6, -5 * math.pi / 12, -2 * math.pi / 3)
@@ -230,7 +230,7 @@ def test_eq4_square_task_functions_equal_Jinv_T_M_Jinv(n):
         for k, w in want.items():
             np.testing.assert_allclose(r[k], w, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(w).max()), err_msg=k)
         u = rng.normal(size=n)
-        # to rounding, not bitwise: the angle-addition form of J (fxtsym.plant) is evaluated in a different
+        # to rounding, not bitwise: the angle-addition form of J (fxtsym.models.plant) is evaluated in a different
         # order inside the torque Function than in this one
         want_tau = np.asarray(ca.Function("t", [tm.q], [tm.J.T @ u])(q)).ravel()
         np.testing.assert_allclose(np.asarray(torque(q, dq, u)).ravel(), want_tau, rtol=1e-14,

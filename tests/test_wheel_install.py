@@ -53,7 +53,8 @@ def installed(tmp_path_factory):
     src.mkdir()
     for f in ("pyproject.toml", "README.md"):
         shutil.copy2(ROOT / f, src / f)
-    shutil.copytree(ROOT / "fxtsym", src / "fxtsym", ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    for pkg in ("fxtsym", "derivations"):  # the engine and the paper's plugin
+        shutil.copytree(ROOT / pkg, src / pkg, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     t0 = time.perf_counter()
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", tmp / "dist", src], tmp)
     t_wheel = time.perf_counter() - t0
@@ -61,6 +62,7 @@ def installed(tmp_path_factory):
     names = zipfile.ZipFile(whl).namelist()
     for tpl in codegen.template_names():
         assert f"fxtsym/codegen/templates/{tpl}" in names, f"{tpl} missing from the wheel"
+    assert "fxtsym_fxttviblf/laws.py" in names and "fxtsym_fxttviblf/claims/tviblf.py" in names  # the paper
     venv = tmp / "venv"
     t0 = time.perf_counter()
     _run([sys.executable, "-m", "venv", "--without-pip", venv], tmp)
@@ -109,3 +111,21 @@ def test_installed_wheel_exports_builds_and_simulates_from_an_empty_directory(in
         assert abs(got - ref) <= 1e-9 * abs(ref), (summary["rmse"], want)
     assert (work / "sim" / "fxt-nn.npz").is_file()
     assert sorted(p.name for p in work.iterdir()) == ["codegen", "fxtnn", "sim"]  # nothing else written
+
+
+def test_installed_wheel_verifies_the_paper_and_runs_a_users_plugin(installed, tmp_path):
+    """From the wheel, in an empty directory: ``verify`` checks the paper's claims by default (its plugin comes
+    through the entry point), and a plugin file copied there is a law of ``simulate``."""
+    bin_dir, _, _ = installed
+    work = tmp_path / "empty"
+    work.mkdir()
+    env = _clean_env(tmp_path)
+    _run([bin_dir / "fxtsym", "verify", "--only", "s3_7", "eq1", "--samples", "200", "--report", "v.md", "--json",
+          "v.json", "--quiet"], work, env)
+    rows = {r["id"]: r for r in json.loads((work / "v.json").read_text())["claims"]}
+    assert rows["s3_7"]["status"] == "fail" and rows["eq1"]["status"] == "pass"  # as reports/derivations.md
+    shutil.copy2(ROOT / "examples" / "plugins" / "fxt_smc.py", work / "my_law.py")
+    _run([bin_dir / "fxtsym", "simulate", "--plugin", "my_law.py", "--controller", "fxt-smc", "--t-final", "0.2",
+          "--out", "sim"], work, env)
+    assert json.loads((work / "sim" / "fxt-smc.json").read_text())["controller"] == "fxt-smc"
+    assert sorted(p.name for p in work.iterdir()) == ["my_law.py", "sim", "v.json", "v.md"]  # no __pycache__

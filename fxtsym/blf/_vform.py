@@ -8,7 +8,7 @@ as ``V(z1, x_r, k)`` needs no integral: every quantity of the design is a deriva
                                               omega_l = V_kl / z1, omega_u = V_ku / z1  (asymmetric)
 
 which are the definitions (s3_4)/(s3_6) the integral form satisfies too (there ``V_z1 = f(z1) = z1 g``),
-so the stabilising function (:mod:`fxtsym.design`) is the same. Each has a removable singularity at
+so the stabilising function (:mod:`fxtsym.laws.stabilising`) is the same. Each has a removable singularity at
 ``z1 = 0`` (``V(0) = 0`` and ``V_z1(0) = 0`` for every ``x_r``, ``k``); the laws' core evaluates its
 Taylor branch there, whose coefficients come from SymPy's series of ``V`` in ``z1``:
 ``V = sum_j g_j z1^(j+2)/(j+2)``, the core's convention (:func:`fxtsym.blf.tviblf_sx`). ``g`` itself
@@ -83,8 +83,8 @@ def parse_v(text: str, *, asymmetric: bool, key: str = V_KEY) -> sp.Expr:
     fxtsym.blf.BarrierError
         If the text does not parse, has other names, or is empty.
     """
-    from fxtsym.blf._checks import BarrierError
-    from fxtsym.config import parse_formula
+    from fxtsym.blf._common import BarrierError
+    from fxtsym.config._base import parse_formula  # the parser alone: config itself checks barriers with blf
 
     syms = v_symbols(asymmetric)
     names = ", ".join(syms)
@@ -113,7 +113,7 @@ def _bounds(asymmetric: bool) -> tuple:
 
 def _sample(asymmetric: bool, n: int, seed: int = 13) -> dict:
     """Seeded points of the open set (half near an end, some with tiny or zero ``z1``), as float arrays."""
-    from fxtsym.blf._checks import _sample as integrand_sample
+    from fxtsym.blf._common import _sample as integrand_sample
 
     pts = integrand_sample(asymmetric, n, seed)
     z = np.asarray(pts.pop(DELTA), float)
@@ -294,7 +294,7 @@ def check_v(text: str, *, asymmetric: bool, key: str = V_KEY):
     fxtsym.blf.BarrierCheck
         ``integrand`` holds the parsed ``V``; one problem per failed condition, a note per passed one.
     """
-    from fxtsym.blf._checks import BarrierCheck, BarrierError
+    from fxtsym.blf._common import BarrierCheck, BarrierError
 
     try:
         V = parse_v(text, asymmetric=asymmetric, key=key)
@@ -308,7 +308,7 @@ def check_v(text: str, *, asymmetric: bool, key: str = V_KEY):
 
 
 def _check_v(text: str, V: sp.Expr, asymmetric: bool, key: str):
-    from fxtsym.blf._checks import BarrierCheck, _positive
+    from fxtsym.blf._common import BarrierCheck, _positive
 
     problems, notes = [], []
     for step in (_vanishes, _c2):

@@ -37,7 +37,7 @@ from fxtsym.bounds._simulation import compare_with_simulation, fixed_time_contro
 from fxtsym.bounds._workspace import (base_radius_range, radius_range, reach, reference_envelope, tmax_problems,
                                       workspace_box)
 from fxtsym.config import BoundsSettings
-from fxtsym.task import task_origin
+from fxtsym.models.task import task_origin
 
 __all__ = ["BarrierConstants", "BarrierInequality", "barrier_constants", "BoundsSettings", "MatrixBound", "TmaxResult", "tmax_problems", "lemma3_constants", "lemma3_exponent_of",
            "lambdas", "alpha_beta", "model_based_v", "sigma_bound", "tmax_classical", "tmax_tight", "residual_set",

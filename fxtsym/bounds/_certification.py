@@ -16,7 +16,7 @@ import sympy as sp
 
 from fxtsym.bounds._workspace import MatrixBound, base_radius_range, describe_box
 from fxtsym.config import BoundsSettings, Scenario
-from fxtsym.plant import planar_arm_sympy
+from fxtsym.models.plant import planar_arm_sympy
 
 __all__ = ["MatrixBound", "lambda_max_cartesian", "lambda_max_joint", "lambda_max_mx_closed_form", "describe_box"]
 

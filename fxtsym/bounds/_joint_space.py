@@ -1,6 +1,6 @@
 """``lambda_max(M_x)`` (or ``lambda_max(M)``) over the workspace of an ``n``-link arm by branch and bound.
 
-``M_x`` is the task Function's output ``"Mx"`` (:func:`fxtsym.task.task_model`): ``J^-T M J^-1`` for a
+``M_x`` is the task Function's output ``"Mx"`` (:func:`fxtsym.models.task.task_model`): ``J^-T M J^-1`` for a
 square task (n = 2, 3), the dynamically consistent ``(J M^-1 J^T)^-1`` for ``n > 3``; both satisfy
 ``M_x J M^-1 J^T = I``, which is checked on samples before anything is certified. Its largest eigenvalue
 is the largest generalised eigenvalue of the pencil ``(M, J^T J)`` (square) or ``(I, J M^-1 J^T)``, and
@@ -32,7 +32,7 @@ import numpy as np
 from fxtsym.bounds._interval import IntervalProgram, box_status, centred_parts, pencil_bound
 from fxtsym.bounds._workspace import MatrixBound, describe_box, task_function, workspace_box
 from fxtsym.config import BoundsSettings, Scenario
-from fxtsym.task import task_origin
+from fxtsym.models.task import task_origin
 
 __all__ = ["lambda_max_nd"]
 

@@ -10,7 +10,7 @@ import numpy as np
 from fxtsym.bounds._certification import lambda_max_cartesian
 from fxtsym.bounds._constants import alpha_beta, lambdas, model_based_v, tmax_classical
 from fxtsym.config import Scenario
-from fxtsym.task import task_origin
+from fxtsym.models.task import task_origin
 
 __all__ = ["compare_with_simulation", "fixed_time_controllers"]
 
@@ -21,9 +21,9 @@ def fixed_time_controllers() -> list:
     Returns
     -------
     list of str
-        Registered names (:func:`fxtsym.registry.specs`) whose bound is the one ``tmax`` computes.
+        Registered names (:func:`fxtsym.laws.registry.specs`) whose bound is the one ``tmax`` computes.
     """
-    from fxtsym.registry import specs
+    from fxtsym.laws.registry import specs
 
     return [s.name for s in specs().values() if s.fixed_time and s.time_varying and s.bound]
 

@@ -3,7 +3,7 @@
 The constrained set is a box per task axis: the symmetric (kc) ``|x_i| < |k_c_i(t)|`` or the asymmetric
 ``k_l,i(t) < x_i < k_u,i(t)``, taken over the run as its union or intersection
 (:attr:`BoundsSettings.box <fxtsym.config.BoundsSettings.box>`). Task positions are measured from
-:func:`fxtsym.task.task_origin`; ``lambda(M_x)`` of a planar arm depends on the base-frame geometry, so
+:func:`fxtsym.models.task.task_origin`; ``lambda(M_x)`` of a planar arm depends on the base-frame geometry, so
 radii are base-frame radii ``|x + origin|``.
 """
 from __future__ import annotations
@@ -17,7 +17,7 @@ from functools import lru_cache
 import numpy as np
 
 from fxtsym.config import T, BoundsSettings, Scenario, odd_ratio
-from fxtsym.task import task_origin
+from fxtsym.models.task import task_origin
 
 __all__ = ["MatrixBound", "describe_box", "workspace_box", "radius_range", "base_radius_range", "reach", "tmax_problems", "reference_envelope",
            "task_function"]
@@ -25,7 +25,7 @@ __all__ = ["MatrixBound", "describe_box", "workspace_box", "radius_range", "base
 
 @lru_cache(maxsize=8)
 def task_function(scenario: Scenario):
-    """The task Function of :func:`fxtsym.task.task_model` (cached per scenario).
+    """The task Function of :func:`fxtsym.models.task.task_model` (cached per scenario).
 
     Parameters
     ----------
@@ -36,7 +36,7 @@ def task_function(scenario: Scenario):
     casadi.Function
         ``task(q, dq) -> x, dx, J, Jdot, M, C, G, F, Mx, Cx, Gx, Fx``.
     """
-    from fxtsym.task import task_model
+    from fxtsym.models.task import task_model
 
     # no angle addition: the branch and bound evaluates this Function in ball arithmetic, where
     # sin(q1 + q2) encloses far tighter than s1 c2 + c1 s2 (the 3-link certification fails with it)
@@ -147,7 +147,7 @@ def radius_range(lengths, half_widths, settings: BoundsSettings, center=(0.0, 0.
     settings : fxtsym.config.BoundsSettings
         ``workspace``, ``r_min``, ``r_max``.
     center : sequence of float
-        Base-frame position of the task origin (:func:`fxtsym.task.task_origin`).
+        Base-frame position of the task origin (:func:`fxtsym.models.task.task_origin`).
 
     Returns
     -------
@@ -245,12 +245,12 @@ def reference_envelope(scenario: Scenario) -> dict:
     out = {}
     o = task_origin(scenario)
     try:
-        from fxtsym import admittance
+        from fxtsym.models import admittance
 
         _, xr, _ = admittance.reference_trajectory(scenario, scenario.sim.t_final, 0.01, m=scenario.m)
         r = np.hypot(xr[:, 0] + o[0], xr[:, 1] + o[1])
         out.update(r_min=float(r.min()), r_max=float(r.max()),
-                   method="fxtsym.admittance.reference_trajectory, dt 0.01")
+                   method="fxtsym.models.admittance.reference_trajectory, dt 0.01")
     except (ImportError, AttributeError, TypeError, ValueError) as exc:
         out.update(r_min=None, r_max=None, method=f"not available ({exc})")
     x = np.asarray(task_function(scenario)(scenario.sim.q0, scenario.sim.dq0)[0]).ravel()

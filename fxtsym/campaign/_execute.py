@@ -102,7 +102,7 @@ def metrics(res, scenario, rmse_t0: float, settle_tol: float) -> dict:
 
 
 def _lyapunov(res, scenario):
-    from fxtsym import diagnostics
+    from fxtsym.sim import diagnostics
 
     try:
         return diagnostics.lyapunov(res, scenario)

@@ -17,7 +17,7 @@ from fxtsym.campaign._design import build_runs
 from fxtsym.campaign._execute import _worker_init, accepted_paths, run_task, runtime_paths
 from fxtsym.campaign._records import RUNS, RecordWriter, open_out, read_records, write_campaign_json
 from fxtsym.campaign._spec import CampaignSpec, split_path
-from fxtsym.registry import inert_paths
+from fxtsym.laws.registry import inert_paths
 
 __all__ = ["run_campaign", "run_or_resume", "CampaignResult", "make_tasks", "SCHEDULER_TIMEOUT"]
 
@@ -66,7 +66,7 @@ def make_tasks(runs: list, spec: CampaignSpec, workers: int, chunk: int | None =
 
     Paths the parametric simulator accepts are inputs (``vary``); the others define the structure.
     A run that differs from an earlier one only at paths inert for its controller
-    (:func:`fxtsym.sim.runtime_paths`: the NN gains for a model-based law; :func:`fxtsym.registry.inert_paths`:
+    (:func:`fxtsym.sim.runtime_paths`: the NN gains for a model-based law; :func:`fxtsym.laws.registry.inert_paths`:
     the structural ones, e.g. ``readings.nn_gain`` for a model-based law) has the same result: it is
     not run again but recorded as a copy (``same_as``).
 

@@ -96,7 +96,7 @@ class RunSettings:
     settle_tol: float = 5e-3
     """Tolerance of the settling time on ``max_i |x_i - x_r_i|`` [m]."""
     lyapunov: bool = True
-    """Add :func:`fxtsym.diagnostics.lyapunov` of each run to its record (key ``lyapunov``)."""
+    """Add :func:`fxtsym.sim.diagnostics.lyapunov` of each run to its record (key ``lyapunov``)."""
 
 
 @dataclass(frozen=True)
@@ -358,7 +358,7 @@ def spec_from_dict(data: dict, root: str | Path = ".", name: str = "campaign", s
         malformed ranges or distributions, a path set twice.
     """
     from fxtsym.plugins import PluginError
-    from fxtsym.registry import names
+    from fxtsym.laws.registry import names
 
     out: list = []
     pl = data.get("plugins", {})

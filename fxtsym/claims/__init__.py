@@ -27,7 +27,7 @@ engine's own, in :mod:`.design`, on their own registry: :func:`design_claims`.
 
 Nothing in :mod:`fxtsym` imports the claim modules except the verifier; registering is light
 (:mod:`._registry`), so a plugin declaring its claims costs ``fxtsym simulate`` nothing. The printed forms
-that the control laws also run live in :mod:`fxtsym.printed`.
+that the control laws also run live in :mod:`fxtsym.laws.printed`.
 """
 from __future__ import annotations
 

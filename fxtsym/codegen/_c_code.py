@@ -246,7 +246,7 @@ def _size_asserts(code) -> str:
 
 
 def _doc_line(name: str, size: int) -> str:
-    what, unit = _DOCS.get(name, ("see fxtsym.controllers", "-"))
+    what, unit = _DOCS.get(name, ("see fxtsym.laws.controllers", "-"))
     return f" *   {name:<7} [{size:>2}]  {what} [{unit}]"
 
 
@@ -260,7 +260,7 @@ def _scenario_note(scenario) -> str:
 
 
 def _title(name: str) -> tuple:
-    from fxtsym.registry import REGISTRY
+    from fxtsym.laws.registry import REGISTRY
 
     s = REGISTRY.get(name)
     return (s.title, s.description) if s is not None else (name, "")
@@ -463,7 +463,7 @@ def template_values(code, casadi_c: str | None = None) -> dict:
     Returns
     -------
     dict
-        ``{placeholder: value}`` (title and description from :mod:`fxtsym.registry`).
+        ``{placeholder: value}`` (title and description from :mod:`fxtsym.laws.registry`).
     """
     if casadi_c is None:
         casadi_c = generate_casadi(code.functions(), code.prefix + "_casadi")[code.prefix + "_casadi.c"].decode()
@@ -491,7 +491,7 @@ def template_values(code, casadi_c: str | None = None) -> dict:
         guard_note = "the runtime k_l < x < k_u" if asym else "the runtime -k_c < x < k_c"
     else:
         guard_note = "the scenario's lower/upper(t)" if asym else "the scenario's -|k_c(t)| < x < |k_c(t)|"
-    from fxtsym.registry import REGISTRY
+    from fxtsym.laws.registry import REGISTRY
 
     sp_ = REGISTRY.get(code.name)
     if sp_ is not None and not sp_.time_varying:

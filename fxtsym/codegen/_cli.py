@@ -56,7 +56,7 @@ def register_cli(subparsers) -> None:
     subparsers : argparse._SubParsersAction
         The ``add_subparsers()`` object of the ``fxtsym`` parser.
     """
-    from fxtsym.registry import names
+    from fxtsym.laws.registry import names
 
     CONTROLLERS = names()
 

@@ -137,7 +137,7 @@ def export_c(name: str, scenario=None, out_dir=None, *, force: bool = False, ben
     Parameters
     ----------
     name : str
-        Controller (:func:`fxtsym.registry.names`).
+        Controller (:func:`fxtsym.laws.registry.names`).
     scenario : fxtsym.config.Scenario, optional
         Default: :func:`fxtsym.config.paper_scenario`.
     out_dir : path, optional

@@ -23,20 +23,20 @@ def external_controller(name: str, scenario=None, build_dir=None, *, cc: str | N
     Parameters
     ----------
     name : str
-        Controller (:func:`fxtsym.registry.names`).
+        Controller (:func:`fxtsym.laws.registry.names`).
     scenario : fxtsym.config.Scenario, optional
         Default: the paper's.
     build_dir : path, optional
         Default ``./codegen/build/external/<name>``.
     cc : str, optional
         Compiler (see :func:`fxtsym.codegen.find_compiler`).
-    controller : fxtsym.controllers.Controller, optional
+    controller : fxtsym.laws.controllers.Controller, optional
         Already built controller.
 
     Returns
     -------
     casadi.Function
-        ``<prefix>_ctrl``: same inputs and outputs as :attr:`fxtsym.controllers.Controller.step`.
+        ``<prefix>_ctrl``: same inputs and outputs as :attr:`fxtsym.laws.controllers.Controller.step`.
 
     Raises
     ------

@@ -1,8 +1,8 @@
 """The shared generator: the ``casadi.Function`` s every code target emits for one controller.
 
-For a controller of :mod:`fxtsym.controllers` (``prefix = "fxtsym_" + name`` with ``-`` -> ``_``) and the
+For a controller of :mod:`fxtsym.laws.controllers` (``prefix = "fxtsym_" + name`` with ``-`` -> ``_``) and the
 export options (:class:`ExportOptions`: which of the reference, the bounds and the gains are runtime
-inputs), over the law :func:`fxtsym.controllers.law_function` (inputs ``t, q, dq, fe, e, W, origin``,
+inputs), over the law :func:`fxtsym.laws.controllers.law_function` (inputs ``t, q, dq, fe, e, W, origin``,
 the runtime inputs ``in_*`` and gains ``g_*``; ``e = [x_r - x_d; dx_r - dx_d]`` the admittance error):
 
 ``<prefix>_tau``
@@ -10,7 +10,7 @@ the runtime inputs ``in_*`` and gains ``g_*``; ``e = [x_r - x_d; dx_r - dx_d]`` 
 ``<prefix>_both``
     ``tau``, the weight rate ``dW`` and the guard values in one evaluation (shared subexpressions).
 ``<prefix>_eval_fn``
-    Every output of the law (:data:`fxtsym.controllers.STEP_OUTPUTS`).
+    Every output of the law (:data:`fxtsym.laws.controllers.STEP_OUTPUTS`).
 ``<prefix>_sched``
     The scenario's schedules of the runtime inputs at ``t`` (``<prefix>_scenario_inputs``).
 ``<prefix>_desired``
@@ -126,7 +126,7 @@ def check_options(options: ExportOptions, scenario, name: str, controller=None) 
     scenario : fxtsym.config.Scenario
     name : str
         Controller name (IBLF's constant bound).
-    controller : fxtsym.controllers.Controller, optional
+    controller : fxtsym.laws.controllers.Controller, optional
         Its ``options`` override ``scenario.controller``.
 
     Returns
@@ -140,7 +140,7 @@ def check_options(options: ExportOptions, scenario, name: str, controller=None) 
         Naming the option (``--reference``, ``--bounds``, ``--gains``, ``--tau-max``, ``--dt-min``,
         ``--dt-max``) and the broken condition.
     """
-    from fxtsym.registry import REGISTRY
+    from fxtsym.laws.registry import REGISTRY
 
     for opt, ok in _CHOICES.items():
         val = getattr(options, opt)
@@ -212,9 +212,9 @@ def check_name(name: str) -> None:
     Raises
     ------
     ExportError
-        Naming the registered controllers (:func:`fxtsym.registry.names`).
+        Naming the registered controllers (:func:`fxtsym.laws.registry.names`).
     """
-    from fxtsym.registry import names
+    from fxtsym.laws.registry import names
 
     CONTROLLERS = names()
 
@@ -233,7 +233,7 @@ class ControllerCode:
     step : casadi.Function
         The controller's step.
     law : casadi.Function
-        :func:`fxtsym.controllers.law_function` for the export options.
+        :func:`fxtsym.laws.controllers.law_function` for the export options.
     ctrl, tau, both, eval_fn, sched, desired, human_force : casadi.Function
         The generated library Functions (``sched`` is ``None`` when nothing is a runtime input).
     n, m, n_xa, n_W : int
@@ -249,7 +249,7 @@ class ControllerCode:
     default_gains : dict
         Their values from the scenario (``theta`` under ``readings.theta``).
     origin : tuple of float
-        Default task origin ``(x, y)`` [m] in the base frame (:func:`fxtsym.task.task_origin`).
+        Default task origin ``(x, y)`` [m] in the base frame (:func:`fxtsym.models.task.task_origin`).
     w_limit : float
         Largest accepted ``|W_i|`` [N].
     nn_law : str or None
@@ -417,7 +417,7 @@ def plant_rk4(plant: ca.Function, dt: float, prefix: str, substeps: int = PLANT_
 
 
 def _default_gains(scenario) -> dict:
-    from fxtsym.controllers import effective_theta
+    from fxtsym.laws.controllers import effective_theta
 
     g = scenario.gains
     th1, th2 = effective_theta(scenario)
@@ -442,12 +442,12 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
     Parameters
     ----------
     name : str
-        One of :func:`fxtsym.registry.names` (any C-identifier-like name when ``controller``
+        One of :func:`fxtsym.laws.registry.names` (any C-identifier-like name when ``controller``
         is given).
     scenario : fxtsym.config.Scenario, optional
         Default: :func:`fxtsym.config.paper_scenario`.
-    controller : fxtsym.controllers.Controller, optional
-        Already built controller (skips :func:`fxtsym.controllers.build_controller`).
+    controller : fxtsym.laws.controllers.Controller, optional
+        Already built controller (skips :func:`fxtsym.laws.controllers.build_controller`).
     step : casadi.Function, optional
         Replace the controller's step for ``<prefix>_ctrl`` (same IO names); used to test the machinery.
     options : ExportOptions, optional
@@ -470,16 +470,16 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
         required inputs/outputs, or a ``dxa`` that is not (eq10) (the exact ZOH would not apply).
     """
     from fxtsym import config
-    from fxtsym.admittance import desired_sx
-    from fxtsym.controllers import RUNTIME_GAINS, law_function, runtime_input_names
-    from fxtsym.task import task_origin
+    from fxtsym.models.admittance import desired_sx
+    from fxtsym.laws.controllers import RUNTIME_GAINS, law_function, runtime_input_names
+    from fxtsym.models.task import task_origin
 
     scenario = scenario if scenario is not None else config.paper_scenario()
     opts = check_options(options or ExportOptions(), scenario, name, controller)
     dt = float(scenario.sim.dt)
     ctl = controller
     if ctl is None:
-        from fxtsym.controllers import build_controller
+        from fxtsym.laws.controllers import build_controller
 
         check_name(name)
         ctl = build_controller(name, scenario)
@@ -523,7 +523,7 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
 
     input_names = runtime_input_names(scenario, reference=opts.reference, bounds=opts.bounds)
     ref = desired_sx(ts, scenario.trajectory, m, orientation)
-    from fxtsym.controllers import bounds_sx
+    from fxtsym.laws.controllers import bounds_sx
 
     sched_src = dict(zip(("x_d", "dx_d", "ddx_d"), ref))
     sched_src.update({k: v for k, v in bounds_sx(ts, scenario).items() if k not in ("lower", "upper")})

@@ -355,7 +355,7 @@ def measured_rows(code, t, offset: float = 0.02) -> np.ndarray:
     numpy.ndarray
         Shape ``(len(t), 1 + 2 n + m)``.
     """
-    from fxtsym.admittance import desired_sx
+    from fxtsym.models.admittance import desired_sx
 
     m = code.m
     ts = ca.SX.sym("t")

@@ -31,7 +31,7 @@ class Plant:
     redundancy: str = "pinv_damping"
     """Redundancy resolution for ``n > 3`` (task ``x, y, phi``, 3 axes): ``"pinv_damping"`` adds the
     null-space torque ``(I - J^T J^+T)(-k_null dq)`` to ``tau = J^T u`` and uses the dynamically
-    consistent ``M_x = (J M^-1 J^T)^-1`` (see :mod:`fxtsym.task`). Unused for ``n <= 3``."""
+    consistent ``M_x = (J M^-1 J^T)^-1`` (see :mod:`fxtsym.models.task`). Unused for ``n <= 3``."""
     k_null: float = 1.0
     """Joint damping ``k_null`` [N m s/rad] of the null-space torque (``n > 3`` only)."""
 

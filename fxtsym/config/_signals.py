@@ -14,7 +14,7 @@ follow ``x_d``. Elsewhere it is dropped: ``Max(0, t - 5)**2`` is continuously di
 ``Abs(t - 5)`` (a kink at 5 s) is refused.
 
 The checks here evaluate the SymPy expressions with :func:`sympy.lambdify` (NumPy); the loop, the export
-and the NumPy twins of :mod:`fxtsym.admittance` use their CasADi translation (:func:`fxtsym.blf.sympy_to_casadi`),
+and the NumPy twins of :mod:`fxtsym.models.admittance` use their CasADi translation (:func:`fxtsym.blf.sympy_to_casadi`),
 which is not imported here: the settings model stays below the engine (no import circle through ``blf``).
 """
 from __future__ import annotations

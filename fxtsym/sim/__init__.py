@@ -6,7 +6,7 @@ model-based controllers); sample grid ``t_k = k dt``, ``k = 0..N``.
 Control modes (``[sim] control``, overridden by ``simulate(control=...)``)
 -------------------------------------------------------------------------
 ``"zoh"`` (sampled data, default 1 kHz): at ``t_k`` the controller
-(:attr:`fxtsym.controllers.Controller.step`) computes ``tau_k`` and ``dW_k``
+(:attr:`fxtsym.laws.controllers.Controller.step`) computes ``tau_k`` and ``dW_k``
 from the sampled state and the measured ``f_e(t_k)``; over ``[t_k, t_k+dt)``
 the plant and the admittance model are integrated with ``tau_k`` held and the
 human force ``f_e(t)`` acting continuously on both, and the weights advance
@@ -29,7 +29,7 @@ its sample.
 Perturbations (``[perturbation]``, :class:`fxtsym.config.Perturbation`)
 ---------------------------------------------------------------------
 The controller is built from ``[plant]``; the simulated arm has the scaled masses and lengths
-(:func:`fxtsym.plant.true_arm_function`), the controller sees ``q``, ``dq`` plus the sensor noise of
+(:func:`fxtsym.models.plant.true_arm_function`), the controller sees ``q``, ``dq`` plus the sensor noise of
 :func:`sensor_noise` (held over each sample), the force spikes add to ``f_e`` on the arm, on the
 admittance model and in the controller's measurement, and the arm starts at the offset initial state.
 With a perturbation the logged ``x``, ``dx`` are the true tip's (``fk`` of the true arm at the true
@@ -70,7 +70,7 @@ Modules (each small enough to read at once; every public name is re-exported her
 """
 from __future__ import annotations
 
-from fxtsym.results import RMSE_ERROR, SimResult, SimulationError
+from fxtsym.sim.results import RMSE_ERROR, SimResult, SimulationError
 from fxtsym.sim._c_backend import simulate_c
 from fxtsym.sim._cache import clear_cache, sim_cache_dir
 from fxtsym.sim._common import CHUNK, CONTROL_MODES, INTEGRATORS, LOGGED, RUNTIME_PATHS

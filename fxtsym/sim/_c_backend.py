@@ -27,7 +27,7 @@ def simulate_c(scenario=None, controller_name: str = "fxt-nn", *, build_dir=None
     scenario : fxtsym.config.Scenario, optional
         Default: the paper's.
     controller_name : str
-        Controller (:func:`fxtsym.registry.names`).
+        Controller (:func:`fxtsym.laws.registry.names`).
     build_dir : path, optional
         See :func:`external_controller`.
     cc : str, optional
@@ -52,8 +52,8 @@ def simulate_c(scenario=None, controller_name: str = "fxt-nn", *, build_dir=None
     from fxtsym import config
     from fxtsym.codegen import external_controller
     from fxtsym.codegen._functions import check_name
-    from fxtsym.controllers import build_controller
-    from fxtsym.results import SimulationError
+    from fxtsym.laws.controllers import build_controller
+    from fxtsym.sim.results import SimulationError
     from fxtsym.sim._feasibility import check_feasible
     from fxtsym.sim._loop import build_simulator
     from fxtsym.sim._simulate import result_from_log

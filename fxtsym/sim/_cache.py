@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from fxtsym.config import TABLES, Scenario
-from fxtsym.controllers import (Controller, build_controller)
+from fxtsym.laws.controllers import (Controller, build_controller)
 from fxtsym.sim._common import CHUNK, RUNTIME_PATHS
 from fxtsym.sim._feasibility import _Feasibility, _REF_FUNS, _kin_function
 from fxtsym.sim._loop import Simulator, _initial_state, build_simulator
@@ -125,8 +125,7 @@ def clear_cache(disk: bool = True) -> None:
 
 #: what builds a loop (hashed into every disk-cache key): the modules that make the controller, the arm,
 #: the admittance model and the loop, the settings, the shipped scenario and the JIT driver
-_LOOP_SOURCES = ("admittance.py", "controllers.py", "design.py", "plant.py", "rbfnn.py", "registry.py", "sim",
-                 "task.py", "blf", "config", "codegen/_build.py", "data/paper.toml", "plugins.py")
+_LOOP_SOURCES = ("models", "laws", "sim", "blf", "config", "codegen/_build.py", "data/paper.toml", "plugins.py")
 
 
 def _source_hash() -> str:
@@ -160,7 +159,7 @@ def plugin_key(controller_name: str, scenario: Scenario) -> str:
         :func:`fxtsym.plugins.fingerprint` of those plugins.
     """
     from fxtsym import plugins
-    from fxtsym.registry import spec
+    from fxtsym.laws.registry import spec
 
     scenario.plugins.load()
     mods = set(scenario.plugins.modules)
@@ -290,7 +289,7 @@ def _feasibility_problems(key: str, e: _Entry, scenario: Scenario, allow_infeasi
     p = scenario.perturbation
     fk = (e.sim.N, e.sim.dt, bool(allow_infeasible), repr(scenario.sim.q0), repr(p.q0_offset), repr(p.spikes))
     if fk not in e.feas:
-        from fxtsym.task import task_origin
+        from fxtsym.models.task import task_origin
 
         f = _Feasibility(scenario, e.info.m, e.kin, e.info.k_c_design, e.bound, e.sim.N * e.sim.dt, e.sim.dt,
                          allow_infeasible)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 
 
-from fxtsym.controllers import (RUNTIME_GAINS, RUNTIME_NN_GAINS)
+from fxtsym.laws.controllers import (RUNTIME_GAINS, RUNTIME_NN_GAINS)
 
 
 INTEGRATORS = ("rk", "cvodes")

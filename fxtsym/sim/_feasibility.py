@@ -5,10 +5,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from fxtsym.admittance import reference_step, spike_parameters
+from fxtsym.models.admittance import reference_step, spike_parameters
 from fxtsym.codegen import compiler_available, jit
 from fxtsym.config import Scenario
-from fxtsym.controllers import (Controller)
+from fxtsym.laws.controllers import (Controller)
 from fxtsym.sim._common import CHUNK
 from fxtsym.sim._loop import _run_chunks
 
@@ -27,7 +27,7 @@ class _Feasibility:
         c = sc.constraints
         if c.asymmetric:
             lo, hi = (np.asarray(v).T for v in bound.map(grid.size)(grid.reshape(1, -1)))
-        else:  # (kc) in numpy: the same formula as fxtsym.controllers.bound_sx
+        else:  # (kc) in numpy: the same formula as fxtsym.laws.controllers.bound_sx
             raw = np.stack([o + a * np.cos(w * grid + p) for o, a, w, p in zip(c.offset, c.amp, c.freq, c.phase)], 1)
             if sc.readings.kc_sign == "abs":
                 raw = raw * np.array([1.0 if o >= 0 else -1.0 for o in c.offset])
@@ -108,8 +108,8 @@ _REF_FUNS: dict = {}
 
 
 def _reference(scenario: Scenario, N: int, dt: float, m: int, spikes) -> np.ndarray:
-    """(eq10) alone by RK4 (4 substeps per sample), as :func:`fxtsym.admittance.reference_trajectory`, compiled."""
-    from fxtsym.admittance import desired_sx
+    """(eq10) alone by RK4 (4 substeps per sample), as :func:`fxtsym.models.admittance.reference_trajectory`, compiled."""
+    from fxtsym.models.admittance import desired_sx
 
     key = (repr(scenario.trajectory), repr(scenario.admittance), dt, m, len(spikes))
     if key not in _REF_FUNS:
@@ -135,8 +135,8 @@ def _reference(scenario: Scenario, N: int, dt: float, m: int, spikes) -> np.ndar
 
 
 def _kin_function(ctrl: Controller) -> ca.Function:
-    """``kin(q) -> pos, J``: the model's tip position (the function of :func:`fxtsym.task.task_origin`) and task J."""
-    from fxtsym.plant import export_plant_model
+    """``kin(q) -> pos, J``: the model's tip position (the function of :func:`fxtsym.models.task.task_origin`) and task J."""
+    from fxtsym.models.plant import export_plant_model
 
     pm = export_plant_model(ctrl.task.arm)
     x = pm.fk if ctrl.task.kind == "position" else ca.vertcat(pm.fk, ca.sum1(pm.q))
@@ -156,7 +156,7 @@ def check_feasible(ctrl: Controller, t_final: float, dt: float, *, allow_infeasi
 
     Parameters
     ----------
-    ctrl : fxtsym.controllers.Controller
+    ctrl : fxtsym.laws.controllers.Controller
     t_final, dt : float
         The run's duration and sample time [s].
     allow_infeasible : bool
@@ -167,7 +167,7 @@ def check_feasible(ctrl: Controller, t_final: float, dt: float, *, allow_infeasi
     list of str
         Messages naming the parameter and the broken condition.
     """
-    from fxtsym.task import task_origin
+    from fxtsym.models.task import task_origin
 
     sc = ctrl.scenario
     f = _Feasibility(sc, ctrl.m, _kin_function(ctrl), ctrl.k_c_design, ctrl.bound, t_final, dt, allow_infeasible)

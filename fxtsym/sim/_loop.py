@@ -8,10 +8,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from fxtsym.admittance import spike_force_sx, spike_parameters
+from fxtsym.models.admittance import spike_force_sx, spike_parameters
 from fxtsym.codegen import compiler_available, jit
 from fxtsym.config import ConfigError, Scenario
-from fxtsym.controllers import (RUNTIME_GAINS, RUNTIME_NN_GAINS, Controller, runtime_law,
+from fxtsym.laws.controllers import (RUNTIME_GAINS, RUNTIME_NN_GAINS, Controller, runtime_law,
                                 runtime_values)
 from fxtsym.sim._common import CHUNK, CONTROL_MODES, INTEGRATORS, LOGGED
 
@@ -141,7 +141,7 @@ class Simulator:
         Parameters
         ----------
         X0 : numpy.ndarray, optional
-            Initial state (default :meth:`fxtsym.controllers.Controller.initial_state`).
+            Initial state (default :meth:`fxtsym.laws.controllers.Controller.initial_state`).
         P : array_like, optional
             The runtime parameters (:attr:`n_par` entries).
         noise : numpy.ndarray, optional
@@ -258,7 +258,7 @@ class _Loop:
         mismatch = mode == "runtime" or pert.plant_mismatch
         self.arm = None
         if mismatch or self.perturbed:
-            from fxtsym.plant import true_arm_function
+            from fxtsym.models.plant import true_arm_function
 
             self.arm = true_arm_function(ctrl.task.arm, ctrl.task.kind)
         self.mismatch = mismatch
@@ -270,7 +270,7 @@ class _Loop:
                 x = ca.vertcat(x, ca.sum1(qs))
             self.true_x = ca.Function("true_x", [qs, dqs, lss, o_], [x, ca.jtimes(x, qs, dqs)])
         if mode == "fixed" and self.perturbed:
-            from fxtsym.task import task_origin
+            from fxtsym.models.task import task_origin
 
             self.const = dict(origin=ca.DM(list(task_origin(sc))), ms=ca.DM(list(pert.per_joint("mass_scale", n))),
                               ls=ca.DM(list(pert.per_joint("length_scale", n))),
@@ -368,7 +368,7 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str | 
 
     Parameters
     ----------
-    ctrl : fxtsym.controllers.Controller
+    ctrl : fxtsym.laws.controllers.Controller
     integrator : {"rk", "cvodes"}
     control : {"zoh", "continuous"}, optional
         Default ``[sim] control`` of the controller's scenario.
@@ -390,7 +390,7 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str | 
         the scenario (its ``[perturbation]`` included).
     runtime_gains : iterable of str, optional
         For ``mode="runtime"``: which of the gains are inputs (default all; see
-        :func:`fxtsym.controllers.runtime_law`); the others are compiled constants.
+        :func:`fxtsym.laws.controllers.runtime_law`); the others are compiled constants.
 
     Returns
     -------
@@ -409,7 +409,7 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str | 
     n, m, nW = ctrl.n, ctrl.m, ctrl.n_W
     ny = 2 * n + 2 * m  # plant and admittance state; W follows
     nx = ny + nW
-    from fxtsym.admittance import admittance_function
+    from fxtsym.models.admittance import admittance_function
 
     adm = admittance_function(ctrl.scenario, m)
     lp = _Loop(ctrl, mode, runtime_gains)

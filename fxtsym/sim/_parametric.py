@@ -6,8 +6,8 @@ from dataclasses import fields
 import numpy as np
 
 from fxtsym.config import TABLES, ConfigError, Scenario, paper_scenario
-from fxtsym.controllers import (validate)
-from fxtsym.results import SimResult
+from fxtsym.laws.controllers import (validate)
+from fxtsym.sim.results import SimResult
 from fxtsym.sim._cache import _SIMULATORS, _entry, _structure
 from fxtsym.sim._common import RUNTIME_PATHS, _PERT_FIELDS
 from fxtsym.sim._feasibility import _Feasibility
@@ -22,7 +22,7 @@ def runtime_paths(scenario: Scenario, controller: str) -> tuple:
     ----------
     scenario : fxtsym.config.Scenario
     controller : str
-        A key of :data:`fxtsym.registry.REGISTRY`.
+        A key of :data:`fxtsym.laws.registry.REGISTRY`.
 
     Returns
     -------
@@ -33,7 +33,7 @@ def runtime_paths(scenario: Scenario, controller: str) -> tuple:
     ConfigError
         Unknown controller.
     """
-    from fxtsym.registry import names, spec
+    from fxtsym.laws.registry import names, spec
 
     CONTROLLERS = names()
 
@@ -76,7 +76,7 @@ class ParametricSimulator:
     scenario : fxtsym.config.Scenario
         The base scenario.
     controller : str
-        A key of :data:`fxtsym.registry.REGISTRY`.
+        A key of :data:`fxtsym.laws.registry.REGISTRY`.
     vary : tuple of str
         Paths (of :data:`RUNTIME_PATHS`) that runs may change.
     **sim_kw

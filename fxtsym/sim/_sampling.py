@@ -143,7 +143,7 @@ def sampling_function(ctrl, *, control: str, n_sub: int, integrator: str = "rk",
 
     Parameters
     ----------
-    ctrl : fxtsym.controllers.Controller
+    ctrl : fxtsym.laws.controllers.Controller
         The controller (its scenario's ``[perturbation]`` arm and force spikes included; no sensor noise).
     control : {"zoh", "continuous"}
     n_sub : int
@@ -164,7 +164,7 @@ def sampling_function(ctrl, *, control: str, n_sub: int, integrator: str = "rk",
             return sampling_function(ctrl, control=control, n_sub=n_sub, integrator=integrator)
         except Exception:  # noqa: BLE001 -- no check rather than no run
             return None
-    from fxtsym.admittance import admittance_function
+    from fxtsym.models.admittance import admittance_function
     from fxtsym.sim._loop import _Loop
 
     if integrator == "cvodes":
@@ -344,7 +344,7 @@ def sampling_check(scenario, controller: str, *, dt: float | None = None, contro
     scenario : fxtsym.config.Scenario or None
         Any valid scenario (``None``: the paper's).
     controller : str
-        A key of :data:`fxtsym.registry.REGISTRY`.
+        A key of :data:`fxtsym.laws.registry.REGISTRY`.
     dt : float, optional
         Sample time [s] (default ``[sim] dt``).
     control : {"zoh", "continuous"}, optional
@@ -368,7 +368,7 @@ def sampling_check(scenario, controller: str, *, dt: float | None = None, contro
         Bad input (as :func:`fxtsym.sim.simulate`).
     """
     from fxtsym.config import ConfigError, paper_scenario
-    from fxtsym.controllers import build_controller, validate
+    from fxtsym.laws.controllers import build_controller, validate
     from fxtsym.sim._loop import _initial_state
 
     scenario = scenario or paper_scenario()

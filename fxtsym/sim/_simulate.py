@@ -5,10 +5,10 @@ from dataclasses import asdict
 
 import numpy as np
 
-from fxtsym.admittance import human_force, spike_force
+from fxtsym.models.admittance import human_force, spike_force
 from fxtsym.config import ConfigError, ControllerSettings, Scenario, paper_scenario
-from fxtsym.controllers import (Controller, validate)
-from fxtsym.results import SimResult, SimulationError
+from fxtsym.laws.controllers import (Controller, validate)
+from fxtsym.sim.results import SimResult, SimulationError
 from fxtsym.sim._cache import _entry, _feasibility_problems, _structure
 from fxtsym.sim._sampling import evaluate as _sampling_check, warn as _sampling_warn
 from fxtsym.sim._common import LOGGED
@@ -20,7 +20,7 @@ def result_from_log(ctrl: Controller, Xs, Ls, grid, sizes, meta, scenario: Scena
 
     Parameters
     ----------
-    ctrl : fxtsym.controllers.Controller
+    ctrl : fxtsym.laws.controllers.Controller
         (or anything with its ``name, n, m, n_W, scenario``)
     Xs : numpy.ndarray
         States ``X`` on the samples, shape ``(N+1, 2 n + 2 m + n_W)``.
@@ -60,7 +60,7 @@ def result_from_log(ctrl: Controller, Xs, Ls, grid, sizes, meta, scenario: Scena
 def _finish(info, scenario, options, sim: Simulator, Xs, Ls, wall, failure, *, integrator, control, abstol, reltol,
             allow_infeasible, extra_meta=None) -> SimResult:
     """Result assembly, flags and the :class:`SimulationError` of :func:`simulate`."""
-    from fxtsym.controllers import effective_theta
+    from fxtsym.laws.controllers import effective_theta
 
     grid = np.arange(Xs.shape[0]) * sim.dt
     meta = {"wall_s": wall, "build_s": sim.build_s, "integrator": integrator, "control": control,
@@ -119,7 +119,7 @@ def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str
     scenario : fxtsym.config.Scenario or None
         Any valid scenario; ``None``: :func:`fxtsym.config.paper_scenario`.
     controller_name : str
-        A key of :data:`fxtsym.registry.REGISTRY`.
+        A key of :data:`fxtsym.laws.registry.REGISTRY`.
     integrator : {"rk", "cvodes"}
     control : {"zoh", "continuous"}, optional
         Overrides ``[sim] control``.

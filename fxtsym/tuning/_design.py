@@ -164,7 +164,7 @@ class _Ctx:
 
     def __init__(self, scenario: Scenario, targets: DesignTargets):
         self.sc, self.t = scenario, targets
-        from fxtsym.registry import spec
+        from fxtsym.laws.registry import spec
 
         self.nn = spec(targets.controller).nn  # Theorem 2's bound for an NN law, Theorem 1's otherwise
         st = scenario.bounds

@@ -46,7 +46,7 @@ def check_in_loop(scenario: Scenario, controller: str, *, residual_V: float, E: 
         Omega`` from then on; ``None`` where ``Omega`` is 0 or infinite), ``z1_end``, ``wall_s``; on a
         failed run ``ok = False`` and ``error``.
     """
-    from fxtsym.results import SimulationError
+    from fxtsym.sim.results import SimulationError
 
     if simulate is None:
         from fxtsym.sim import simulate

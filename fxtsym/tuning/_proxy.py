@@ -66,7 +66,7 @@ def initial_state(scenario: Scenario, controller: str) -> InitialState:
     -------
     InitialState
     """
-    from fxtsym.controllers import build_controller
+    from fxtsym.laws.controllers import build_controller
 
     ctrl = build_controller(controller, scenario)
     X0 = ctrl.initial_state()

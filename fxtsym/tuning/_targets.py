@@ -18,7 +18,7 @@ def design_controllers() -> tuple:
     -------
     tuple of str
     """
-    from fxtsym.registry import specs
+    from fxtsym.laws.registry import specs
 
     return tuple(n for n, s in specs().items() if s.fixed_time and s.time_varying and s.bound)
 

@@ -5,7 +5,7 @@ The Cartesian transform (eq3)/(eq4) is transcribed with *generic* 2 x 2 entries
 SymPy matrix that can be mutated; it is then
 
 * checked symbolically for arbitrary entries (``det J != 0``), and
-* evaluated on the two-link point-mass arm of :func:`fxtsym.plant.planar_arm_sympy`
+* evaluated on the two-link point-mass arm of :func:`fxtsym.models.plant.planar_arm_sympy`
   with random masses/lengths, where ``xdot``, ``xddot`` come from differentiating
   the forward kinematics along ``q(t)`` (SymPy), independently of ``J`` and ``Jdot``.
 """
@@ -16,7 +16,8 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from fxtsym import certificate, claim, plant
+from fxtsym import certificate, claim
+from fxtsym.models import plant
 from fxtsym.certify import Domain, Problem, coord
 from fxtsym.verify import Context, Result, lambdify
 from fxtsym_fxttviblf.claims._helpers import _numeric_nonzero, _public, _rel_residual, arm_samples, euler_lagrange_tau, eval_matrix, eval_matrix_args, mx_spd, residual_result, skew_residual, transpose, trig_zero
@@ -445,7 +446,7 @@ def arm_substitution() -> dict:
 
     ``xd``, ``xdd`` are ``d/dt``, ``d^2/dt^2`` of the forward kinematics along ``q(t)`` (independent
     of ``J`` and ``Jdot``); ``Jdot``, ``Mdot`` by the chain rule; ``C`` the Christoffel one of
-    :func:`fxtsym.plant.planar_arm_sympy`, ``F`` the paper's disturbance (Section IV).
+    :func:`fxtsym.models.plant.planar_arm_sympy`, ``F`` the paper's disturbance (Section IV).
 
     Returns
     -------

@@ -14,7 +14,7 @@ import sympy as sp
 
 from fxtsym import certificate, claim
 from fxtsym.certify import Domain, Problem, coord
-from fxtsym.printed import printed_omega
+from fxtsym.laws.printed import printed_omega
 from fxtsym.verify import Context, Result, compare, evaluate, ill_conditioned, inequality, sample_blf, symbolic_zero
 from fxtsym_fxttviblf.claims._helpers import _axis_samples, _concat, _deriv, _equal_result, _ev, _first_failure, _ineq_result, _lemma4_groups, _sampled_equal, _signed, _sym_zero, _terms_scale, sig
 from fxtsym_fxttviblf.claims._symbols import ALPHA, ARGS, CROSS, DEN, ETA, DKC, DXR, GAIN, K, KAP1, L1, L2, N, OMEGA, P, Q, RHO, TH1, TH2, V1, V1I, XR, Z, Z2

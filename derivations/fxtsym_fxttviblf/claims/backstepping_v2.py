@@ -1,7 +1,7 @@
 """Claims of the second backstepping step: V2 of (s3_12), the model-based law (s3_14), V2dot (s3_13) and
 its value under the law (s3_15, first line).
 
-These involve the robot: the two-link model of :mod:`fxtsym.plant` (Christoffel ``C``,
+These involve the robot: the two-link model of :mod:`fxtsym.models.plant` (Christoffel ``C``,
 Cartesian terms of (eq4)), with time derivatives by CasADi AD; the arm's CasADi functions and
 samplers defined here are shared with :mod:`.backstepping_v2_bound`.
 """
@@ -26,7 +26,7 @@ def _plant_functions() -> dict:
     """
     import casadi as ca
 
-    from fxtsym import plant
+    from fxtsym.models import plant
 
     m = plant.export_plant_model(plant.paper_arm())
     cart = m.cartesian()
@@ -263,7 +263,7 @@ def check_s3_15_line1(printed, ctx: Context) -> Result:
 
 
 # ----------------------------------------------------------------------------- certificates
-# The Cartesian identities in SymPy on the two-link arm of :func:`fxtsym.plant.planar_arm_sympy` (masses,
+# The Cartesian identities in SymPy on the two-link arm of :func:`fxtsym.models.plant.planar_arm_sympy` (masses,
 # lengths, gravity symbolic; Christoffel C; G and F arbitrary vectors): the residual's numerator, over the
 # common denominator (a power of det J = l1 l2 sin q2, nonzero off the singular configurations), expands to
 # 0 after expand_trig and cos/sin -> c/s and is reduced modulo c^2 + s^2 - 1.
@@ -277,7 +277,7 @@ from fxtsym import certificate  # noqa: E402
 @lru_cache(maxsize=1)
 def _arm_sympy() -> dict:
     """SymPy two-link arm: q, dq, M, C, J, Jdot, J^-1, M_x, dM_x/dt, C_x and generic vectors."""
-    from fxtsym import plant
+    from fxtsym.models import plant
 
     d = plant.planar_arm_sympy(2)
     q, dq, M, C, J = d["q"], d["dq"], d["M"], d["C"], d["J"]

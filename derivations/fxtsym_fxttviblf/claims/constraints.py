@@ -211,7 +211,7 @@ def check_kc_even(printed, ctx: Context) -> Result:
     -------
     fxtsym.verify.Result
     """
-    from fxtsym.printed import printed_omega
+    from fxtsym.laws.printed import printed_omega
 
     s = sample_blf(ctx, int(ctx.samples * 1.2))
     ok = (s["k_c"] - np.abs(s["eta1"])) > 0.05 * s["k_c"]  # quadrature exact to rounding

@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from fxtsym import certificate, claim, plant
+from fxtsym import certificate, claim
+from fxtsym.models import plant
 from fxtsym.certify import Domain, Problem, coord
 from fxtsym.verify import Context, Result
 from fxtsym_fxttviblf.claims._helpers import _arm_functions, arm_samples, eval_matrix, residual_result, transpose

@@ -11,7 +11,7 @@ import numpy as np
 import sympy as sp
 
 from fxtsym import blf, certificate, claim
-from fxtsym.printed import printed_omega
+from fxtsym.laws.printed import printed_omega
 from fxtsym.verify import Context, Result, compare, evaluate, ill_conditioned, inequality, result_from_compare, sample_blf, symbolic_zero
 from fxtsym_fxttviblf.claims._helpers import _deriv, _evaluate, _sampled_equal, gauss_legendre_integral, not_applicable
 from fxtsym_fxttviblf.claims._helpers._certify import blf_problem

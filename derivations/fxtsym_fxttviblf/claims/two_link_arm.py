@@ -1,6 +1,6 @@
 """Claims of Section IV's printed two-link model: tau, M, C, G, F, J and Properties 1-2 for it.
 
-The printed model (:func:`fxtsym.plant.paper_two_link_printed`) is checked against
+The printed model (:func:`fxtsym.models.plant.paper_two_link_printed`) is checked against
 itself (``M``, ``C``, ``G`` by coefficient matching in the printed ``tau``) and against an
 independent Euler-Lagrange derivation and forward kinematics of the point-mass arm
 (:func:`fxtsym_fxttviblf.claims._helpers.euler_lagrange_tau`).
@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from fxtsym import certificate, claim, plant
+from fxtsym import certificate, claim
+from fxtsym.models import plant
 from fxtsym.certify import Domain, Problem, coord
 from fxtsym.verify import Context, Result, lambdify
 from fxtsym_fxttviblf.claims._helpers import arm_samples, euler_lagrange_tau, eval_matrix, eval_matrix_args, mx_spd, not_applicable, residual_result, skew_residual, transpose, trig_zero
@@ -71,7 +72,7 @@ def _zero(mat) -> bool:
 
 
 def _fk_geometry():
-    """Tip position of the two-link arm from its geometry (Fig. Twolink): independent of :mod:`fxtsym.plant`."""
+    """Tip position of the two-link arm from its geometry (Fig. Twolink): independent of :mod:`fxtsym.models.plant`."""
     return sp.Matrix([LS[0] * sp.cos(Q[0]) + LS[1] * sp.cos(Q[0] + Q[1]),
                       LS[0] * sp.sin(Q[0]) + LS[1] * sp.sin(Q[0] + Q[1])])
 

@@ -1,6 +1,6 @@
 """Design claims on the scenario's arm: its task model (eq4) and Properties 1-2, on sampled configurations.
 
-The subject is :func:`fxtsym.task.task_model` of the scenario (position task for n = 2, pose task
+The subject is :func:`fxtsym.models.task.task_model` of the scenario (position task for n = 2, pose task
 for n = 3, the dynamically consistent redundancy resolution for n > 3). Configurations are drawn
 uniformly in ``[-pi, pi]^n`` with rates in ``[-2, 2]^n``; those with ``cond(J) > 1e4`` (near a
 kinematic singularity, where M_x blows up) are dropped and counted. Time derivatives are CasADi AD.
@@ -37,9 +37,9 @@ def task_of(scenario):
 
     Returns
     -------
-    fxtsym.task.TaskModel
+    fxtsym.models.task.TaskModel
     """
-    from fxtsym.task import task_model
+    from fxtsym.models.task import task_model
 
     return task_model(scenario)
 
@@ -121,7 +121,7 @@ def check_mx_spd(subject, ctx: Context) -> Result:
 
     Parameters
     ----------
-    subject : Subject or fxtsym.task.TaskModel
+    subject : Subject or fxtsym.models.task.TaskModel
         The scenario's task model, or a planted one.
     ctx : fxtsym.verify.Context
         Samples, seeded generator and scenario.
@@ -158,12 +158,12 @@ def check_mx_spd(subject, ctx: Context) -> Result:
 def check_property2(subject, ctx: Context) -> Result:
     """Property 2 for the scenario's arm: ``S = dM_x/dt - 2 C_x`` has ``S + S^T = 0``, ``dM_x/dt`` by AD.
 
-    Claimed for every ``n`` by :mod:`fxtsym.task` (for n > 3 with its choice of ``C_x``); the
+    Claimed for every ``n`` by :mod:`fxtsym.models.task` (for n > 3 with its choice of ``C_x``); the
     joint-space ``dM/dt - 2C`` (the Christoffel ``C``), from which it follows, is reported too.
 
     Parameters
     ----------
-    subject : Subject or fxtsym.task.TaskModel
+    subject : Subject or fxtsym.models.task.TaskModel
         The scenario's task model, or a planted one.
     ctx : fxtsym.verify.Context
         Samples, seeded generator and scenario.
@@ -181,7 +181,7 @@ def check_property2(subject, ctx: Context) -> Result:
     Sj = vals["Md"] - 2 * vals["C"]
     rel_j = _rel(Sj + np.swapaxes(Sj, 1, 2), np.abs(vals["Md"]) + 2 * np.abs(vals["C"]))
     joint = f"joint space dM/dt - 2C: max rel residual {rel_j.max():.2g}" if rel_j.size else ""
-    extra = "" if tm.n <= 3 else f"; n = {tm.n} > 3: C_x = (J^#T C - M_x Jdot) J^# of fxtsym.task"
+    extra = "" if tm.n <= 3 else f"; n = {tm.n} > 3: C_x = (J^#T C - M_x Jdot) J^# of fxtsym.models.task"
     return _residual_result(rel, points, _method(tm, rel.size, dropped, "(S + S^T) with S = dM_x/dt - 2C_x"),
                             joint + extra, "dM_x/dt - 2C_x is not skew symmetric; " + joint + extra)
 
@@ -197,7 +197,7 @@ def check_eq4(subject, ctx: Context) -> Result:
 
     Parameters
     ----------
-    subject : Subject or fxtsym.task.TaskModel
+    subject : Subject or fxtsym.models.task.TaskModel
         The scenario's task model, or a planted one.
     ctx : fxtsym.verify.Context
         Samples, seeded generator and scenario.

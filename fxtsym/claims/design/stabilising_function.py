@@ -1,7 +1,7 @@
 """Design claim on the scenario's stabilising function (s3_9): substituted, it gives the (s3_10) form.
 
 For any barrier ``f = delta g`` (the paper's, a user's, or the asymmetric core's), with
-``eta2 = z2 + alpha``, the stabilising function of :func:`fxtsym.design.design_function` must turn
+``eta2 = z2 + alpha``, the stabilising function of :func:`fxtsym.laws.stabilising.design_function` must turn
 the time derivative of ``V1`` into
 
     dV1/dt = z1 g z2 - kappa1 z1^2 g - theta1 (z1^2 g)^p - theta2 z1^2 g^q (z1^2 + eps^2)^(q-1),
@@ -52,9 +52,9 @@ def design_of(scenario) -> ca.Function:
     Returns
     -------
     casadi.Function
-        :func:`fxtsym.controllers.stabilising_function` ``-> alpha, dalpha, gain, V1``.
+        :func:`fxtsym.laws.controllers.stabilising_function` ``-> alpha, dalpha, gain, V1``.
     """
-    from fxtsym.controllers import stabilising_function
+    from fxtsym.laws.controllers import stabilising_function
 
     return stabilising_function(scenario, fixed_time=True)
 
@@ -115,7 +115,7 @@ def check_s3_10_form(subject, ctx: Context) -> Result:
     -------
     fxtsym.verify.Result
     """
-    from fxtsym.controllers import effective_theta
+    from fxtsym.laws.controllers import effective_theta
 
     scenario = scenario_of(ctx)
     fn = resolve(subject, ctx)

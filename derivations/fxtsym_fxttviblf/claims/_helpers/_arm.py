@@ -8,7 +8,7 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from fxtsym import plant
+from fxtsym.models import plant
 from fxtsym.verify import Context, Result, lambdify
 
 
@@ -268,7 +268,7 @@ def euler_lagrange_tau(n: int = 2) -> dict:
 
     ``L = sum_i (m_i/2) |d p_i/dt|^2 - m_i g y_i`` with ``p_i`` the tip of link ``i``,
     ``tau = d/dt dL/dqdot - dL/dq``, computed with ``q_i(t)`` as functions of time --
-    independent of the Christoffel construction in :mod:`fxtsym.plant`.
+    independent of the Christoffel construction in :mod:`fxtsym.models.plant`.
 
     Parameters
     ----------

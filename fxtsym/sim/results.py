@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from fxtsym._io import atomic_path
-from fxtsym.registry import specs
+from fxtsym.laws.registry import specs
 
 __all__ = ["SimResult", "SimulationError", "RMSE_ERROR"]
 

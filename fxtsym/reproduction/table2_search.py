@@ -19,12 +19,12 @@ import math
 from pathlib import Path
 
 from fxtsym._io import write_json, write_text
-from fxtsym.registry import specs
+from fxtsym.laws.registry import specs
 
 __all__ = ["SPEC", "distance", "analyse", "write_reports", "run_search", "claims_of", "base_law"]
 
 #: the shipped campaign spec
-SPEC = Path(__file__).parent / "data" / "campaigns" / "table2_search.toml"
+SPEC = Path(__file__).parent.parent / "data" / "campaigns" / "table2_search.toml"
 #: IBLF and TVIBLF "perform similarly": relative RMSE difference at most this
 SIMILAR = 0.1
 
@@ -179,7 +179,7 @@ _CLAIM_TEXT = {
 
 
 def _md(a: dict, source: str) -> str:
-    from fxtsym import plots
+    from fxtsym.reproduction import plots
 
     def cell(v):
         return "stopped" if v is None else ", ".join(f"{x:.3g}" for x in v)

@@ -5,8 +5,9 @@ import dataclasses
 
 import numpy as np
 
-from fxtsym import config, plots
-from fxtsym.registry import specs
+from fxtsym import config
+from fxtsym.reproduction import plots
+from fxtsym.laws.registry import specs
 
 __all__ = ["chattering", "table2_md", "reproduction_md", "CHATTER_WINDOWS", "STOP_STUDY"]
 
@@ -206,7 +207,7 @@ def failed_of(summaries) -> dict:
 
 
 def _lyapunov_md(summaries, alt_lyap) -> list:
-    from fxtsym.diagnostics import V_READING
+    from fxtsym.sim.diagnostics import V_READING
 
     L = ["", "## Lyapunov diagnostics along the default runs", "",
          f"{V_READING}; dV/dt at every sample by CasADi AD along the closed loop with the held torque, against "

@@ -6,7 +6,7 @@ What is controlled
 ``kind="pose"`` (n >= 3): ``x = [fk(q); q1 + ... + qn]``, tip position and end-effector angle
 ``phi`` (m = 3 axes). With reading ``x0="origin_at_q0"`` the position is measured from ``fk(q0)``
 (:func:`task_origin`). For n = 2 and n = 3 the task Jacobian ``J`` is square and (eq4) is the
-paper's ``M_x = J^-T M J^-1`` etc. (:func:`fxtsym.plant.cartesian_coefficients`); the control
+paper's ``M_x = J^-T M J^-1`` etc. (:func:`fxtsym.models.plant.cartesian_coefficients`); the control
 torque is ``tau = J^T u``.
 
 Redundancy resolution (n > 3, ``[plant] redundancy = "pinv_damping"``)
@@ -55,7 +55,7 @@ import casadi as ca
 import numpy as np
 
 from fxtsym.config import ConfigError, Scenario
-from fxtsym.plant import PlanarArm, cartesian_coefficients, export_plant_model
+from fxtsym.models.plant import PlanarArm, cartesian_coefficients, export_plant_model
 
 __all__ = ["TaskModel", "task_model", "task_origin", "dynamically_consistent_coefficients",
            "null_space_torque"]
@@ -70,7 +70,7 @@ class TaskModel:
 
     Attributes
     ----------
-    arm : fxtsym.plant.PlanarArm
+    arm : fxtsym.models.plant.PlanarArm
     kind : str
         ``"position"`` (n = 2) or ``"pose"`` (n >= 3).
     q, dq : casadi.SX
@@ -248,7 +248,7 @@ def task_model(scenario: Scenario, *, angle_addition: bool | None = None) -> Tas
         ``[plant]`` (masses, lengths, gravity, disturbance, redundancy, k_null), and ``sim.q0``
         with ``readings.x0`` for the task origin.
     angle_addition : bool, optional
-        See :func:`fxtsym.plant.export_plant_model` (``False`` for interval arithmetic).
+        See :func:`fxtsym.models.plant.export_plant_model` (``False`` for interval arithmetic).
 
     Returns
     -------

@@ -1,7 +1,7 @@
-"""The controllers of the registry (:mod:`fxtsym.registry`) as CasADi Functions.
+"""The controllers of the registry (:mod:`fxtsym.laws.registry`) as CasADi Functions.
 
 Section IV's six: IBLF, TVIBLF, FxTTVIBLF, each with and without NN; a new controller is one
-:class:`fxtsym.registry.ControllerSpec` plus its law in :func:`build_controller`.
+:class:`fxtsym.laws.registry.ControllerSpec` plus its law in :func:`build_controller`.
 
 Every controller is one ``casadi.Function`` :attr:`Controller.step` with named
 inputs ``t, q, dq, fe, xa, W`` and named outputs (``tau, u, dxa, dW, z1, z2,
@@ -46,7 +46,7 @@ scenario's (kc) under reading ``kc_sign`` (the safety constraint); ``lower``, ``
 set ``lower_i < x_i < upper_i`` (``-|k_c|, |k_c|`` for (kc)).
 
 Asymmetric bounds ``k_l,i(t) < x_i < k_u,i(t)`` (``[constraints] lower/upper``, beyond the paper) run
-the same laws over the asymmetric core (:mod:`fxtsym.blf`, :func:`fxtsym.design.design_function`);
+the same laws over the asymmetric core (:mod:`fxtsym.blf`, :func:`fxtsym.laws.stabilising.design_function`);
 ``k_c``/``bound`` are then the half-widths ``(k_u - k_l)/2``, and IBLF takes the tightest constant box.
 A user barrier (``[barrier] integrand``) replaces the paper's integrand in the core; ``g`` above is
 then its ``f(delta)/delta`` at ``delta = z1``.
@@ -66,12 +66,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from fxtsym.admittance import admittance_accel, desired_sx, human_force_sx
+from fxtsym.models.admittance import admittance_accel, desired_sx, human_force_sx
 from fxtsym.config import ConfigError, ControllerSettings, Scenario, T
-from fxtsym.design import design_function
-from fxtsym.rbfnn import adaptive_law, nn_output, rbf_features, signed_power
-from fxtsym.registry import ControllerSpec, names, spec
-from fxtsym.task import TaskModel, task_model
+from fxtsym.laws.stabilising import design_function
+from fxtsym.laws.rbfnn import adaptive_law, nn_output, rbf_features, signed_power
+from fxtsym.laws.registry import ControllerSpec, names, spec
+from fxtsym.models.task import TaskModel, task_model
 
 __all__ = ["Controller", "build_controller", "stabilising_function", "validate", "bound_sx", "bounds_sx", "design_bound",
            "effective_theta", "law_function", "runtime_input_names", "STEP_INPUTS", "STEP_OUTPUTS", "RUNTIME_GAINS",
@@ -221,7 +221,7 @@ def validate(name: str, scenario: Scenario, options: ControllerSettings | None =
     Parameters
     ----------
     name : str
-        A key of :data:`fxtsym.registry.REGISTRY`.
+        A key of :data:`fxtsym.laws.registry.REGISTRY`.
     scenario : fxtsym.config.Scenario
     options : fxtsym.config.ControllerSettings, optional
         Overrides ``scenario.controller``.
@@ -263,8 +263,8 @@ class Controller:
     Attributes
     ----------
     name : str
-        A registered name (:func:`fxtsym.registry.names`).
-    spec : fxtsym.registry.ControllerSpec
+        A registered name (:func:`fxtsym.laws.registry.names`).
+    spec : fxtsym.laws.registry.ControllerSpec
         Its registry entry.
     n : int
         Joints.
@@ -290,7 +290,7 @@ class Controller:
         What it was built for.
     options : fxtsym.config.ControllerSettings
         The ``[controller]`` settings used.
-    task : fxtsym.task.TaskModel
+    task : fxtsym.models.task.TaskModel
         The arm's task model.
     step : casadi.Function
         ``step(t, q, dq, fe, xa, W) -> tau, u, dxa, dW, ...`` (:data:`STEP_OUTPUTS`).
@@ -376,7 +376,7 @@ def stabilising_function(scenario: Scenario, *, fixed_time: bool,
     Returns
     -------
     casadi.Function
-        :func:`fxtsym.design.design_function` ``-> alpha, dalpha, gain, V1`` (cached).
+        :func:`fxtsym.laws.stabilising.design_function` ``-> alpha, dalpha, gain, V1`` (cached).
     """
     options = options or scenario.controller
     g, rd = scenario.gains, scenario.readings
@@ -394,7 +394,7 @@ def _compiled_gains(g) -> dict:
 
 @dataclass(frozen=True)
 class LawTerms:
-    """What a law function returns (:attr:`fxtsym.registry.ControllerSpec.build`).
+    """What a law function returns (:attr:`fxtsym.laws.registry.ControllerSpec.build`).
 
     Attributes
     ----------
@@ -402,7 +402,7 @@ class LawTerms:
         The task-space force ``u`` (``m`` entries); the joint torque is ``tau = J^T u`` (eq3) (or the
         redundant arm's null-space split).
     dW : casadi.SX, optional
-        The rate of the law's state ``W`` (:meth:`fxtsym.registry.ControllerSpec.state_size` entries);
+        The rate of the law's state ``W`` (:meth:`fxtsym.laws.registry.ControllerSpec.state_size` entries);
         default: none (a law without state).
     """
 
@@ -428,16 +428,14 @@ class LawBlocks:
     And the paper's terms as functions, so a law is a few lines: :meth:`feedback`,
     :meth:`model_compensation`, :meth:`rbf_features`, :meth:`nn_output`, :meth:`adaptive_law`,
     :meth:`signed_power`, :meth:`smooth_sign`.
+
+    Parameters
+    ----------
+    **kw
+        The blocks above by name (the engine builds them; a law only reads them).
     """
 
     def __init__(self, **kw):
-        """The blocks as attributes.
-
-        Parameters
-        ----------
-        **kw
-            The named blocks (see the class docstring).
-        """
         self.__dict__.update(kw)
 
     def signed_power(self, z, r: float, eps: float | None = None):
@@ -652,7 +650,7 @@ def build_controller(name: str, scenario: Scenario, options: ControllerSettings 
     Parameters
     ----------
     name : str
-        A key of :data:`fxtsym.registry.REGISTRY`.
+        A key of :data:`fxtsym.laws.registry.REGISTRY`.
     scenario : fxtsym.config.Scenario
         A valid scenario (any arm, barrier and bounds the config accepts).
     options : fxtsym.config.ControllerSettings, optional
@@ -743,7 +741,7 @@ def _runtime_alpha(ctl: Controller, G: dict):
     ``kappa1`` enters as ``-kappa1 z1`` (total derivative ``-kappa1 (eta2 - dx_r)``); each theta term is
     the difference of the design with that theta set to 1 and the design without fixed-time terms.
     """
-    from fxtsym.design import design_function
+    from fxtsym.laws.stabilising import design_function
 
     sc, o = ctl.scenario, ctl.options
     g, rd = sc.gains, sc.readings
@@ -810,7 +808,7 @@ def law_function(ctl: Controller, *, reference: str = "runtime", bounds: str = "
                          ("gains", gains, ("compiled", "runtime"))):
         if val not in ok:
             raise ValueError(f"{opt} must be one of {', '.join(ok)}, got {val!r}")
-    from fxtsym.plant import export_plant_model
+    from fxtsym.models.plant import export_plant_model
 
     sc, task, m = ctl.scenario, ctl.task, ctl.m
     t = ca.SX.sym("t")
@@ -873,7 +871,7 @@ def runtime_law(ctl: Controller, runtime=None) -> ca.Function:
     The law of :func:`build_controller` over the scenario's reference and bounds, with
     :data:`RUNTIME_GAINS` (``kappa1``, ``theta`` through the linear form of :func:`law_function`) and
     :data:`RUNTIME_NN_GAINS` as inputs, and ``x = fk(q) - origin``. With :func:`runtime_values` and
-    :func:`fxtsym.task.task_origin` of the controller's scenario it equals :attr:`Controller.step` to
+    :func:`fxtsym.models.task.task_origin` of the controller's scenario it equals :attr:`Controller.step` to
     rounding.
 
     Parameters
@@ -892,7 +890,7 @@ def runtime_law(ctl: Controller, runtime=None) -> ca.Function:
         :data:`RUNTIME_NN_GAINS` (``m`` entries each, ``k4, k5`` and the NN gains scalars); outputs
         :data:`STEP_OUTPUTS`.
     """
-    from fxtsym.plant import export_plant_model
+    from fxtsym.models.plant import export_plant_model
 
     sc, task, m = ctl.scenario, ctl.task, ctl.m
     names = RUNTIME_GAINS + RUNTIME_NN_GAINS

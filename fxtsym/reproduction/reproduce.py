@@ -17,10 +17,11 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from fxtsym import config, plots
+from fxtsym import config
+from fxtsym.reproduction import plots
 from fxtsym._io import report_set, write_json, write_text
-from fxtsym._reproduce_report import chattering, reproduction_md, table2_md
-from fxtsym.registry import names
+from fxtsym.reproduction._report import chattering, reproduction_md, table2_md
+from fxtsym.laws.registry import names
 
 __all__ = ["reproduce", "register_cli", "chattering", "VARIANTS"]
 
@@ -112,7 +113,7 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
     source : str, optional
         The scenario file, named in the reports (``None``: the paper's Section IV).
     search : dict, optional
-        A Table II search's findings (:func:`fxtsym.table2_search.analyse`): its best common setting is
+        A Table II search's findings (:func:`fxtsym.reproduction.table2_search.analyse`): its best common setting is
         run beside the defaults and shown in ``table2.md``.
 
     Returns
@@ -125,7 +126,7 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
     ValueError
         If ``out`` is not a writable directory or another run writes into it.
     """
-    from fxtsym.diagnostics import lyapunov
+    from fxtsym.sim.diagnostics import lyapunov
 
     scenario = scenario or config.paper_scenario()
     out = Path(out)
@@ -198,7 +199,7 @@ def reproduce(out: Path, scenario: config.Scenario | None = None, *, t_final: fl
 
 def _preflight(scenario, t_final) -> None:
     """Every default run's input checked before the output directory is touched (all problems at once)."""
-    from fxtsym.controllers import build_controller
+    from fxtsym.laws.controllers import build_controller
     from fxtsym.sim import check_feasible
 
     t_final = scenario.sim.t_final if t_final is None else t_final
@@ -241,7 +242,7 @@ def _cmd(args) -> int:
     out = writable_dir(args.out)  # before any work: a directory that cannot be written is refused now
     search = None
     if args.search:
-        from fxtsym import table2_search
+        from fxtsym.reproduction import table2_search
 
         search = table2_search.run_search(out, workers=args.workers, limit=args.limit, quiet=args.quiet)
         table2_search.write_reports(out, search)
@@ -254,7 +255,7 @@ def _cmd(args) -> int:
             print(f"fxtsym: warning: {out / 'table2_search.json'} is not a Table II search; ignored", file=sys.stderr)
             search = None
     if args.robustness:
-        from fxtsym import robustness
+        from fxtsym.reproduction import robustness
 
         path = robustness.run_robustness(out, workers=args.workers, limit=args.limit, quiet=args.quiet)
         print(f"wrote {path}")

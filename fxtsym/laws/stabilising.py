@@ -28,7 +28,7 @@ import casadi as ca
 import sympy as sp
 
 from fxtsym import blf
-from fxtsym.rbfnn import signed_power
+from fxtsym.laws.rbfnn import signed_power
 
 __all__ = ["design_function", "SYMMETRIC_INPUTS", "ASYMMETRIC_INPUTS", "OUTPUTS"]
 
@@ -42,7 +42,7 @@ OUTPUTS = ("alpha", "dalpha", "gain", "V1")
 
 def _printed_omega_sx(z1, xr, k, order: int = 4, tau: float = 1e-3):
     """(s3_7) *as printed* (reading ``omega="printed"``), with a SymPy Taylor branch near ``z1 = 0``."""
-    from fxtsym.printed import printed_omega  # the single transcription of (s3_7)
+    from fxtsym.laws.printed import printed_omega  # the single transcription of (s3_7)
 
     expr = printed_omega()
     Z, XR, K = blf.Z1, blf.X_R, blf.K_C

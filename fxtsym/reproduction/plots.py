@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fxtsym._io import atomic_path  # noqa: E402
-from fxtsym.registry import specs  # noqa: E402
+from fxtsym.laws.registry import specs  # noqa: E402
 
 __all__ = ["trajectories", "tracking_errors", "nn_weights", "control_effort", "forces", "reference_vs_desired",
            "label"]

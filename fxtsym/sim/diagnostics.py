@@ -26,7 +26,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from fxtsym.admittance import admittance_function
+from fxtsym.models.admittance import admittance_function
 from fxtsym.config import Scenario, paper_scenario
 
 __all__ = ["lyapunov", "vdot_function", "bound_constants", "V_READING"]
@@ -42,7 +42,7 @@ def vdot_function(ctrl) -> ca.Function:
 
     Parameters
     ----------
-    ctrl : fxtsym.controllers.Controller
+    ctrl : fxtsym.laws.controllers.Controller
         Its ``step``, ``plant`` and ``human_force`` define the loop; ``X = [q, dq, x_r, dx_r, W]``.
 
     Returns
@@ -85,7 +85,7 @@ def bound_constants(scenario: Scenario, controller: str) -> dict | None:
         ``alpha, beta, p, q, sigma, residual_V, T_max`` and ``which`` (``"model_free_nn"`` or
         ``"model_based"``).
     """
-    from fxtsym.registry import spec
+    from fxtsym.laws.registry import spec
 
     s = spec(controller)
     if not s.fixed_time:
@@ -114,7 +114,7 @@ def lyapunov(res, scenario: Scenario | None = None, *, ctrl=None, rate: bool = F
         The run (a truncated run of a blow-up is fine: its finite samples are used).
     scenario : fxtsym.config.Scenario, optional
         The run's scenario (default the paper's); gives the bound's constants.
-    ctrl : fxtsym.controllers.Controller, optional
+    ctrl : fxtsym.laws.controllers.Controller, optional
         The controller of the run, needed for ``rate=True`` (built from ``scenario`` if omitted).
     rate : bool
         Also measure ``dV/dt`` by AD and compare it with (s3_37) (about a second per controller).
@@ -163,7 +163,7 @@ def lyapunov(res, scenario: Scenario | None = None, *, ctrl=None, rate: bool = F
 
 
 def _rate(res, scenario, ctrl, const, V) -> dict:
-    from fxtsym.controllers import build_controller
+    from fxtsym.laws.controllers import build_controller
 
     ctrl = ctrl if ctrl is not None else build_controller(res.controller, scenario)
     k = np.flatnonzero(np.isfinite(V) & np.isfinite(res.tau).all(axis=1))

@@ -38,7 +38,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-# OrientationRef lives in fxtsym.config; re-exported here so `from fxtsym.admittance import OrientationRef` keeps working
+# OrientationRef lives in fxtsym.config; re-exported here so `from fxtsym.models.admittance import OrientationRef` keeps working
 from fxtsym.config import Admittance, ConfigError, OrientationRef, Scenario, Trajectory
 from fxtsym.config._signals import parse_signal, reference_derivatives
 

@@ -1,7 +1,7 @@
 """The registry of control laws: one :class:`ControllerSpec` per registered law, live.
 
 A law is one registered function (:func:`law`) that builds the CasADi law from the shared building
-blocks of :class:`fxtsym.controllers.LawBlocks` (stabilising function, barrier terms, task model, NN).
+blocks of :class:`fxtsym.laws.controllers.LawBlocks` (stabilising function, barrier terms, task model, NN).
 Plugins register laws when they are imported (:mod:`fxtsym.plugins`): the paper's six come from its
 plugin, a researcher's from theirs, through the same call. Every reader goes through :func:`names`,
 :func:`spec` or :func:`specs`, which load the installed plugins first; nothing keeps a copy, so a law
@@ -41,7 +41,7 @@ class ControllerSpec:
     description: str = ""
     """One line on the design (shown in the generated C header)."""
     build: Callable | None = None
-    """The law: ``build(blocks: LawBlocks) -> LawTerms`` (:class:`fxtsym.controllers.LawBlocks`)."""
+    """The law: ``build(blocks: LawBlocks) -> LawTerms`` (:class:`fxtsym.laws.controllers.LawBlocks`)."""
     state: Callable | None = None
     """Size of the law's own state ``W`` (starts at 0, rate ``dW`` from the law) as ``state(scenario, m)``;
     ``None``: ``m l`` RBF weights for ``law = "nn"``, none otherwise."""

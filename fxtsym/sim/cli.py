@@ -129,7 +129,7 @@ def register_cli(subparsers) -> None:
         The ``fxtsym`` parser's subcommands.
     """
     from fxtsym._preflight import add_work_options
-    from fxtsym.registry import names
+    from fxtsym.laws.registry import names
 
     CONTROLLERS = names()
     from fxtsym.sim import CONTROL_MODES, INTEGRATORS

@@ -9,7 +9,7 @@ symmetric (Property 2); the matrix *as printed* in Section IV is available as
 :func:`paper_two_link_printed` for the verifier. Beyond three links ``M`` is written in its
 reduced closed form instead of being simplified (:func:`planar_arm_sympy`), which keeps the
 derivation at about a second. The task maps (position, pose, the redundant arm's dynamically
-consistent (eq4)) are :mod:`fxtsym.task`'s.
+consistent (eq4)) are :mod:`fxtsym.models.task`'s.
 """
 from __future__ import annotations
 
@@ -316,7 +316,7 @@ class PlantModel:
     All entries are SX expressions of ``q`` and ``dq`` (n x 1 symbols); build it with
     :func:`export_plant_model`. The Cartesian coefficients of (eq4) (:meth:`cartesian`) exist
     only for n = 2, the non-redundant case the paper assumes; other task maps are
-    :mod:`fxtsym.task`'s.
+    :mod:`fxtsym.models.task`'s.
 
     Attributes
     ----------
@@ -368,7 +368,7 @@ def cartesian_coefficients(M, C, G, F, J, Jdot) -> dict:
 
     ``Mx = J^-T M J^-1``, ``Cx = J^-T (C - M J^-1 Jdot) J^-1``, ``Gx = J^-T G``, ``Fx = J^-T F``.
     For a redundant arm (more joints than task axes) see
-    :func:`fxtsym.task.dynamically_consistent_coefficients`.
+    :func:`fxtsym.models.task.dynamically_consistent_coefficients`.
 
     Parameters
     ----------
@@ -526,7 +526,7 @@ def true_arm_function(arm: PlanarArm, kind: str = "position") -> ca.Function:
     arm : PlanarArm
         The nominal arm (the controller's model).
     kind : {"position", "pose"}
-        The task of :func:`fxtsym.task.task_model`.
+        The task of :func:`fxtsym.models.task.task_model`.
 
     Returns
     -------
