@@ -42,7 +42,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     from fxtsym import __version__
 
     p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0], epilog=_laws_epilog(only),
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+                                formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
     p.add_argument("--version", action="version", version=f"fxtsym {__version__}")
     p.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE", dest="plugin_before_command",
                    help="a plugin to load first (also accepted after the command)")
@@ -50,6 +50,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     for mod in ((COMMANDS[only],) if only in COMMANDS else SUBCOMMANDS):
         importlib.import_module(mod).register_cli(sub)
     for cmd in sub.choices.values():
+        cmd.allow_abbrev = False  # plugins are loaded from the exact spellings, before argparse runs
         cmd.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
                          help="a plugin to load first (its laws, barriers and claims): a module name or a .py file; "
                               "repeatable (see README, Extending fxtsym)")
@@ -62,7 +63,11 @@ def _laws_epilog(only) -> str | None:
         return None
     from fxtsym.laws.registry import specs
 
-    rows = [f"  {n:<12} {s.title:<16} {s.plugin or '(registered in code)'}" for n, s in specs().items()]
+    from fxtsym import plugins
+
+    label = {p.name: (p.ref if p.ref.endswith(".py") or "/" in p.ref else p.name) for p in plugins.loaded()}
+    rows = [f"  {n:<12} {s.title:<16} {label.get(s.plugin, s.plugin) or '(registered in code)'}"
+            for n, s in specs().items()]
     return "controllers (--controller NAME; plugins add more):\n" + "\n".join(rows) if rows else None
 
 
@@ -111,9 +116,14 @@ def preload_plugins(argv) -> list:
             data = tomllib.loads(Path(f).read_text())
         except (OSError, ValueError, UnicodeDecodeError, RecursionError):
             continue  # the command reports the file in its own words
-        mods = (data.get("plugins") or {}).get("modules") if isinstance(data.get("plugins"), dict) else None
-        if isinstance(mods, list) and all(isinstance(m, str) for m in mods):
-            out += plugins.load_all(mods, origin=f"[plugins] modules of {f}", base=Path(f).parent)
+        if "plugins" not in data:
+            continue
+        mods = data["plugins"].get("modules", []) if isinstance(data["plugins"], dict) else None
+        if not (isinstance(mods, list) and all(isinstance(m, str) for m in mods)):
+            # said now: the command's own check would come after argparse refused the plugin's law
+            raise plugins.PluginError(f"{f}: [plugins] modules must be a list of module names or .py files, "
+                                      f"got {mods!r}")
+        out += plugins.load_all(mods, origin=f"[plugins] modules of {f}", base=Path(f).parent)
     return out
 
 

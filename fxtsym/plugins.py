@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 __all__ = ["Plugin", "PluginError", "load", "load_all", "load_entry_points", "loaded", "refs", "fingerprint",
-           "current", "absolute_refs", "ENTRY_POINT_GROUP"]
+           "current", "absolute_refs", "track", "ENTRY_POINT_GROUP"]
 
 #: the entry-point group of installed plugins
 ENTRY_POINT_GROUP = "fxtsym.plugins"
@@ -116,16 +116,18 @@ def _site_roots() -> tuple:
     return tuple(str(Path(r).resolve()) for r in roots if r)
 
 
-def _local_files(before: set, main: list) -> tuple:
-    """``main`` and the source files of the modules imported since ``before`` that are the user's own."""
+def _local_files(before: set, main: list, own=()) -> tuple:
+    """``main`` and the source files of the modules imported since ``before`` that are the user's own, or that
+    lie in the plugin's own package directories ``own`` (an installed plugin is in site-packages)."""
     roots = _site_roots()
+    own = tuple(str(Path(o).resolve()) + os.sep for o in own)
     out = list(main)
     for name in sorted(set(sys.modules) - before):
         f = getattr(sys.modules.get(name), "__file__", None)
         if not f or not f.endswith(".py"):
             continue
         f = str(Path(f).resolve())
-        if f not in out and not any(f.startswith(r + os.sep) for r in roots):
+        if f not in out and (f.startswith(own) or not any(f.startswith(r + os.sep) for r in roots)):
             out.append(f)
     return tuple(out)
 
@@ -194,22 +196,26 @@ def load(ref: str, *, origin: str = "--plugin", base: str | os.PathLike | None =
         spec = importlib.util.spec_from_file_location(
             name, target, submodule_search_locations=[str(path)] if path.is_dir() else None)
         plugin = Plugin(name, key, origin, (str(target),))
-        return _run(plugin, lambda: _exec_spec(spec, name))
+        return _run(plugin, lambda: _exec_spec(spec, name), own=(str(path),) if path.is_dir() else (),
+                    path_dir=str(path.parent))
     if ref in _LOADED:
         return _LOADED[ref]
     try:
-        spec = importlib.util.find_spec(ref)
+        spec = importlib.util.find_spec(ref)  # imports the parent packages of a dotted name: their code runs
     except (ImportError, ValueError) as exc:
         raise PluginError(f"{origin}: plugin module {ref!r} cannot be found: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 -- a parent package of the plugin raised
+        where = _where(exc, ())
+        raise PluginError(f"{origin}: plugin module {ref!r}: importing its package failed"
+                          f"{' at ' + where if where else ''}: {type(exc).__name__}: {exc}") from None
     if spec is None:
         raise PluginError(f"{origin}: plugin module {ref!r} is not importable (no such module on sys.path; "
                           f"a file needs its path, e.g. ./{ref.replace('.', '/')}.py)")
     main = [str(Path(spec.origin).resolve())] if spec.origin and spec.origin.endswith(".py") else []
-    if spec.submodule_search_locations:  # a package: every module of it is its source
-        for loc in spec.submodule_search_locations:
-            main += sorted(str(p.resolve()) for p in Path(loc).rglob("*.py") if str(p.resolve()) not in main)
+    # a package: the modules of it that its import loads are its source (claim modules declared lazily are
+    # not: they do not build a law)
     plugin = Plugin(ref, ref, origin, tuple(main))
-    return _run(plugin, lambda: importlib.import_module(ref))
+    return _run(plugin, lambda: importlib.import_module(ref), own=tuple(spec.submodule_search_locations or ()))
 
 
 def _exec_spec(spec, name):
@@ -223,23 +229,33 @@ def _exec_spec(spec, name):
     return module
 
 
-def _run(plugin: Plugin, importer) -> Plugin:
+def _run(plugin: Plugin, importer, own=(), path_dir=None) -> Plugin:
     before = set(sys.modules)
+    marks = _marks()
     _STACK.append(plugin)
+    # a file plugin imports the modules beside it as a script would (its directory first on the path)
+    added = path_dir is not None and path_dir not in sys.path
+    if added:
+        sys.path.insert(0, path_dir)
     # a plugin's folder is the user's: no __pycache__ written beside their files by importing them
     dont_write, sys.dont_write_bytecode = sys.dont_write_bytecode, True
     try:
         importer()
     except PluginError as exc:  # a nested plugin's own error: keep its words, say who named it
+        _rollback(marks, before)
         raise PluginError(f"plugin {plugin.label} (named by {plugin.origin}): {exc}") from None
     except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a plugin's error is the user's, shown in one line
-        where = _where(exc, plugin.files)
+        _rollback(marks, before)
+        where = (f"{exc.filename}:{exc.lineno}" if isinstance(exc, SyntaxError) and exc.filename
+                 else _where(exc, plugin.files))
         raise PluginError(f"plugin {plugin.label} (named by {plugin.origin}) failed to load"
                           f"{' at ' + where if where else ''}: {type(exc).__name__}: {exc}") from None
     finally:
         _STACK.pop()
         sys.dont_write_bytecode = dont_write
-    plugin.files = _local_files(before, list(plugin.files))
+        if added and path_dir in sys.path:
+            sys.path.remove(path_dir)
+    plugin.files = _local_files(before, list(plugin.files), own)
     plugin.digest = _digest(plugin.files)
     _LOADED[plugin.ref] = plugin
     return plugin
@@ -264,6 +280,43 @@ def absolute_refs(refs, here) -> list:
     here = Path(here).resolve()
     return [str((here / r).expanduser().resolve()) if isinstance(r, str) and r.strip() and _is_path(r.strip())
             and not Path(r.strip()).expanduser().is_absolute() else r for r in refs]
+
+
+_TRACKED: list = []  # the registries' dicts (laws, claims, certificates, barriers), each registered by its module
+
+
+def track(registry: dict) -> dict:
+    """Let a failed plugin's rollback see ``registry`` (a registry module calls this on its own dict, so that
+    this module imports none of them).
+
+    Parameters
+    ----------
+    registry : dict
+        Keys are what plugins register.
+
+    Returns
+    -------
+    dict
+        ``registry`` itself.
+    """
+    if not any(r is registry for r in _TRACKED):
+        _TRACKED.append(registry)
+    return registry
+
+
+def _marks() -> list:
+    """How full the tracked registries are (what a failed plugin's rollback returns to)."""
+    return [(r, set(r)) for r in _TRACKED]
+
+
+def _rollback(marks: list, modules: set) -> None:
+    """Remove what a plugin registered before its import failed, and the modules it imported: fixed and
+    loaded again in the same process, it is not 'registered twice'."""
+    for live, old in marks:
+        for k in set(live) - old:
+            del live[k]
+    for name in set(sys.modules) - modules:
+        del sys.modules[name]
 
 
 def load_all(refs, *, origin: str = "--plugin", base=None) -> list:

@@ -171,3 +171,77 @@ def test_missing_plugin_and_bad_plugins_table_are_named(tmp_path):
     (tmp_path / "t.toml").write_text('[plugins]\nmodules = "one.py"\n')
     with pytest.raises(fxtsym.ConfigError, match=r"\[plugins\] modules must be a list"):
         fxtsym.load(tmp_path / "t.toml")
+
+
+SCRIPT = textwrap.dedent('''
+    import json, sys
+    import fxtsym
+
+    K = {K}
+
+    @fxtsym.law("script-smc", kind="model")
+    def law(b):
+        return fxtsym.LawTerms(u=b.model_compensation() + b.feedback() - K * b.smooth_sign(b.z2, 0.05))
+
+    r = fxtsym.simulate(fxtsym.paper_scenario(), "script-smc", t_final=0.3)
+    print(json.dumps(r.summary()["max_abs_u"]))
+''')
+
+
+def test_cache_key_covers_a_law_registered_by_a_script_not_a_plugin(tmp_path):
+    """A law registered in a user's script (no plugin at all): the disk cache keys on the file defining it."""
+    env = dict(os.environ, FXTSYM_CACHE_DIR=str(tmp_path / "cache"))
+    script = tmp_path / "run.py"
+
+    def max_u(K):
+        script.write_text(SCRIPT.format(K=K))
+        r = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                           timeout=300)
+        assert r.returncode == 0, r.stderr
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+    a, b = max_u(2.0), max_u(60.0)
+    assert a != b and b > a
+
+
+GAIN_LAWS = textwrap.dedent('''
+    import fxtsym
+
+    @fxtsym.law("uses-k4", kind="model", fixed_time=False)
+    def uses_k4(b):  # a model law that takes an NN gain of the blocks: k4 is live for it
+        return fxtsym.LawTerms(u=b.model_compensation() + b.feedback() - b.gains["k4"] * b.z2)
+
+    @fxtsym.law("reads-scenario", kind="model")
+    def reads_scenario(b):  # k1 from the scenario, not from the blocks: a sweep of k1 must rebuild, not reuse
+        return fxtsym.LawTerms(u=b.model_compensation() - b.fe - b.gain * b.z1
+                               - float(b.scenario.gains.k1[0]) * b.z2)
+''')
+
+
+@pytest.fixture(scope="module")
+def gain_laws(tmp_path_factory):
+    f = tmp_path_factory.mktemp("gain_laws") / "gl.py"
+    f.write_text(GAIN_LAWS)
+    return fxtsym.load_plugin(str(f))
+
+
+@pytest.mark.parametrize("law, path", [("uses-k4", "gains.k4"), ("reads-scenario", "gains.k1[0]")])
+def test_campaign_sweep_of_a_gain_a_plugin_law_reads_gives_the_direct_runs(tmp_path, gain_laws, law, path):
+    """A swept gain is an input of the compiled loop only where it reaches the law (CasADi dependency); else
+    the runs are rebuilt per value. Either way every record equals the direct ``simulate`` of its scenario."""
+    from dataclasses import replace
+
+    from fxtsym.campaign import run_campaign, spec_from_dict
+
+    values = [1.0, 40.0] if path == "gains.k4" else [5.0, 40.0]
+    spec = spec_from_dict({"campaign": {"name": "g", "controllers": [law]}, "run": {"t_final": 0.3, "lyapunov": False},
+                           "axes": {path: values}})
+    res = run_campaign(spec, tmp_path / "out", workers=0, quiet=True, figures=False)
+    got = [r["max_abs_u"] for r in res.records]
+    sc = fxtsym.paper_scenario()
+    want = []
+    for v in values:
+        g = replace(sc.gains, k4=v) if path == "gains.k4" else replace(sc.gains, k1=(v, sc.gains.k1[1]))
+        want.append(fxtsym.simulate(replace(sc, gains=g), law, t_final=0.3).summary()["max_abs_u"])
+    assert got[0] != got[1]
+    assert np.allclose(got, want, rtol=1e-9)

@@ -15,8 +15,11 @@ from __future__ import annotations
 
 import fxtsym
 
-#: the scenario paths a model-based law never reads (it has no network)
-MODEL_INERT = ("nn.nodes", "nn.centers", "nn.width", "nn.gamma", "nn.sigma_gamma", "nn.sigma", "readings.nn_gain")
+#: the scenario paths a model-based law never reads (it has no network, so neither its gains k4, k5)
+MODEL_INERT = ("nn.nodes", "nn.centers", "nn.width", "nn.gamma", "nn.sigma_gamma", "nn.sigma", "readings.nn_gain",
+               "gains.k4", "gains.k5")
+#: what a law without the fixed-time terms never reads (Remark 4: theta_1 = theta_2 = k_2 = k_3 = 0)
+FIXED_TIME_GAINS = ("gains.theta1", "gains.theta2", "gains.k2", "gains.k3")
 
 
 def model_based(b: fxtsym.LawBlocks) -> fxtsym.LawTerms:
@@ -73,8 +76,9 @@ def nn_inert_for(scenario, *, fixed_time: bool) -> tuple:
     """
     law = "auto" if scenario is None else scenario.controller.nn_law
     law = law if law != "auto" else ("fixed_time" if fixed_time else "sigma")
-    return ("readings.model_based_known",) + (("nn.gamma", "readings.nn_gain") if law == "sigma"
-                                               else ("nn.sigma_gamma", "nn.sigma"))
+    return (("readings.model_based_known",) + (("nn.gamma", "readings.nn_gain", "gains.k5") if law == "sigma"
+                                                else ("nn.sigma_gamma", "nn.sigma"))
+            + (() if fixed_time else FIXED_TIME_GAINS))
 
 
 for _name, _title, _kind, _fxt, _tv, _rmse, _desc in (
@@ -92,5 +96,6 @@ for _name, _title, _kind, _fxt, _tv, _rmse, _desc in (
      "fixed-time TVIBLF with the RBF network (s3_32) and the fixed-time law (s3_22)"),
 ):
     fxtsym.law(_name, title=_title, kind=_kind, fixed_time=_fxt, time_varying=_tv, published_rmse=_rmse,
-               description=_desc, inert=MODEL_INERT if _kind == "model" else _nn_inert(_fxt))(
+               description=_desc, bound=True,
+               inert=(MODEL_INERT + (() if _fxt else FIXED_TIME_GAINS)) if _kind == "model" else _nn_inert(_fxt))(
         model_based if _kind == "model" else neural)

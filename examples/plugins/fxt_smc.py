@@ -23,7 +23,8 @@ K_S = 2.0
 W_S = 0.05
 
 
-@fxtsym.law("fxt-smc", title="FxTTVIBLF+SMC", kind="model", fixed_time=True, time_varying=True,
+# bound=True: Theorem 1's bound still holds with the extra term, which the claim below shows is dissipative
+@fxtsym.law("fxt-smc", title="FxTTVIBLF+SMC", kind="model", fixed_time=True, time_varying=True, bound=True,
             description="model-based fixed-time TVIBLF (s3_14) plus a smoothed sliding-mode term on z2")
 def fxt_smc(b: fxtsym.LawBlocks) -> fxtsym.LawTerms:
     """(s3_14) plus ``-K_S sat(z2)``.

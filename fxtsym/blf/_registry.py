@@ -12,10 +12,12 @@ import re
 from dataclasses import dataclass
 from types import MappingProxyType
 
+from fxtsym import plugins
+
 __all__ = ["BarrierEntry", "register_barrier", "barriers", "lookup_barrier"]
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_.\-]*")
-_REGISTRY: dict = {}
+_REGISTRY: dict = plugins.track({})
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,8 @@ def register_barrier(name: str, *, V: str | None = None, integrand: str | None =
     from fxtsym.blf._checks import barrier_problems
     from fxtsym.blf._vform import V_PREFIX
 
+    plugins.load_entry_points()  # installed plugins first: a clash is then the newcomer's
+
     where = f"barrier {name!r}"
     if not (isinstance(name, str) and _NAME.fullmatch(name)):
         raise ValueError(f"{where}: a barrier name is a letter followed by letters, digits, '_', '.' or '-'")
@@ -104,8 +108,6 @@ def register_barrier(name: str, *, V: str | None = None, integrand: str | None =
         raise ValueError(f"{where}: " + "; ".join(problems))
     entry = BarrierEntry(name, form, text, asym, description)
     _REGISTRY[name] = entry
-    from fxtsym import plugins
-
     plugins.note("barrier", name)  # attributed to the plugin being imported (the caches key on its source)
     return entry
 
@@ -117,6 +119,7 @@ def barriers() -> MappingProxyType:
     -------
     mapping of str to BarrierEntry
     """
+    plugins.load_entry_points()  # an installed plugin's barriers are there without naming it
     return MappingProxyType(_REGISTRY)
 
 
@@ -131,4 +134,5 @@ def lookup_barrier(name: str) -> BarrierEntry | None:
     -------
     BarrierEntry or None
     """
+    plugins.load_entry_points()
     return _REGISTRY.get(name)

@@ -94,13 +94,12 @@ def make_tasks(runs: list, spec: CampaignSpec, workers: int, chunk: int | None =
             live[r.controller] = set(runtime_paths(r.scenario, r.controller))
             inert[r.controller] = set(inert_paths(r.controller, r.scenario))
         tks = {p: _tk(p) for p in r.params}
-        vary = tuple(sorted({tk for tk in tks.values() if tk in acc}))
-        fixed = tuple(sorted((p, repr(v)) for p, v in r.params.items() if tks[p] not in acc))
-        # a structural path the registry declares inert for this law (e.g. readings.nn_gain for a model-based
-        # law) cannot change the run either
-        effective = tuple(sorted((p, repr(v)) for p, v in r.params.items()
-                                 if tks[p] not in inert[r.controller]
-                                 and (tks[p] not in acc or tks[p] in live[r.controller])))
+        # an input of the compiled loop only where it reaches the law (an accepted path the law does not take
+        # as an input may still be read from the scenario by a plugin's law: it stays structural, a rebuild)
+        vary = tuple(sorted({tk for tk in tks.values() if tk in acc and tk in live[r.controller]}))
+        fixed = tuple(sorted((p, repr(v)) for p, v in r.params.items() if tks[p] not in vary))
+        # a path the law declares inert (e.g. readings.nn_gain for a model-based law) cannot change the run
+        effective = tuple(sorted((p, repr(v)) for p, v in r.params.items() if tks[p] not in inert[r.controller]))
         src = first.setdefault((r.controller, effective), r.index)
         if src != r.index:
             copies[r.index] = src

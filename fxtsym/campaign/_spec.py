@@ -475,6 +475,11 @@ def spec_from_dict(data: dict, root: str | Path = ".", name: str = "campaign", s
         raise ConfigError([f"{source}: {m}" if source else m for m in out])
     base = _merge(base_file, inline)
     raw = {"campaign": {**c, "base": base}, "run": run, "axes": axes_t, "points": pts, "montecarlo": mc}
+    # the laws' code is part of what the records mean: --resume after an edit of a plugin is another campaign
+    from fxtsym.config import paper_scenario
+    from fxtsym.sim._cache import plugin_key
+
+    raw["laws"] = {x: plugin_key(x, paper_scenario()) for x in ctrls}
     return CampaignSpec(name=str(c.get("name", name)), base=base, controllers=tuple(ctrls), seed=seed,
                         seeds=seeds, samples=samples, axes=tuple(axes), points=tuple(dict(p) for p in pts),
                         draws=tuple(draws), run=rs, source=source, raw=raw)

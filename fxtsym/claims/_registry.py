@@ -301,6 +301,17 @@ class Registry:
 
 #: the plugins' claims (the paper's and every user's), filled when their claim modules are imported
 REGISTRY = Registry(reserved=RESERVED_PREFIX, attributed=True)
+
+
+def _track(registry: Registry) -> None:
+    """A failed plugin's claims are rolled back with its other registrations (:func:`fxtsym.plugins.track`)."""
+    from fxtsym import plugins
+
+    plugins.track(registry._entries)
+    plugins.track(registry._specs)
+
+
+_track(REGISTRY)
 #: ``@claim(id, section=..., latex=..., printed=..., summary=...)`` on :data:`REGISTRY` (``fxtsym.claim``)
 claim = REGISTRY.claim
 #: ``@certificate(id)`` on :data:`REGISTRY`: the claim's certification spec (``fxtsym.certificate``)

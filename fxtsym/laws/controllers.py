@@ -1,7 +1,9 @@
 """The controllers of the registry (:mod:`fxtsym.laws.registry`) as CasADi Functions.
 
-Section IV's six: IBLF, TVIBLF, FxTTVIBLF, each with and without NN; a new controller is one
-:class:`fxtsym.laws.registry.ControllerSpec` plus its law in :func:`build_controller`.
+The engine's part of every law: the building blocks (:class:`LawBlocks`: admittance, bounds, stabilising
+function, task model, the paper's terms) that a registered law function (:func:`fxtsym.laws.registry.law`)
+turns into ``u`` and ``dW`` (:class:`LawTerms`), and the step around it. The paper's six (IBLF, TVIBLF,
+FxTTVIBLF, each with and without NN) come from its plugin, written the same way.
 
 Every controller is one ``casadi.Function`` :attr:`Controller.step` with named
 inputs ``t, q, dq, fe, xa, W`` and named outputs (``tau, u, dxa, dW, z1, z2,
@@ -454,7 +456,7 @@ class LawBlocks:
         return signed_power(z, r, self.eps_rest if eps is None else eps)
 
     def smooth_sign(self, z, width: float = 1e-2):
-        """``z/(|z| + width)``: a C-infinity stand-in for ``sign(z)`` (sliding-mode terms), slope ``1/width`` at 0.
+        """``z/sqrt(z^2 + width^2)``: a C-infinity stand-in for ``sign(z)`` (sliding-mode terms), slope ``1/width`` at 0.
 
         Parameters
         ----------

@@ -13,6 +13,8 @@ import inspect
 from dataclasses import dataclass
 from typing import Callable
 
+from fxtsym import plugins
+
 __all__ = ["ControllerSpec", "REGISTRY", "spec", "specs", "names", "register", "law", "inert_paths", "KINDS"]
 
 #: what a law's bound rests on: ``"model"`` (Theorem 1, M, C, G known), ``"nn"`` (Theorem 2, RBF network)
@@ -45,9 +47,10 @@ class ControllerSpec:
     state: Callable | None = None
     """Size of the law's own state ``W`` (starts at 0, rate ``dW`` from the law) as ``state(scenario, m)``;
     ``None``: ``m l`` RBF weights for ``law = "nn"``, none otherwise."""
-    bound: bool = True
+    bound: bool = False
     """Whether the fixed-time bounds of ``fxtsym tmax``/``design`` (Theorem 1 or 2, by :attr:`law`) apply to
-    this law (a plugin's law with a term of its own says ``False`` unless its claims show they do)."""
+    this law. Off unless the law says so (its claims should show it): then ``design`` refuses the law and no
+    ``T_max`` is printed beside its runs."""
     inert: Callable | tuple = ()
     """Scenario paths (``table.key``) the law never reads, so a campaign runs their values once: a tuple, or
     ``inert(scenario) -> tuple``. ``controller.iblf_bound`` is added for a time-varying law."""
@@ -79,7 +82,7 @@ class ControllerSpec:
 
 
 #: every registered controller by name, in registration order (read it through :func:`specs`)
-REGISTRY: dict[str, ControllerSpec] = {}
+REGISTRY: dict[str, ControllerSpec] = plugins.track({})
 
 
 def _where(fn) -> str:
@@ -109,8 +112,6 @@ def register(s: ControllerSpec) -> ControllerSpec:
     """
     from dataclasses import replace
 
-    from fxtsym import plugins
-
     if not isinstance(s, ControllerSpec):
         raise ValueError(f"register takes a ControllerSpec, got {type(s).__name__}")
     if not (isinstance(s.name, str) and s.name and all(c.isalnum() or c in "-_" for c in s.name)
@@ -121,8 +122,20 @@ def register(s: ControllerSpec) -> ControllerSpec:
         raise ValueError(f"law {s.name!r}: kind must be one of {', '.join(KINDS)}, got {s.law!r}")
     if not callable(s.build):
         raise ValueError(f"law {s.name!r}: build must be a function build(blocks) -> LawTerms, got {s.build!r}")
+    for what, text in (("title", s.title), ("description", s.description)):
+        # they go into generated C comments, Makefiles and CMake files: one plain line
+        if not isinstance(text, str) or len(text) > 200 or any(c in text for c in "\n\r\t\\\"`$") \
+                or "*/" in text or "/*" in text or "{{" in text or "}}" in text or not text.isprintable():
+            raise ValueError(f"law {s.name!r}: {what} must be one printable line of at most 200 characters "
+                             f"without quotes, backslashes, '$', '/*', '*/', '{{{{' or '}}}}', got {text!r}")
+    if s.paper_rmse is not None and not (len(s.paper_rmse) >= 1
+                                         and all(isinstance(v, float) and v > 0 and v < float("inf")
+                                                 for v in s.paper_rmse)):
+        raise ValueError(f"law {s.name!r}: published_rmse must be finite positive numbers, one per task axis, "
+                         f"got {s.paper_rmse!r}")
     if s.state is not None and not callable(s.state):
         raise ValueError(f"law {s.name!r}: state must be a function state(scenario, m) -> int or None")
+    plugins.load_entry_points()  # installed plugins first: a clash is then the newcomer's
     p = plugins.current()
     s = replace(s, plugin=s.plugin or (p.name if p else ""), source=s.source or _where(s.build))
     old = REGISTRY.get(s.name)
@@ -134,7 +147,7 @@ def register(s: ControllerSpec) -> ControllerSpec:
 
 
 def law(name: str, *, title: str | None = None, kind: str = "model", fixed_time: bool = True,
-        time_varying: bool = True, description: str = "", published_rmse=None, state=None, bound: bool = True,
+        time_varying: bool = True, description: str = "", published_rmse=None, state=None, bound: bool = False,
         inert=()):
     """Decorator: register the decorated function as the control law ``name``.
 
@@ -188,8 +201,6 @@ def specs() -> dict:
     dict of str to ControllerSpec
         A copy: registering later does not change it.
     """
-    from fxtsym import plugins
-
     plugins.load_entry_points()
     return dict(REGISTRY)
 

@@ -72,7 +72,8 @@ def table2_md(results, failed, source=None, best=None, search=None) -> str:
         s = r.summary()
         b = best.get(name)
         for i, v in enumerate(s["rmse"]):
-            p = (specs()[name].paper_rmse or (None,) * len(s["rmse"]))[i] if len(s["rmse"]) == 2 else None
+            pub = specs()[name].paper_rmse
+            p = pub[i] if pub is not None and len(pub) == len(s["rmse"]) else None  # one published value per axis
             ratio = v / p if p else None
             stop = f" (**run stopped at t = {failed[name].t:g} s**: RMSE of the part before)" if name in failed else ""
             row = (f"| {plots.label(name)} | {i + 1} | {v:.3g}{stop} | {_fmt(p)} | {_fmt(ratio)} | "

@@ -163,10 +163,31 @@ def plugin_key(controller_name: str, scenario: Scenario) -> str:
 
     scenario.plugins.load()
     mods = set(scenario.plugins.modules)
-    names = {spec(controller_name).plugin}
+    sp = spec(controller_name)
+    names = {sp.plugin}
     names |= {p.name for p in plugins.loaded()
               if p.ref in mods or any(r.startswith("barrier:") for r in p.registered)}
-    return plugins.fingerprint(names)
+    return plugins.fingerprint(names) + _law_source_key(sp.build)
+
+
+_PROCESS_NONCE: list = []
+
+
+def _law_source_key(fn) -> str:
+    """The hash of the file the law function is defined in (a law registered by a script, or by a module a
+    plugin imports, is covered too); a law with no source file (a notebook cell, ``exec``) gets a key of this
+    process only, so its disk entries are never reused by another process."""
+    import inspect
+
+    try:
+        path = inspect.getsourcefile(fn)
+        if path:
+            return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    except (TypeError, OSError):
+        pass
+    if not _PROCESS_NONCE:
+        _PROCESS_NONCE.append(os.urandom(8).hex())
+    return "process-" + _PROCESS_NONCE[0]
 
 
 def _key(*parts) -> str:

@@ -39,17 +39,34 @@ def runtime_paths(scenario: Scenario, controller: str) -> tuple:
 
     if controller not in CONTROLLERS:
         raise ConfigError([f"controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}"])
-    sp = spec(controller)
-    out = ["gains.kappa1", "gains.k1"]
-    if sp.fixed_time:
-        out += ["gains.theta1", "gains.theta2", "gains.k2", "gains.k3"]
-    if sp.nn:
-        law = scenario.controller.nn_law
-        law = law if law != "auto" else ("fixed_time" if sp.fixed_time else "sigma")
-        out += ["gains.k4", "gains.k5", "nn.gamma"] if law == "fixed_time" else \
-            ["gains.k4", "nn.sigma_gamma", "nn.sigma"]
+    spec(controller)
+    out = [p for p in _GAIN_INPUTS if p in _live_gains(scenario, controller)]
     out += ["sim.q0", "sim.dq0"] + [f"perturbation.{k}" for k in _PERT_FIELDS]
     return tuple(out)
+
+
+#: the gain paths the runtime law takes as inputs, and their input names
+_GAIN_INPUTS = {"gains.kappa1": "g_kappa1", "gains.k1": "g_k1", "gains.theta1": "g_theta1", "gains.theta2": "g_theta2",
+                "gains.k2": "g_k2", "gains.k3": "g_k3", "gains.k4": "g_k4", "gains.k5": "g_k5",
+                "nn.gamma": "g_gamma", "nn.sigma_gamma": "g_sigma_gamma", "nn.sigma": "g_sigma"}
+_LIVE: dict = {}
+
+
+def _live_gains(scenario: Scenario, controller: str) -> set:
+    """The gain paths whose runtime input reaches the law's outputs (CasADi dependency, not the law's flags:
+    a plugin's law may read any gain of the blocks, or none). Built once per law and structure."""
+    import casadi as ca
+
+    from fxtsym.laws.controllers import build_controller, runtime_law
+    from fxtsym.sim._cache import plugin_key
+
+    key = (controller, _structure(scenario, tuple(_GAIN_INPUTS)), plugin_key(controller, scenario))
+    if key not in _LIVE:
+        law = runtime_law(build_controller(controller, scenario))
+        outs = ca.vertcat(*[ca.vec(o) for o in law.call(law.sx_in())])
+        ins = dict(zip(law.name_in(), law.sx_in()))
+        _LIVE[key] = {p for p, nm in _GAIN_INPUTS.items() if ins[nm].numel() and ca.depends_on(outs, ins[nm])}
+    return _LIVE[key]
 
 
 def _differences(a: Scenario, b: Scenario) -> list:

@@ -88,7 +88,7 @@ def bound_constants(scenario: Scenario, controller: str) -> dict | None:
     from fxtsym.laws.registry import spec
 
     s = spec(controller)
-    if not s.fixed_time:
+    if not (s.fixed_time and s.bound):  # no theorem's bound for this law: none is printed beside its run
         return None
     # the bounds depend on the model, not on the perturbations of the true arm: one computation per model
     r = _bounds(dataclasses.replace(scenario, perturbation=type(scenario.perturbation)()))

@@ -20,7 +20,8 @@ RMSE_ERROR = "task-space tracking error x - x_r per axis [m], over the samples t
 
 def _paper_rmse(name: str, m: int):
     spec = specs().get(name)
-    return list(spec.paper_rmse) if spec is not None and spec.paper_rmse is not None and m == 2 else None
+    return list(spec.paper_rmse) if spec is not None and spec.paper_rmse is not None and len(spec.paper_rmse) == m \
+        else None
 
 
 class SimulationError(RuntimeError):
