@@ -315,8 +315,14 @@ def _rollback(marks: list, modules: set) -> None:
     for live, old in marks:
         for k in set(live) - old:
             del live[k]
+    roots = _site_roots()
     for name in set(sys.modules) - modules:
-        del sys.modules[name]
+        # only the user's own modules: an engine or library module imported on the way stays (imported
+        # twice, it would hold a second copy of its registry)
+        f = getattr(sys.modules[name], "__file__", None) or ""
+        if name.startswith("fxtsym_plugin_") or (f and not str(Path(f).resolve()).startswith(
+                tuple(r + os.sep for r in roots))):
+            del sys.modules[name]
 
 
 def load_all(refs, *, origin: str = "--plugin", base=None) -> list:

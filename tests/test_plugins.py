@@ -245,3 +245,15 @@ def test_campaign_sweep_of_a_gain_a_plugin_law_reads_gives_the_direct_runs(tmp_p
         want.append(fxtsym.simulate(replace(sc, gains=g), law, t_final=0.3).summary()["max_abs_u"])
     assert got[0] != got[1]
     assert np.allclose(got, want, rtol=1e-9)
+
+
+def test_a_plugin_that_failed_to_load_leaves_nothing_registered_and_loads_once_fixed(tmp_path):
+    f = tmp_path / "half.py"
+    body = "import fxtsym\n@fxtsym.law('half-law')\ndef f(b):\n    return fxtsym.LawTerms(u=b.feedback())\n"
+    f.write_text(body + "raise RuntimeError('not yet')\n")
+    with pytest.raises(fxtsym.PluginError, match=r"half\.py:5: RuntimeError: not yet"):
+        fxtsym.load_plugin(str(f))
+    assert "half-law" not in fxtsym.controller_names()
+    f.write_text(body)
+    assert fxtsym.load_plugin(str(f)).registered == ["law:half-law"]
+    assert "half-law" in fxtsym.controller_names()
