@@ -118,12 +118,13 @@ def preload_plugins(argv) -> list:
             continue  # the command reports the file in its own words
         if "plugins" not in data:
             continue
-        mods = data["plugins"].get("modules", []) if isinstance(data["plugins"], dict) else None
-        if not (isinstance(mods, list) and all(isinstance(m, str) for m in mods)):
-            # said now: the command's own check would come after argparse refused the plugin's law
-            raise plugins.PluginError(f"{f}: [plugins] modules must be a list of module names or .py files, "
-                                      f"got {mods!r}")
-        out += plugins.load_all(mods, origin=f"[plugins] modules of {f}", base=Path(f).parent)
+        from fxtsym.config import ConfigError, Plugins
+
+        try:  # said now: the command's own check would come after argparse refused the plugin's law
+            table = Plugins(modules=data["plugins"].get("modules", ()) if isinstance(data["plugins"], dict) else None)
+        except ConfigError as exc:
+            raise plugins.PluginError(f"{f}: {'; '.join(exc.problems)}") from None
+        out += plugins.load_all(table.modules, origin=f"[plugins] modules of {f}", base=Path(f).parent)
     return out
 
 

@@ -146,7 +146,9 @@ def _is_path(ref: str) -> bool:
 
 
 def _where(exc: BaseException, files) -> str:
-    """``file:line`` of the innermost frame of ``exc`` inside the plugin's files (else the innermost)."""
+    """``file:line`` of the innermost frame of ``exc`` inside ``files`` (else the innermost); a SyntaxError's own."""
+    if isinstance(exc, SyntaxError) and exc.filename:
+        return f"{exc.filename}:{exc.lineno}"
     frames = traceback.extract_tb(exc.__traceback__)
     inside = [f for f in frames if str(Path(f.filename).resolve()) in set(files)] or frames[-1:]
     return f"{inside[-1].filename}:{inside[-1].lineno}" if inside else ""
@@ -246,8 +248,7 @@ def _run(plugin: Plugin, importer, own=(), path_dir=None) -> Plugin:
         raise PluginError(f"plugin {plugin.label} (named by {plugin.origin}): {exc}") from None
     except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a plugin's error is the user's, shown in one line
         _rollback(marks, before)
-        where = (f"{exc.filename}:{exc.lineno}" if isinstance(exc, SyntaxError) and exc.filename
-                 else _where(exc, plugin.files))
+        where = _where(exc, plugin.files)
         raise PluginError(f"plugin {plugin.label} (named by {plugin.origin}) failed to load"
                           f"{' at ' + where if where else ''}: {type(exc).__name__}: {exc}") from None
     finally:

@@ -23,9 +23,9 @@ def fixed_time_controllers() -> list:
     list of str
         Registered names (:func:`fxtsym.laws.registry.specs`) whose bound is the one ``tmax`` computes.
     """
-    from fxtsym.laws.registry import specs
+    from fxtsym.laws.registry import bounded
 
-    return [s.name for s in specs().values() if s.fixed_time and s.time_varying and s.bound]
+    return list(bounded())
 
 
 def _entry_times(t, V, level):

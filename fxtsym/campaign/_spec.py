@@ -362,14 +362,18 @@ def spec_from_dict(data: dict, root: str | Path = ".", name: str = "campaign", s
 
     out: list = []
     pl = data.get("plugins", {})
-    if not (isinstance(pl, dict) and set(pl) <= {"modules"} and isinstance(pl.get("modules", []), list)):
+    if not (isinstance(pl, dict) and set(pl) <= {"modules"}):
         out.append(f"[plugins] must be a table with modules = [module names or .py files], got {pl!r}")
     else:
+        from fxtsym.config import Plugins
+
         try:  # before the controllers are checked: a plugin's law is a name of the campaign
             from fxtsym import plugins
 
-            plugins.load_all(pl.get("modules", []), origin=f"[plugins] modules of {source or 'the campaign'}",
+            plugins.load_all(Plugins(**pl).modules, origin=f"[plugins] modules of {source or 'the campaign'}",
                              base=root)
+        except ConfigError as exc:
+            out += exc.problems
         except PluginError as exc:
             raise ConfigError([str(exc)]) from None
     for k in sorted(set(data) - {"campaign", "run", "scenario", "axes", "points", "montecarlo", "plugins"}):

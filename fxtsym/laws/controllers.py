@@ -64,6 +64,7 @@ Table I's ``x(0) = [0, 0]`` and ``q(0)`` hold (a reading added here).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -554,18 +555,17 @@ class LawBlocks:
 
 def _call_law(sp_, blocks: LawBlocks, n_W: int):
     """``sp_.build(blocks)``, its result checked: a plugin's error names the law's function, never a traceback."""
-    from fxtsym.plugins import PluginError
+    from fxtsym.plugins import PluginError, _where
 
     where = f"law {sp_.name!r} ({sp_.source})"
     try:
         out = sp_.build(blocks)
     except PluginError:
         raise
-    except Exception as exc:  # noqa: BLE001 -- the user's code: one line naming it
-        import traceback
-
-        fr = traceback.extract_tb(exc.__traceback__)[-1]
-        raise PluginError(f"{where} raised at {fr.filename}:{fr.lineno}: {type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 -- the user's code: one line naming it, at its own line (not CasADi's)
+        at = _where(exc, (str(Path(sp_.source.rsplit(":", 1)[0]).resolve()),))
+        msg = " ".join(str(exc).split())  # CasADi's messages span lines: one line, as every plugin error
+        raise PluginError(f"{where} raised at {at}: {type(exc).__name__}: {msg}") from None
     if not isinstance(out, LawTerms):
         raise PluginError(f"{where} must return fxtsym.LawTerms(u=..., dW=...), got {type(out).__name__}")
     m = blocks.m

@@ -15,7 +15,7 @@ from typing import Callable
 
 from fxtsym import plugins
 
-__all__ = ["ControllerSpec", "REGISTRY", "spec", "specs", "names", "register", "law", "inert_paths", "KINDS"]
+__all__ = ["ControllerSpec", "REGISTRY", "spec", "specs", "names", "register", "law", "inert_paths", "bounded", "KINDS"]
 
 #: what a law's bound rests on: ``"model"`` (Theorem 1, M, C, G known), ``"nn"`` (Theorem 2, RBF network)
 KINDS = ("model", "nn")
@@ -203,6 +203,17 @@ def specs() -> dict:
     """
     plugins.load_entry_points()
     return dict(REGISTRY)
+
+
+def bounded() -> tuple:
+    """The laws the fixed-time bounds of ``tmax`` and ``design`` apply to: fixed-time, time-varying, and declaring
+    that the theorem of their kind holds (:attr:`ControllerSpec.bound`).
+
+    Returns
+    -------
+    tuple of str
+    """
+    return tuple(n for n, s in specs().items() if s.fixed_time and s.time_varying and s.bound)
 
 
 def names() -> tuple:

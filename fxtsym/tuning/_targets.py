@@ -18,9 +18,9 @@ def design_controllers() -> tuple:
     -------
     tuple of str
     """
-    from fxtsym.laws.registry import specs
+    from fxtsym.laws.registry import bounded
 
-    return tuple(n for n, s in specs().items() if s.fixed_time and s.time_varying and s.bound)
+    return bounded()
 
 
 #: which settling-time bound the design constrains
