@@ -31,6 +31,74 @@ _HELD: dict = {}       # output directory -> [lock file descriptor, depth] held 
 _COMMITTING = [0]      # commits in progress in this process (a hard exit on Ctrl-C waits for them)
 
 
+def disk_memo(kind: str, key: str, compute, *, valid=lambda v: True):
+    """``compute()`` kept as a pickle in the user cache (``cache_dir()/<kind>/<key>.pickle``): a derivation that
+    takes seconds (SymPy's) is done once per machine. A damaged or unreadable copy is computed again; a cache
+    that cannot be written is skipped (the value is returned either way). ``key`` must cover everything the
+    value depends on (the caller hashes its sources and library versions into it).
+
+    Parameters
+    ----------
+    kind : str
+        Sub-folder of the cache.
+    key : str
+        File stem.
+    compute : callable
+        ``() -> value`` (picklable).
+    valid : callable
+        ``value -> bool``: whether a loaded copy is usable.
+
+    Returns
+    -------
+    object
+    """
+    import pickle
+
+    try:
+        from fxtsym.codegen._build import cache_dir
+
+        path = cache_dir() / kind / f"{key}.pickle"
+    except ImportError:
+        return compute()
+    if path.is_file():
+        try:
+            with open(path, "rb") as f:
+                out = pickle.load(f)
+            if valid(out):
+                return out
+        except Exception:  # noqa: BLE001 -- a damaged copy: compute again
+            pass
+    out = compute()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        part = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        with open(part, "wb") as f:
+            pickle.dump(out, f)
+        os.replace(part, path)
+    except (OSError, pickle.PicklingError):
+        pass
+    return out
+
+
+def source_key(*files, extra: str = "") -> str:
+    """SHA-256 (24 hex digits) of the files' bytes and ``extra``: the key of a :func:`disk_memo` entry.
+
+    Parameters
+    ----------
+    *files : path-like
+    extra : str
+        Versions and arguments the value depends on.
+
+    Returns
+    -------
+    str
+    """
+    h = hashlib.sha256(extra.encode())
+    for f in files:
+        h.update(Path(f).read_bytes())
+    return h.hexdigest()[:24]
+
+
 def committing() -> bool:
     """Whether this process is renaming a report set into place (see :func:`report_set`).
 

@@ -147,6 +147,8 @@ def reach_problems(scenario) -> list:
     list of str
         Naming ``[trajectory] radius`` and ``center`` (empty if the circle may be reachable).
     """
+    if scenario.plant.urdf:  # a joint-space reference: checked against the joint limits instead
+        return []
     tr, reach = scenario.trajectory, sum(scenario.plant.lengths)
     if tr.x_d:  # issue 18: a reference given as formulas, sampled on the run's grid
         from fxtsym.config._signals import reach_problems as formula_reach

@@ -16,10 +16,11 @@ __all__ = ["main", "console", "build_parser", "preload_plugins", "SUBCOMMANDS", 
 
 #: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
 SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim.cli", "fxtsym.reproduction.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen",
-               "fxtsym.campaign")
+               "fxtsym.campaign", "fxtsym.validate._cli")
 #: the module of each subcommand: ``fxtsym simulate ...`` imports only its own (not matplotlib, not the claims)
 COMMANDS = {"verify": "fxtsym.verify._cli", "simulate": "fxtsym.sim.cli", "reproduce": "fxtsym.reproduction.reproduce",
-            "tmax": "fxtsym.bounds", "design": "fxtsym.tuning", "export-c": "fxtsym.codegen", "campaign": "fxtsym.campaign"}
+            "tmax": "fxtsym.bounds", "design": "fxtsym.tuning", "export-c": "fxtsym.codegen", "campaign": "fxtsym.campaign",
+            "validate": "fxtsym.validate._cli"}
 
 
 class UsageError(ValueError):

@@ -143,7 +143,7 @@ def test_orientation_ref_is_the_config_class():
 
 def test_bad_task_dimension_and_grid_are_refused():
     sc = paper_scenario()
-    with pytest.raises(ConfigError, match="dimension m must be 2"):
+    with pytest.raises(ConfigError, match="tip path of m = 2 .position. or 3 .pose. axes"):
         adm.desired(0.0, sc.trajectory, m=4)
     with pytest.raises(ValueError, match="dt must be finite and > 0"):
         adm.reference_trajectory(sc, 1.0, 0.0)

@@ -18,7 +18,9 @@ from fxtsym.cli import main
 from fxtsym.laws.controllers import build_controller
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-FILES = sorted(p.name for p in EXAMPLES.glob("*.toml"))
+#: the planar arms; the URDF robots (each build takes seconds of adam and gcc) have their own file,
+#: tests/test_ur5_example.py, which runs every command once on shared builds
+FILES = sorted(p.name for p in EXAMPLES.glob("*.toml") if "urdf" not in config.read_toml(p).get("plant", {}))
 
 
 def test_every_example_is_a_valid_scenario_and_the_set_covers_the_issue():

@@ -129,3 +129,27 @@ def test_installed_wheel_verifies_the_paper_and_runs_a_users_plugin(installed, t
           "--out", "sim"], work, env)
     assert json.loads((work / "sim" / "fxt-smc.json").read_text())["controller"] == "fxt-smc"
     assert sorted(p.name for p in work.iterdir()) == ["my_law.py", "sim", "v.json", "v.md"]  # no __pycache__
+
+
+def test_installed_wheel_without_the_robots_extra_refuses_a_urdf_scenario(installed, tmp_path):
+    """The core install stays light: a URDF scenario says what to install, exit 2, one line, nothing written.
+
+    By robot name, example-robot-data is what is missing; by path (the UR5's URDF copied beside the scenario),
+    adam is: both name the extra."""
+    from fxtsym.config._urdf import resolve_urdf
+
+    bin_dir, _, _ = installed
+    work = tmp_path / "empty"
+    work.mkdir()
+    env = _clean_env(tmp_path)
+    text = (ROOT / "examples" / "ur5_joint_space.toml").read_text()
+    (work / "by_name.toml").write_text(text)
+    shutil.copy2(resolve_urdf("ur5"), work / "ur5_robot.urdf")
+    (work / "by_path.toml").write_text(text.replace('urdf = "ur5"', 'urdf = "ur5_robot.urdf"'))
+    for name in ("by_name.toml", "by_path.toml"):
+        r = subprocess.run([str(bin_dir / "fxtsym"), "simulate", "--controller", "fxt", "--config", name,
+                            "--out", "./sim"], cwd=work, env=env, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2, (name, r.stdout, r.stderr)
+        assert "pip install 'fxtsym[robots]'" in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert name in r.stderr or "[plant] urdf" in r.stderr, r.stderr
+    assert sorted(p.name for p in work.iterdir()) == ["by_name.toml", "by_path.toml", "ur5_robot.urdf"]

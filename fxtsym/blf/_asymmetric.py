@@ -239,4 +239,13 @@ def derive_asymmetric_default(order: int = 16, limits: bool = True) -> Asymmetri
     -------
     AsymmetricDerivation
     """
-    return derive_asymmetric(asymmetric_integrand(), order=order, limits=limits)
+    from pathlib import Path
+
+    from fxtsym._io import disk_memo, source_key
+
+    # seconds of SymPy (integrate, cancel, Taylor): kept on disk, keyed by the blf sources and SymPy's version
+    srcs = sorted(Path(__file__).parent.glob("*.py"))
+    key = source_key(*srcs, extra=f"|{sp.__version__}|{order}|{limits}")
+    return disk_memo("sympy", f"asymmetric_{key}", lambda: derive_asymmetric(asymmetric_integrand(), order=order,
+                                                                            limits=limits),
+                     valid=lambda out: isinstance(out, AsymmetricDerivation))

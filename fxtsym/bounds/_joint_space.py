@@ -21,6 +21,7 @@ the whole arm); this is checked on samples and then used to evaluate them at ``q
 """
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import math
@@ -34,7 +35,7 @@ from fxtsym.bounds._workspace import MatrixBound, describe_box, task_function, w
 from fxtsym.config import BoundsSettings, Scenario
 from fxtsym.models.task import task_origin
 
-__all__ = ["lambda_max_nd"]
+__all__ = ["lambda_max_nd", "lambda_min_nd"]
 
 _TWO_PI = 2 * math.pi
 
@@ -46,24 +47,36 @@ class _Problem:
         self.n, self.m, self.which = scenario.n, scenario.m, which
         q = ca.SX.sym("q", self.n)
         o = task_function(scenario)(q=q, dq=ca.DM.zeros(self.n))
-        self.f_point = ca.Function("pt", [q], [o["x"], o[which]], ["q"], ["x", which])
+        A = ca.inv(o["M"]) if which == "Minv" else o[which]  # lambda_max(M^-1) = 1 / lambda_min(M)
+        self.f_point = ca.Function("pt", [q], [o["x"], A], ["q"], ["x", which])
         self.f_check = ca.Function("chk", [q], [o["M"], o["J"], o["Mx"]], ["q"], ["M", "J", "Mx"])
         self.lo, self.hi = workspace_box(scenario, settings.box)
         self.origin = task_origin(scenario)
-        self.annulus = None if settings.workspace == "box" else (settings.r_min, settings.r_max)
-        self.everywhere = everywhere
+        self.joint = bool(scenario.plant.urdf)  # x = q: the workspace is a box of q itself
+        self.annulus = None if settings.workspace == "box" or self.joint else (settings.r_min, settings.r_max)
+        self.wrap = 2 if self.m == 3 and not self.joint else -1  # the pose task's phi, compared modulo 2 pi
+        if self.joint:
+            lim = scenario.plant.joint_limits()
+            self.q_box = ((np.array([a if math.isfinite(a) else -math.pi for a in lim[0]]),
+                           np.array([b if math.isfinite(b) else math.pi for b in lim[1]])) if everywhere
+                          else (np.array(self.lo, float), np.array(self.hi, float)))
+        else:
+            self.q_box = (np.full(self.n, -math.pi), np.full(self.n, math.pi))
+        self.everywhere = everywhere or self.joint  # every q of the joint box is in the workspace
         self.rotation_free = False
         self._maps = {}
         M, J = o["M"], o["J"]
         if which == "M":
             pencil, self.kind = {"P": M}, "s I - M > 0"
+        elif which == "Minv":
+            pencil, self.kind = {"N": M}, "s M - I > 0"
         elif self.m == self.n:
             pencil, self.kind = {"P": M, "N": J.T @ J}, "s J^T J - M > 0"
         else:
             L = J @ ca.solve(M, J.T)
             pencil, self.kind = {"N": 0.5 * (L + L.T)}, "s J M^-1 J^T - I > 0"
         self.names = tuple(pencil)
-        self.size = self.n if which == "M" or self.m == self.n else self.m
+        self.size = self.n if which in ("M", "Minv") or self.m == self.n else self.m
         try:
             import flint
         except ImportError:  # sampling still works; certification needs the library
@@ -93,7 +106,7 @@ class _Problem:
     def _inside(self, x) -> np.ndarray:
         ok = np.ones(x.shape[1], bool)
         for i in range(self.m):
-            xi = x[i] if i != 2 else self.lo[i] + np.mod(x[i] - self.lo[i], _TWO_PI)
+            xi = x[i] if i != self.wrap else self.lo[i] + np.mod(x[i] - self.lo[i], _TWO_PI)
             ok &= (xi >= self.lo[i]) & (xi <= self.hi[i])
         if self.annulus is not None:
             r = np.hypot(x[0] + self.origin[0], x[1] + self.origin[1])
@@ -116,7 +129,8 @@ class _Problem:
                 x, A = (np.asarray(v) for v in self.f_point(q))
                 ls.append(np.linalg.eigvalsh(A) if np.all(np.isfinite(A)) else np.zeros(A.shape[0]))
                 rs.append(np.hypot(x[0, 0] + o[0], x[1, 0] + o[1]))
-        self.rotation_free = bool(np.allclose(l1, l0, rtol=1e-8, atol=1e-12) and np.allclose(r1, r0, atol=1e-12))
+        self.rotation_free = bool(np.allclose(l1, l0, rtol=1e-8, atol=1e-12)
+                                  and (self.joint or np.allclose(r1, r0, atol=1e-12)))  # no radius in joint space
         return ""
 
     def cell(self, lo: np.ndarray, hi: np.ndarray, s_lo: float, known: float | None = None) -> tuple:
@@ -133,7 +147,7 @@ class _Problem:
             x = self._x_enclosure(balls)
             for i in range(self.m):
                 iv = (float(x[i].lower()), float(x[i].upper()))
-                box = min(box, box_status(iv, self.lo[i], self.hi[i], _TWO_PI if i == 2 else 0.0))
+                box = min(box, box_status(iv, self.lo[i], self.hi[i], _TWO_PI if i == self.wrap else 0.0))
             status = box
             if self.annulus is not None and status:
                 if self.rotation_free:
@@ -195,8 +209,9 @@ def lambda_max_nd(scenario: Scenario, settings: BoundsSettings, which: str = "Mx
     P = _Problem(scenario, settings, which, everywhere)
     why = P.check_identity(rng) or P.missing
     n, budget = P.n, settings.max_cells
-    grid = np.linspace(-math.pi, math.pi, (4 if n <= 3 else 2) + 1)
-    cells = [(np.array(c[0]), np.array(c[1])) for c in _grid_cells(grid, n)]
+    k = (4 if n <= 3 else 2) + 1
+    grids = [np.linspace(a, b, k) for a, b in zip(*P.q_box)]
+    cells = [(np.array(c[0]), np.array(c[1])) for c in _grid_cells(grids)]
     corners = np.array(list(itertools.product((0.0, 1.0), repeat=n))).T  # n x 2^n
     heap, live, evals, best, tiebreak = [], [], 0, -math.inf, itertools.count()
 
@@ -237,8 +252,10 @@ def lambda_max_nd(scenario: Scenario, settings: BoundsSettings, which: str = "Mx
     if not math.isfinite(best):
         return MatrixBound(None, None, f"no sampled configuration lies in the workspace ({where})", False,
                            "empty or too small to sample", evaluations=evals, certified=False)
-    label = "lambda_max(M_x)" if which == "Mx" else "lambda_max(M)"
-    base = (f"branch and bound in joint space q in [-pi, pi]^{n}, python-flint arb ball arithmetic on the task "
+    label = {"Mx": "lambda_max(M_x)", "M": "lambda_max(M)", "Minv": "lambda_max(M^-1) = 1/lambda_min(M)"}[which]
+    qdom = (f"q in the joint box {describe_box(scenario, settings) if not everywhere else 'of the URDF limits'}"
+            if P.joint else f"q in [-pi, pi]^{n}")
+    base = (f"branch and bound in joint space {qdom}, python-flint arb ball arithmetic on the task "
             f"Function's instructions, LDL^T certificate of {P.kind} with centred forms; {evals} cells in "
             f"{wall:.1f} s" + (", evaluated at q1 = 0 (invariant, checked)" if P.rotation_free else "")
             + f"; {n_in} of {settings.samples} sampled configurations in the workspace; workspace = {where}")
@@ -254,9 +271,37 @@ def lambda_max_nd(scenario: Scenario, settings: BoundsSettings, which: str = "Mx
                        False, reason, evaluations=evals, certified=False, sampled=best)
 
 
-def _grid_cells(edges, n):
-    pairs = list(zip(edges[:-1], edges[1:]))
-    for combo in itertools.product(pairs, repeat=n):
+def lambda_min_nd(scenario: Scenario, settings: BoundsSettings, *, everywhere: bool = False) -> MatrixBound:
+    """Lower bound of ``lambda_min(M)`` (Property 1: ``M`` positive definite) over the workspace.
+
+    ``lambda_min(M) >= 1/s`` iff ``s M - I`` is positive definite: the branch and bound of :func:`lambda_max_nd`
+    on the pencil ``(I, M)``, whose largest generalised eigenvalue is ``1/lambda_min(M)``, with no inverse in
+    the certificate.
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+    settings : fxtsym.config.BoundsSettings
+    everywhere : bool
+        Over the URDF's joint limits (or all ``q`` of a planar arm) instead of the workspace.
+
+    Returns
+    -------
+    MatrixBound
+        ``value`` and ``lower`` and ``sampled`` are of ``lambda_min(M)``: ``value`` the certified lower bound
+        (``None`` where not certified), ``lower``/``sampled`` the smallest value found (an upper bound of the
+        infimum).
+    """
+    b = lambda_max_nd(scenario, settings, "Minv", everywhere=everywhere)
+    inv = (lambda v: None if v is None or not v > 0 else 1.0 / v)
+    return dataclasses.replace(b, value=inv(b.value), lower=inv(b.lower), sampled=inv(b.sampled),
+                               method=b.method.replace("certified upper bound of lambda_max(M^-1) = 1/lambda_min(M)",
+                                                       "certified lower bound of lambda_min(M) (1 / the upper bound of "
+                                                       "lambda_max(M^-1))"))
+
+
+def _grid_cells(grids):
+    for combo in itertools.product(*[list(zip(g[:-1], g[1:])) for g in grids]):
         yield [c[0] for c in combo], [c[1] for c in combo]
 
 

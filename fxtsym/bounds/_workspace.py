@@ -215,7 +215,7 @@ def tmax_problems(scenario: Scenario, v: float | None = None) -> list:
     for i in empty:
         out.append(f"[bounds] box = {s.box!r}: the constrained box is empty on axis {i + 1} "
                    f"([{lo[i]:.6g}, {hi[i]:.6g}])")
-    if not empty:
+    if not empty and not scenario.plant.urdf:  # a joint box has no base-frame radius
         r_lo, r_hi, _ = base_radius_range(scenario, s)
         if r_lo > r_hi:
             o = task_origin(scenario)
@@ -243,6 +243,9 @@ def reference_envelope(scenario: Scenario) -> dict:
         ``method``, ``x0`` (base-frame ``fk(q0)``) and ``r_x0``.
     """
     out = {}
+    if scenario.plant.urdf:  # joint space: no base-frame radius to speak of
+        q0 = tuple(float(v) for v in scenario.sim.q0)
+        return dict(r_min=None, r_max=None, method="joint space (x = q): no base-frame radius", x0=q0, r_x0=None)
     o = task_origin(scenario)
     try:
         from fxtsym.models import admittance

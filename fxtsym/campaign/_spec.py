@@ -314,11 +314,13 @@ def _base(raw_base, root: Path, out: list) -> dict:
     except ConfigError as exc:
         out.extend(f"[campaign] base: {m}" for m in exc.problems)
         return {}
+    from fxtsym.config._scenario import absolute_paths
+
+    data = absolute_paths(data, p.parent)
     pl = data.get("plugins")
     if isinstance(pl, dict) and isinstance(pl.get("modules"), list):
         from fxtsym import plugins
 
-        data["plugins"] = dict(pl, modules=plugins.absolute_refs(pl["modules"], p.parent))
         try:  # the base's laws are names of the campaign too
             plugins.load_all(data["plugins"]["modules"], origin=f"[plugins] modules of {p}")
         except plugins.PluginError as exc:

@@ -245,15 +245,91 @@ def _size_asserts(code) -> str:
     return "\n".join(out)
 
 
-def _doc_line(name: str, size: int) -> str:
-    what, unit = _DOCS.get(name, ("see fxtsym.laws.controllers", "-"))
-    return f" *   {name:<7} [{size:>2}]  {what} [{unit}]"
+#: what changes for a URDF plant's joint-space task (x = q, J = I): angles, rates and torques per joint
+_JOINT_DOCS = {
+    "fe": ("measured interaction torque tau_e per joint (a tip force f enters as J(q)^T f)", "N m"),
+    "xa": ("admittance state [x_r; dx_r] (eq10), joint space", "rad; rad/s"),
+    "e": ("admittance error [x_r - x_d; dx_r - dx_d] (eq10)", "rad; rad/s"),
+    "W": ("NN weights W_hat, joint i's l weights contiguous (s3_21)", "N m"),
+    "tau": ("control torque tau = u (joint space: J = I)", "N m"),
+    "u": ("joint control torque (s3_14)/(s3_32)", "N m"),
+    "dxa": ("rate of xa: [dx_r; ddx_r] (eq10)", "rad/s; rad/s^2"),
+    "dW": ("rate of W (s3_22) / sigma-modification", "N m/s"),
+    "z1": ("tracking error q - x_r (s3_1)", "rad"),
+    "z2": ("velocity error dq - alpha (s3_1)", "rad/s"),
+    "alpha": ("stabilising function (s3_9)", "rad/s"),
+    "dalpha": ("time derivative of alpha", "rad/s^2"),
+    "x": ("task coordinates eta1 = q (joint space)", "rad"),
+    "dx": ("eta2 = dq", "rad/s"),
+    "x_r": ("reference x_r (eq10)", "rad"),
+    "dx_r": ("reference velocity", "rad/s"),
+    "ddx_r": ("reference acceleration from (eq10)", "rad/s^2"),
+    "x_d": ("desired joint trajectory [trajectory] x_d", "rad"),
+    "k_c": ("bound used by the law (kc) (IBLF: constant; asymmetric: half-width)", "rad"),
+    "dk_c": ("its time derivative", "rad/s"),
+    "bound": ("time-varying bound (kc) of the scenario", "rad"),
+    "lower": ("lower edge of the safety set lower_i < q_i < upper_i (-|k_c| for (kc))", "rad"),
+    "upper": ("upper edge of the safety set lower_i < q_i < upper_i (|k_c| for (kc))", "rad"),
+    "V1": ("TVIBLF V1 (s3_2)", "rad^2"),
+    "V3": ("V3 = 1/2 |W_hat|^2 (s3_23, ideal W = 0)", "N^2 m^2"),
+}
+
+
+def _doc_text(name: str, joint: bool = False) -> str:
+    what, unit = (_JOINT_DOCS.get(name) if joint else None) or _DOCS.get(name, ("see fxtsym.laws.controllers", "-"))
+    return f"{what} [{unit}]"
+
+
+def _doc_line(name: str, size: int, joint: bool = False) -> str:
+    return f" *   {name:<7} [{size:>2}]  {_doc_text(name, joint)}"
+
+
+def _robot_block(code) -> str:
+    """The header's robot and frame section: the planar arm's geometry, or the URDF robot's joints."""
+    p = code.scenario.plant
+    if p.urdf:
+        lo, hi = p.joint_limits()
+        fixed = ", ".join(f"{k} = {v:g}" for k, v in p.fixed) or "none (all others at 0)"
+        return (f" * Robot: URDF {p.description().path.name} ({p.urdf}), n = {code.n} joints, controlled in joint space.\n"
+                " * Units: SI throughout (s, rad, N m).\n *\n"
+                " * ---------------------------------------------------------------------------\n"
+                " * Joints and frame\n"
+                " * ---------------------------------------------------------------------------\n"
+                f" * q_i, in this order: {', '.join(p.joints)}\n"
+                f" * (the URDF's own zero and sign). URDF limits [rad]: lower {[round(v, 6) for v in lo]},\n"
+                f" * upper {[round(v, 6) for v in hi]}. Moving joints held still: {fixed}.\n"
+                " * The task coordinates are the joints themselves: x = q, J = I, m = n; x_d, the\n"
+                " * bounds and x_r are joint angles. The origin fields (NORIGIN, _set_origin) exist for\n"
+                " * the common API and are not used by a joint-space law.\n")
+    robot = (f"n = {code.n} joints = {code.m} task axes (non-redundant, (eq3))" if code.n == code.m
+             else f"n = {code.n} joints, m = {code.m} task axes (redundant; tau has n entries)")
+    ox, oy = code.origin
+    r = code.scenario.readings
+    origin_note = (f"({ox:.17g}, {oy:.17g}) m: " + ("fk(q0) of the scenario's q0 (reading x0=origin_at_q0, so "
+                                                     "that x(0) = 0)" if r.x0 == "origin_at_q0" else "the base"))
+    pose = (" * Pose task: x_3 = phi = q_1 + ... + q_n [rad] (not shifted by the origin).\n" if code.m == 3 else "")
+    return (f" * Robot: planar arm, {robot}.\n"
+            " * Units: SI throughout (s, m, rad, N, N m).\n *\n"
+            " * ---------------------------------------------------------------------------\n"
+            " * Frame and joint conventions\n"
+            " * ---------------------------------------------------------------------------\n"
+            " * Base frame: x to the right, y up, gravity along -y.  Joint i rotates link i;\n"
+            " * q_1 is measured from the base +x axis, q_i (i >= 2) relative to link i-1\n"
+            " * (q_i = 0: link i continues along link i-1); counter-clockwise positive.\n"
+            f" * Forward kinematics (link lengths l = {list(code.scenario.lengths)} m):\n"
+            " *     fk(q) = sum_i l_i [cos(q_1 + ... + q_i); sin(q_1 + ... + q_i)]\n"
+            " * The task position the law controls is\n"
+            f" *     x = fk(q) - origin            (origin: state field, {code.prefix}_set_origin)\n"
+            f" * default origin {origin_note}.\n"
+            f"{pose} * x_d, the bounds and x_r are in this task frame.  J = dx/dq (m x n).\n")
 
 
 def _scenario_note(scenario) -> str:
     r = scenario.readings
     bounds = "asymmetric lower/upper" if scenario.constraints.asymmetric else "(kc)"
-    return (f"masses {list(scenario.masses)} kg, lengths {list(scenario.lengths)} m; bounds {bounds}; readings "
+    arm = (f"URDF {scenario.plant.urdf}, g = {scenario.plant.gravity:g}" if scenario.plant.urdf
+           else f"masses {list(scenario.masses)} kg, lengths {list(scenario.lengths)} m")
+    return (f"{arm}; bounds {bounds}; readings "
             f"kc_sign={r.kc_sign}, theta={r.theta}, alpha_exponent={r.alpha_exponent}, omega={r.omega}, "
             f"x0={r.x0}, model_based_known={r.model_based_known}; barrier "
             f"{scenario.barrier.describe()}")  # issue 18: any [barrier] form
@@ -469,19 +545,13 @@ def template_values(code, casadi_c: str | None = None) -> dict:
         casadi_c = generate_casadi(code.functions(), code.prefix + "_casadi")[code.prefix + "_casadi.c"].decode()
     P = code.prefix.upper()
     law = code.eval_fn
-    outputs_doc = "\n".join(_doc_line(law.name_out(i), law.numel_out(i)) for i in range(law.n_out()))
+    joint = bool(code.scenario.plant.urdf)
+    outputs_doc = "\n".join(_doc_line(law.name_out(i), law.numel_out(i), joint) for i in range(law.n_out()))
     singular = (f"|det J(q)| <= {P}_DET_TOL: the law inverts J ((eq4))." if code.check_jacobian
                 else "never returned by this law (it does not invert J).")
     upd = "\n".join(" *   " + line for line in UPDATE_SCHEME.splitlines())
     title, description = _title(code.name)
-    robot = (f"n = {code.n} joints = {code.m} task axes (non-redundant, (eq3))" if code.n == code.m
-             else f"n = {code.n} joints, m = {code.m} task axes (redundant; tau has n entries)")
     o = code.options
-    ox, oy = code.origin
-    r = code.scenario.readings
-    origin_note = (f"({ox:.17g}, {oy:.17g}) m: " + ("fk(q0) of the scenario's q0 (reading x0=origin_at_q0, so "
-                                                     "that x(0) = 0)" if r.x0 == "origin_at_q0" else "the base"))
-    pose = (" * Pose task: x_3 = phi = q_1 + ... + q_n [rad] (not shifted by the origin).\n" if code.m == 3 else "")
     uses_t = o.reference == "scenario" or o.bounds == "scenario"
     t_note = ("the scenario clock of the compiled " + " and ".join(
         w for w, c in (("x_d(t)", o.reference == "scenario"), ("k_c(t)", o.bounds == "scenario")) if c)
@@ -512,15 +582,15 @@ def template_values(code, casadi_c: str | None = None) -> dict:
                   "against gcc/clang -fstack-usage at -O0 and -O2, libm included with a 1024-byte margin")
     vals = {
         "prefix": code.prefix, "PREFIX": P, "name": code.name, "title": title,
-        "description": description or title, "robot": robot, "options_note": _options_note(code),
+        "description": description or title, "robot_block": _robot_block(code),
+        "fe_doc": _doc_text("fe", joint), "options_note": _options_note(code),
         "scenario_note": _scenario_note(code.scenario), "n": code.n, "m": code.m, "nxa": code.n_xa,
         "nw": code.n_W, "nw_alloc": max(1, code.n_W), "dt": repr(code.dt), "dt_c": _c_double(code.dt),
         "dt_min_c": _c_double(o.dt_min), "dt_max_c": _c_double(o.dt_max),
         "rate_hz": f"{1.0 / code.dt:g}", "check_jacobian": int(code.check_jacobian),
         "det_tol_c": _c_double(code.det_tol), "outputs_doc": outputs_doc, "update_doc": upd,
         "singular_doc": singular, "sizes": _sizes(code), "stack_bytes": stack_bound(code, casadi_c),
-        "size_asserts": _size_asserts(code), "lengths": list(code.scenario.lengths), "origin_note": origin_note,
-        "pose_note": pose, "t_note": t_note, "in_note": in_note, "guard_note": guard_note,
+        "size_asserts": _size_asserts(code), "t_note": t_note, "in_note": in_note, "guard_note": guard_note,
         "gains_doc": gains_doc, "tau_limit_doc": tau_limit_doc, "saturated_doc": saturated_doc,
         "null_note": "" if code.input_names else " (in may be NULL: nothing is runtime)",
         "gains_init_note": ", default gains" if code.gain_names else "", "stack_note": stack_note,

@@ -189,7 +189,7 @@ def export_c(name: str, scenario=None, out_dir=None, *, force: bool = False, ben
     values = template_values(code, contents[f"{code.prefix}_casadi.c"].decode())
     rate = values["rate_hz"]
     header = (f"t q[{code.n}] dq[{code.n}] fe[{code.m}]: {example_seconds:g} s at {rate} Hz, "
-              "arm on x_d(t) + 0.02 [cos 3t, sin 2t] m")
+              f"arm on x_d(t) + 0.02 [cos 3t, sin 2t] {'rad' if scenario.plant.urdf else 'm'}")
     t = np.arange(int(round(example_seconds / code.dt))) * code.dt
     contents["example_input.txt"] = format_rows(measured_rows(code, t), header).encode()
     o = code.options

@@ -338,6 +338,8 @@ def _default(f):
 
 #: the list-of-formula fields whose default is empty: asymmetric bounds, and the signals fe, x_d (issue 18)
 _FORMULA_LISTS = ("lower", "upper", "fe", "x_d")
+#: list-of-name fields (``[plant] joints``) and table fields (``[plant] fixed``) whose default is empty
+_NAME_LISTS, _TABLES = ("joints",), ("fixed",)
 
 
 def type_problems(table: str, obj, *, matrices=()) -> list:
@@ -367,7 +369,13 @@ def type_problems(table: str, obj, *, matrices=()) -> list:
     for f in fields(obj):
         v, d = getattr(obj, f.name), _default(f)
         where = f"[{table}] {f.name}"
-        if isinstance(d, bool):
+        if f.name in _TABLES:
+            if not (isinstance(v, dict) or isinstance(v, tuple) and all(isinstance(e, tuple) and len(e) == 2 for e in v)):
+                out.append(f"{where} must be a table of name = number, got {v!r}")
+        elif f.name in _NAME_LISTS:
+            if not (isinstance(v, (list, tuple)) and all(isinstance(e, str) and e for e in v)):
+                out.append(f"{where} must be a list of names, got {v!r}")
+        elif isinstance(d, bool):
             if not isinstance(v, bool):
                 out.append(f"{where} must be true or false, got {v!r}")
         elif isinstance(d, int):

@@ -31,7 +31,7 @@ from fxtsym.config._signals import signal_problems
 from fxtsym.config._sim import SimSettings
 from fxtsym.config._trajectory import Trajectory
 
-__all__ = ["Scenario", "TABLES", "check", "from_dict", "load", "paper_scenario", "PAPER_TOML", "get_path",
+__all__ = ["Scenario", "TABLES", "check", "from_dict", "load", "paper_scenario", "PAPER_TOML", "get_path", "absolute_paths",
            "with_paths", "PATH_SEP"]
 
 
@@ -145,7 +145,9 @@ def check(s: Scenario) -> list:
     n, m = s.plant.n, s.plant.m
     if n < 2:
         return out  # [plant] reported it; counts per axis are meaningless
-    axes = f"the task space has m = {m} axes ({'position' if m == 2 else 'pose x, y, phi'} of the {n}-link arm)"
+    axes = s.plant.axes_text()
+    if s.plant.urdf and s.plant.problems():
+        return out  # [plant] reported it; nothing else can be checked against a robot that is not there
     for name in ("theta1", "theta2", "kappa1", "k1", "k2", "k3"):
         _count(out, f"[gains] {name}", getattr(s.gains, name), m, axes)
     for name in ("km", "kb", "kk") + (() if s.admittance.fe else ("a",)):  # fe given: the trapezoid's a is unused
@@ -166,6 +168,9 @@ def check(s: Scenario) -> list:
     for name in ("q0", "dq0"):
         _count(out, f"[sim] {name}", getattr(s.sim, name), n, f"the arm has n = {n} joints")
     out += s.perturbation.count_problems(n, m)
+    if s.plant.urdf and any(v != 1.0 for v in s.perturbation.length_scale):
+        out.append("[perturbation] length_scale: a URDF robot's geometry is its joints' origins and is not scaled; "
+                   "perturb its links with mass_scale (mass and inertia of each joint's link group)")
     if s.readings.theta == "per_axis" and m != 2:
         out.append("[readings] theta='per_axis' is a reading of Table I's 2 x 2 pairs (m = 2 axes only)")
     if s.readings.kc_sign == "literal" and c.asymmetric:
@@ -179,7 +184,9 @@ def check(s: Scenario) -> list:
         if c.asymmetric:
             out.append("[controller] iblf_bound: a constant symmetric bound; with asymmetric [constraints] "
                        "the IBLF controllers take 'min' (the tightest constant box)")
-    if math.isfinite(s.trajectory.radius) and all(map(math.isfinite, s.trajectory.center)):
+    if s.plant.urdf:
+        out += _joint_space_problems(s)
+    elif math.isfinite(s.trajectory.radius) and all(map(math.isfinite, s.trajectory.center)):
         from fxtsym._preflight import reach_problems
 
         out += reach_problems(s)
@@ -187,6 +194,76 @@ def check(s: Scenario) -> list:
         out.append(f"[bounds] eps_bar has {len(s.bounds.eps_bar)} entries, need 1 or m = {m}")
     if not s.barrier.is_paper and not s.barrier.problems():
         out += _barrier_problems(s.barrier, c.asymmetric)
+    return out
+
+
+def _joint_space_problems(s: Scenario) -> list:
+    """A URDF plant's joint-space task: a reference given, and the constraints inside the joint limits.
+
+    The bounds are sampled on the run's grid (at most :data:`fxtsym.config._signals.MAX_GRID` points) and
+    compared with the URDF's position limits shrunk by ``[plant] limit_margin``; the reference ``x_d`` must lie
+    inside the constraints at every sample, or no law can track it (the admittance reference then too,
+    when the human lets go).
+    """
+    import sympy as sp
+
+    from fxtsym.config._constraints import parse_time_expression
+    from fxtsym.config._signals import MAX_GRID, numeric, parse_signal
+
+    out, p, c, tr = [], s.plant, s.constraints, s.trajectory
+    if not tr.x_d:
+        return [f"[trajectory] x_d: a URDF plant is controlled in joint space; give the reference of each of its "
+                f"{p.n} joints {list(p.joints)} as formulas in t [rad or m] (the paper's circle is a tip path)"]
+    lo, hi = p.joint_limits()
+    st = s.sim
+    if not (math.isfinite(st.t_final) and math.isfinite(st.dt) and st.dt > 0) or c.problems() or len(tr.x_d) != p.n:
+        return out
+    N = int(round(st.t_final / st.dt)) + 1
+    grid = np.linspace(0.0, st.t_final, min(N, MAX_GRID))
+    try:
+        if c.asymmetric:
+            if len(c.lower) != p.n or len(c.upper) != p.n:
+                return out
+            exprs = [(parse_time_expression(a), parse_time_expression(b)) for a, b in zip(c.lower, c.upper)]
+            fns = [sp.lambdify(T, list(e), "numpy") for e in exprs]
+            with np.errstate(all="ignore"):
+                bounds = [tuple(np.broadcast_to(np.asarray(v, dtype=float), grid.shape) for v in f(grid)) for f in fns]
+        else:
+            if len(c.offset) != p.n:
+                return out
+            bounds = []
+            for o, a, w, ph in zip(c.offset, c.amp, c.freq, c.phase):
+                k = np.abs(o + a * np.cos(w * grid + ph))
+                bounds.append((-k, k))
+        with np.errstate(all="ignore"):
+            xd = [np.broadcast_to(np.asarray(numeric(parse_signal(e))(grid), dtype=float), grid.shape) for e in tr.x_d]
+    except (ValueError, TypeError, NotImplementedError, KeyError, RecursionError):
+        return out  # the tables' own checks name it
+    margin = p.limit_margin
+    for i, ((kl, ku), r) in enumerate(zip(bounds, xd)):
+        name = p.joints[i]
+        if not (np.isfinite(kl).all() and np.isfinite(ku).all() and np.isfinite(r).all()):
+            continue  # reported by the bounds' and the signals' own checks
+        if math.isfinite(lo[i]):
+            k = int(np.argmin(kl))
+            if not kl[k] >= lo[i] + margin:
+                out.append(f"[constraints] axis {i} ({name}): lower bound {kl[k]:.6g} at t = {grid[k]:g} s is below the "
+                           f"URDF limit {lo[i]:.6g} + [plant] limit_margin {margin:g}")
+        if math.isfinite(hi[i]):
+            k = int(np.argmax(ku))
+            if not ku[k] <= hi[i] - margin:
+                out.append(f"[constraints] axis {i} ({name}): upper bound {ku[k]:.6g} at t = {grid[k]:g} s is above the "
+                           f"URDF limit {hi[i]:.6g} - [plant] limit_margin {margin:g}")
+        bad = np.flatnonzero(~((kl < r) & (r < ku)))
+        if bad.size:
+            k = int(bad[0])
+            out.append(f"[trajectory] x_d[{i}] ({name}) = {r[k]:.6g} at t = {grid[k]:g} s is outside the constraints "
+                       f"({kl[k]:.6g}, {ku[k]:.6g}): the reference is infeasible")
+    q0 = s.sim.q0
+    if len(q0) == p.n:
+        for i, v in enumerate(q0):
+            if math.isfinite(lo[i]) and not lo[i] <= v <= hi[i]:
+                out.append(f"[sim] q0[{i}] ({p.joints[i]}) = {v} is outside the URDF limits [{lo[i]}, {hi[i]}]")
     return out
 
 
@@ -280,6 +357,40 @@ def from_dict(data: dict, base: Scenario | None = None) -> Scenario:
     return replace(base, **kw)
 
 
+def absolute_paths(data, folder: Path):
+    """A scenario's data with the paths it names made absolute: ``[plugins] modules`` and ``[plant] urdf``.
+
+    A path in a scenario file is the file's neighbour; stored absolute, it means the same from any working
+    directory and on every worker. A module name, and a robot's name of ``example-robot-data``, stay names.
+
+    Parameters
+    ----------
+    data : dict
+        The file's tables (anything else is returned as it is, for the checks to name).
+    folder : pathlib.Path
+        The file's directory.
+
+    Returns
+    -------
+    dict
+    """
+    if not isinstance(data, dict):
+        return data
+    pl = data.get("plugins")
+    if isinstance(pl, dict) and isinstance(pl.get("modules"), list):
+        from fxtsym.plugins import absolute_refs
+
+        data = dict(data, plugins=dict(pl, modules=absolute_refs(pl["modules"], folder)))
+    pt = data.get("plant")
+    if isinstance(pt, dict) and isinstance(pt.get("urdf"), str) and pt["urdf"]:
+        from fxtsym.config._urdf import ERD_PREFIX, ROBOTS
+
+        ref = pt["urdf"]
+        if ref not in ROBOTS and not ref.startswith(ERD_PREFIX) and not Path(ref).expanduser().is_absolute():
+            data = dict(data, plant=dict(pt, urdf=str((folder / ref).resolve())))
+    return data
+
+
 def load(path: str | Path | None) -> Scenario:
     """Read a scenario file.
 
@@ -302,13 +413,7 @@ def load(path: str | Path | None) -> Scenario:
     from fxtsym.plugins import PluginError
 
     try:
-        data = read_toml(path)
-        pl = data.get("plugins") if isinstance(data, dict) else None
-        if isinstance(pl, dict) and isinstance(pl.get("modules"), list):
-            from fxtsym.plugins import absolute_refs
-
-            data = dict(data, plugins=dict(pl, modules=absolute_refs(pl["modules"], Path(path).parent)))
-        return from_dict(data)
+        return from_dict(absolute_paths(read_toml(path), Path(path).parent))
     except PluginError as exc:
         raise PluginError(f"{path}: {exc}") from None
     except ConfigError as exc:

@@ -241,13 +241,14 @@ def signal_problems(scenario) -> list:
     """
     out = []
     m, n, s = scenario.plant.m, scenario.plant.n, scenario.sim
-    axes = f"the task space has m = {m} axes ({'position' if m == 2 else 'pose x, y, phi'} of the {n}-link arm)"
+    axes = scenario.plant.axes_text()
     fe, xd = scenario.admittance.fe, scenario.trajectory.x_d
     if fe and len(fe) != m:
         out.append(f"[admittance] fe has {len(fe)} entries, {axes}: one force [N] per axis")
-    if xd and len(xd) != m and not (m == 3 and len(xd) == 2):
+    pose = m == 3 and not scenario.plant.urdf
+    if xd and len(xd) != m and not (pose and len(xd) == 2):
         out.append(f"[trajectory] x_d has {len(xd)} entries, {axes}: one per axis"
-                   + (" (or 2: x, y, with phi_d from phi_offset, phi_amp, phi_freq)" if m == 3 else ""))
+                   + (" (or 2: x, y, with phi_d from phi_offset, phi_amp, phi_freq)" if pose else ""))
     if not (math.isfinite(s.t_final) and math.isfinite(s.dt) and s.dt > 0 and s.t_final >= 0):
         return out  # [sim] reported it; there is no grid to check on
     if fe:

@@ -503,7 +503,7 @@ class LawBlocks:
         casadi.SX
         """
         task = self.task
-        u = task.Gx + task.Mx @ self.dalpha + task.Cx @ self.alpha
+        u = task.Gx + task.Mx @ self.dalpha + task.coriolis(self.alpha)
         if (known or self.scenario.readings.model_based_known) == "all":
             u = u + task.Fx
         return u
@@ -810,15 +810,13 @@ def law_function(ctl: Controller, *, reference: str = "runtime", bounds: str = "
                          ("gains", gains, ("compiled", "runtime"))):
         if val not in ok:
             raise ValueError(f"{opt} must be one of {', '.join(ok)}, got {val!r}")
-    from fxtsym.models.plant import export_plant_model
+    from fxtsym.models.task import coordinates
 
     sc, task, m = ctl.scenario, ctl.task, ctl.m
     t = ca.SX.sym("t")
     fe, e, W = ca.SX.sym("fe", m), ca.SX.sym("e", 2 * m), ca.SX.sym("W", ctl.n_W)
     origin = ca.SX.sym("origin", 2)
-    pm = export_plant_model(task.arm)
-    pos = ca.substitute(pm.fk, pm.q, task.q) - origin
-    x = pos if task.kind == "position" else ca.vertcat(pos, ca.sum1(task.q))
+    x = coordinates(task, task.q, origin)
     names = runtime_input_names(sc, reference=reference, bounds=bounds)
     syms = {nm: ca.SX.sym(nm, m) for nm in names}
     ref = tuple(syms[k] for k in REFERENCE_INPUTS) if reference == "runtime" else desired_sx(t, sc.trajectory, m)
@@ -892,7 +890,7 @@ def runtime_law(ctl: Controller, runtime=None) -> ca.Function:
         :data:`RUNTIME_NN_GAINS` (``m`` entries each, ``k4, k5`` and the NN gains scalars); outputs
         :data:`STEP_OUTPUTS`.
     """
-    from fxtsym.models.plant import export_plant_model
+    from fxtsym.models.task import coordinates
 
     sc, task, m = ctl.scenario, ctl.task, ctl.m
     names = RUNTIME_GAINS + RUNTIME_NN_GAINS
@@ -900,9 +898,7 @@ def runtime_law(ctl: Controller, runtime=None) -> ca.Function:
     t = ca.SX.sym("t")
     fe, xa, W = ca.SX.sym("fe", m), ca.SX.sym("xa", 2 * m), ca.SX.sym("W", ctl.n_W)
     origin = ca.SX.sym("origin", 2)
-    pm = export_plant_model(task.arm)
-    pos = ca.substitute(pm.fk, pm.q, task.q) - origin
-    x = pos if task.kind == "position" else ca.vertcat(pos, ca.sum1(task.q))
+    x = coordinates(task, task.q, origin)
     syms = {k: ca.SX.sym(k, 1 if k in ("k4", "k5") + RUNTIME_NN_GAINS else m) for k in names}
     G = dict(_compiled_gains(sc.gains))
     th1, th2 = effective_theta(sc)

@@ -206,10 +206,11 @@ def _orientation(traj: Trajectory, orientation: OrientationRef | None) -> Orient
 
 
 def _desired_expr(t, traj: Trajectory, m: int, orientation: OrientationRef | None):
-    if m not in (2, 3):
-        raise ConfigError([f"task-space dimension m must be 2 (position) or 3 (pose), got {m}"])
-    if traj.x_d:  # formulas of [trajectory] x_d replace the circle (and phi_d if they give it)
+    if traj.x_d:  # formulas of [trajectory] x_d replace the circle (and phi_d if they give it); any m
         return _formula_reference(t, traj, m, orientation)[0]
+    if m not in (2, 3):
+        raise ConfigError([f"the circle (xd) is a tip path of m = 2 (position) or 3 (pose) axes; the task has m = {m}: "
+                           "give [trajectory] x_d, one formula per axis"])
     cx, cy = traj.center
     xd = [cx + traj.radius * ca.cos(traj.omega * t), cy + traj.radius * ca.sin(traj.omega * t)]
     if m == 3:
@@ -224,7 +225,7 @@ def _formula_reference(t, traj: Trajectory, m: int, orientation: OrientationRef 
     A pose task with 2 formulas (x, y) takes ``phi_d`` of the ``phi_*`` keys (or ``orientation``),
     differentiated by CasADi AD as for the circle.
     """
-    if len(traj.x_d) < 2 or len(traj.x_d) > m or len(traj.x_d) < m - 1:
+    if not (len(traj.x_d) == m or m == 3 and len(traj.x_d) == 2):
         raise ConfigError([f"[trajectory] x_d has {len(traj.x_d)} entries, the task has m = {m} axes"])
     d = [reference_derivatives(e) for e in traj.x_d]
     parts = [casadi_signal([v[k] for v in d], t) for k in range(3)]
@@ -263,7 +264,7 @@ def desired_sx(t, traj: Trajectory, m: int = 2, orientation: OrientationRef | No
     fxtsym.config.ConfigError
         If ``m`` is not 2 or 3.
     """
-    if traj.x_d and m in (2, 3):  # SymPy's exact derivatives of the formulas
+    if traj.x_d:  # SymPy's exact derivatives of the formulas
         return _formula_reference(t, traj, m, orientation)
     xd = _desired_expr(t, traj, m, orientation)
     dxd = ca.jacobian(xd, t)

@@ -143,25 +143,11 @@ def paper_disturbance_sympy(q) -> sp.Matrix:
     return sp.Matrix([f, -f])
 
 
-def _derivation_cache(n: int, closed_form: bool):
-    """Path of the on-disk copy of a derivation, keyed by this module's source and SymPy's version (or None)."""
-    import hashlib
-
-    try:
-        from fxtsym.codegen._build import cache_dir
-
-        src = open(__file__, "rb").read()
-    except (OSError, ImportError):
-        return None
-    key = hashlib.sha256(src + f"|{sp.__version__}|{n}|{closed_form}".encode()).hexdigest()[:24]
-    return cache_dir() / "sympy" / f"planar_arm_{n}_{key}.pickle"
-
-
 @lru_cache(maxsize=8)
 def planar_arm_sympy(n: int, closed_form: bool | None = None) -> dict:
     """Symbolic Euler-Lagrange model of an ``n``-link point-mass planar arm (see :func:`_planar_arm_sympy`).
 
-    The simplification takes seconds, so the result is also kept on disk (``cache_dir()/sympy``, keyed
+    The simplification takes seconds, so the result is also kept on disk (:func:`fxtsym._io.disk_memo`, keyed
     by this module's source and SymPy's version; a damaged file is derived again).
 
     Parameters
@@ -181,32 +167,14 @@ def planar_arm_sympy(n: int, closed_form: bool | None = None) -> dict:
     ValueError
         If ``n < 1``.
     """
-    import os
-    import pickle
+    from fxtsym._io import disk_memo, source_key
 
     if n < 1:
         raise ValueError(f"n must be >= 1 links, got {n}")
     closed_form = n > 3 if closed_form is None else bool(closed_form)
-    path = _derivation_cache(n, closed_form)
-    if path is not None and path.is_file():
-        try:
-            with open(path, "rb") as f:
-                out = pickle.load(f)
-            if isinstance(out, dict) and "tau" in out:
-                return out
-        except Exception:  # noqa: BLE001 -- a damaged copy: derive again
-            pass
-    out = _planar_arm_sympy(n, closed_form)
-    if path is not None:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            part = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            with open(part, "wb") as f:
-                pickle.dump(out, f)
-            os.replace(part, path)
-        except OSError:
-            pass
-    return out
+    key = source_key(__file__, extra=f"|{sp.__version__}|{n}|{closed_form}")
+    return disk_memo("sympy", f"planar_arm_{n}_{key}", lambda: _planar_arm_sympy(n, closed_form),
+                     valid=lambda out: isinstance(out, dict) and "tau" in out)
 
 
 def _planar_arm_sympy(n: int, closed_form: bool | None = None) -> dict:

@@ -3,6 +3,7 @@
 What is controlled
 ------------------
 ``kind="position"`` (n = 2): ``x = fk(q)``, the tip position (m = 2 axes, the paper's case).
+``kind="joint"`` (a URDF plant, :mod:`fxtsym.models.urdf`): ``x = q``, ``J = I``; (eq4) is (eq1).
 ``kind="pose"`` (n >= 3): ``x = [fk(q); q1 + ... + qn]``, tip position and end-effector angle
 ``phi`` (m = 3 axes). With reading ``x0="origin_at_q0"`` the position is measured from ``fk(q0)``
 (:func:`task_origin`). For n = 2 and n = 3 the task Jacobian ``J`` is square and (eq4) is the
@@ -58,7 +59,7 @@ from fxtsym.config import ConfigError, Scenario
 from fxtsym.models.plant import PlanarArm, cartesian_coefficients, export_plant_model
 
 __all__ = ["TaskModel", "task_model", "task_origin", "dynamically_consistent_coefficients",
-           "null_space_torque"]
+           "null_space_torque", "coordinates", "true_arm"]
 
 
 @dataclass(frozen=True)
@@ -70,9 +71,9 @@ class TaskModel:
 
     Attributes
     ----------
-    arm : fxtsym.models.plant.PlanarArm
+    arm : fxtsym.models.plant.PlanarArm or fxtsym.models.urdf.UrdfArm
     kind : str
-        ``"position"`` (n = 2) or ``"pose"`` (n >= 3).
+        ``"position"`` (n = 2), ``"pose"`` (n >= 3) or ``"joint"`` (a URDF plant).
     q, dq : casadi.SX
         Joint angles and rates (n x 1 symbols).
     M, C, G, F : casadi.SX
@@ -89,9 +90,14 @@ class TaskModel:
         ``"pinv_damping"`` for n > 3, ``None`` otherwise.
     k_null : float
         Null-space joint damping [N m s/rad] (0 for n <= 3, where there is no null space).
+    bias : casadi.SX or None
+        ``C dq + G`` evaluated directly (a URDF plant's RNEA), which the simulated plant uses instead of
+        ``C @ dq + G``; ``None``: from the matrices.
+    coriolis_rnea : casadi.Function or None
+        ``h(q, w) = C(q, w) w`` (a URDF plant's RNEA), for :meth:`coriolis`; ``None``: ``C_x`` itself.
     """
 
-    arm: PlanarArm
+    arm: PlanarArm  # or a fxtsym.models.urdf.UrdfArm (kind "joint")
     kind: str
     q: ca.SX
     dq: ca.SX
@@ -110,6 +116,8 @@ class TaskModel:
     tau_null: ca.SX | None = None
     redundancy: str | None = None
     k_null: float = 0.0
+    bias: ca.SX | None = None
+    coriolis_rnea: ca.Function | None = None
 
     @property
     def n(self) -> int:
@@ -120,6 +128,26 @@ class TaskModel:
     def m(self) -> int:
         """Task axes (2 for position, 3 for pose)."""
         return self.x.shape[0]
+
+    def coriolis(self, v) -> ca.SX:
+        """``C_x(q, dq) v``: the matrix product, or, for a URDF joint task, two RNEA passes.
+
+        ``h(q, w) = C(q, w) w`` is quadratic in ``w`` with the symmetric Christoffel symbols, so
+        ``C(q, dq) v = (h(q, dq + v) - h(q, dq - v)) / 4`` exactly, without forming the ``n x n`` matrix.
+
+        Parameters
+        ----------
+        v : casadi.SX
+            A task-space vector (m).
+
+        Returns
+        -------
+        casadi.SX
+        """
+        if self.coriolis_rnea is None:
+            return self.Cx @ v
+        h = self.coriolis_rnea
+        return 0.25 * (h(self.q, self.dq + v) - h(self.q, self.dq - v))
 
     def torque(self, u) -> ca.SX:
         """Joint torque realising the Cartesian force ``u``.
@@ -160,7 +188,8 @@ class TaskModel:
             ``plant(q, dq, tau, fe) -> ddq`` with ``tau`` of size n and ``fe`` of size m.
         """
         tau, fe = ca.SX.sym("tau", self.n), ca.SX.sym("fe", self.m)
-        rhs = tau + self.J.T @ fe - self.C @ self.dq - self.G - self.F
+        bias = self.C @ self.dq + self.G if self.bias is None else self.bias
+        rhs = tau + self.J.T @ fe - bias - self.F
         ddq = ca.solve(self.M, rhs)
         return ca.Function("plant", [self.q, self.dq, tau, fe], [ddq], ["q", "dq", "tau", "fe"], ["ddq"])
 
@@ -232,11 +261,72 @@ def null_space_torque(J, Jsharp, tau0) -> ca.SX:
 
 def _plant_problems(plant) -> list:
     out = list(plant.problems())
+    if plant.urdf:
+        return out
     if plant.n < 2 and not any(p.startswith("[plant] masses") for p in out):
         out.append(f"[plant] masses has {plant.n} links; a task space needs n >= 2")
     if plant.n > 3 and plant.redundancy != "pinv_damping":
         out.append(f"[plant] redundancy {plant.redundancy!r} is not implemented; use 'pinv_damping'")
     return out
+
+
+def coordinates(task: TaskModel, q, origin) -> ca.SX:
+    """The task coordinates ``x(q)`` of ``task`` with the origin as an argument (the runtime law, the loop).
+
+    Parameters
+    ----------
+    task : TaskModel
+    q : casadi.SX
+        Joint positions (n).
+    origin : casadi.SX
+        Task origin (2) in the base frame; unused by the joint task.
+
+    Returns
+    -------
+    casadi.SX
+        ``fk(q) - origin`` (position), with ``phi = q_1 + ... + q_n`` (pose); ``q`` (joint).
+    """
+    if task.kind == "joint":
+        return q
+    pm = export_plant_model(task.arm)
+    pos = ca.substitute(pm.fk, pm.q, q) - origin
+    return pos if task.kind == "position" else ca.vertcat(pos, ca.sum1(q))
+
+
+def true_arm(task: TaskModel) -> ca.Function:
+    """The simulated arm with scaled parameters: :func:`fxtsym.models.plant.true_arm_function` or its URDF twin.
+
+    Parameters
+    ----------
+    task : TaskModel
+
+    Returns
+    -------
+    casadi.Function
+        ``true_arm(q, dq, tau, fe, mass_scale, length_scale) -> ddq, pos``.
+    """
+    if task.kind == "joint":
+        from fxtsym.models.urdf import urdf_true_arm_function
+
+        return urdf_true_arm_function(task.arm)
+    from fxtsym.models.plant import true_arm_function
+
+    return true_arm_function(task.arm, task.kind)
+
+
+def _joint_task(scenario: Scenario) -> TaskModel:
+    """A URDF plant's joint-space task: ``x = q``, ``J = I`` and (eq4) is (eq1) itself."""
+    from fxtsym.models.urdf import UrdfArm, export_urdf_model, missing_extra
+
+    why = missing_extra()
+    if why:
+        raise ConfigError([f"[plant] urdf = {scenario.plant.urdf!r}: {why}"])
+    pm = export_urdf_model(UrdfArm.from_plant(scenario.plant))
+    n = pm.arm.n
+    eye = ca.SX.eye(n)
+    return TaskModel(pm.arm, "joint", pm.q, pm.dq, pm.M, pm.C, pm.G, pm.F, pm.q, eye, ca.SX.zeros(n, n),
+                     pm.M, pm.C, pm.G, pm.F, Jsharp=eye, tau_null=ca.SX.zeros(n, 1), bias=pm.bias,
+                     coriolis_rnea=pm.coriolis_rnea)
 
 
 def task_model(scenario: Scenario, *, angle_addition: bool | None = None) -> TaskModel:
@@ -266,6 +356,8 @@ def task_model(scenario: Scenario, *, angle_addition: bool | None = None) -> Tas
     problems = _plant_problems(plant)
     if problems:
         raise ConfigError(problems)
+    if plant.urdf:
+        return _joint_task(scenario)
     n = plant.n
     arm = PlanarArm.from_plant(plant)
     pm = export_plant_model(arm, angle_addition=angle_addition)
@@ -302,7 +394,7 @@ def task_origin(scenario: Scenario) -> tuple:
         ``fk(q0)`` for ``x0="origin_at_q0"`` (Table I's ``x(0) = [0, 0]`` and ``q(0)`` both hold),
         the base ``(0, 0)`` otherwise.
     """
-    if scenario.readings.x0 != "origin_at_q0":
+    if scenario.readings.x0 != "origin_at_q0" or scenario.plant.urdf:  # a joint task has no origin
         return (0.0, 0.0)
     # the plant's own fk Function at q0 (not a float twin of it), so that x(0) = fk(q0) - origin is
     # exactly 0, not an ulp, whatever form fk takes: the unregularised law's sig(z1)^(2 q_c - 1) is

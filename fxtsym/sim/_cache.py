@@ -173,6 +173,25 @@ def plugin_key(controller_name: str, scenario: Scenario) -> str:
 _PROCESS_NONCE: list = []
 
 
+def robot_key(scenario: Scenario) -> str:
+    """The hash of a URDF plant's file and of the adam that reads it ("" for the planar arm).
+
+    The scenario names the robot by a path or a name; the dynamics are the file's: an edited URDF is a
+    new loop.
+    """
+    if not scenario.plant.urdf:
+        return ""
+    from importlib import metadata
+
+    from fxtsym.config._urdf import resolve_urdf
+
+    try:
+        adam_v = metadata.version("adam-robotics")
+    except metadata.PackageNotFoundError:
+        adam_v = "none"
+    return hashlib.sha256(resolve_urdf(scenario.plant.urdf).read_bytes()).hexdigest()[:16] + "|adam " + adam_v
+
+
 def _law_source_key(fn) -> str:
     """The hash of the file the law function is defined in (a law registered by a script, or by a module a
     plugin imports, is covered too); a law with no source file (a notebook cell, ``exec``) gets a key of this
@@ -282,7 +301,8 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
     rg = None if runtime_gains is None else sorted(runtime_gains)
     key = _key(mode, struct_key, controller_name, repr(options), integrator, control, dt_v, n_sub, compile != False,  # noqa: E712
                abstol, reltol, CHUNK, rg, plugin_key(controller_name, scenario),
-               scenario.barrier.spec)  # a [barrier] name stands for the registered text: key on the text
+               scenario.barrier.spec,  # a [barrier] name stands for the registered text: key on the text
+               robot_key(scenario))
     e = _MEMORY.get(key)
     if e is None and integrator == "rk" and compile is not False:
         e = _load_entry(key, scenario)

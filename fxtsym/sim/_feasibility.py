@@ -72,9 +72,10 @@ class _Feasibility:
             out.append(f"[sim] q0 = {[float(v) for v in q0]}: the Jacobian is singular (singular values "
                        f"{sv.round(9).tolist()}); (eq4) needs J of full rank")
 
-        def task_x(q, p):
-            x = p.ravel() - np.asarray(origin)
-            return np.concatenate([x, [q.sum()]]) if m == 3 else x
+        def task_x(q, p):  # the origin shifts the tip position, never phi nor a joint task (origin 0)
+            x = p.ravel().copy()
+            x[:2] -= np.asarray(origin)
+            return x
 
         starts = [("[sim] q0", task_x(q0, pos))]
         if q0_true is not None and not np.array_equal(np.asarray(q0_true), q0):
@@ -135,12 +136,13 @@ def _reference(scenario: Scenario, N: int, dt: float, m: int, spikes) -> np.ndar
 
 
 def _kin_function(ctrl: Controller) -> ca.Function:
-    """``kin(q) -> pos, J``: the model's tip position (the function of :func:`fxtsym.models.task.task_origin`) and task J."""
-    from fxtsym.models.plant import export_plant_model
+    """``kin(q) -> x, J``: the task coordinates at the base origin (:func:`fxtsym.models.task.coordinates`) and task J."""
+    from fxtsym.models.task import coordinates
 
-    pm = export_plant_model(ctrl.task.arm)
-    x = pm.fk if ctrl.task.kind == "position" else ca.vertcat(pm.fk, ca.sum1(pm.q))
-    return ca.Function("kin", [pm.q], [pm.fk, ca.jacobian(x, pm.q)], ["q"], ["pos", "J"])
+    task = ctrl.task
+    q = ca.SX.sym("q", task.n)
+    x = coordinates(task, q, ca.DM.zeros(2))
+    return ca.Function("kin", [q], [x, ca.jacobian(x, q)], ["q"], ["x", "J"])
 
 
 def check_feasible(ctrl: Controller, t_final: float, dt: float, *, allow_infeasible: bool = False) -> list:

@@ -258,16 +258,19 @@ class _Loop:
         mismatch = mode == "runtime" or pert.plant_mismatch
         self.arm = None
         if mismatch or self.perturbed:
-            from fxtsym.models.plant import true_arm_function
+            from fxtsym.models.task import true_arm
 
-            self.arm = true_arm_function(ctrl.task.arm, ctrl.task.kind)
+            self.arm = true_arm(ctrl.task)
         self.mismatch = mismatch
         if self.perturbed:
             qs, dqs, lss, o_ = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ls", n), ca.SX.sym("origin", 2)
-            pos = self.arm(qs, dqs, ca.DM.zeros(n), ca.DM.zeros(m), ca.DM.ones(n), lss)[1]
-            x = pos - o_
-            if m == 3:
-                x = ca.vertcat(x, ca.sum1(qs))
+            if ctrl.task.kind == "joint":  # the true joint angles are the task coordinates
+                x = qs
+            else:
+                pos = self.arm(qs, dqs, ca.DM.zeros(n), ca.DM.zeros(m), ca.DM.ones(n), lss)[1]
+                x = pos - o_
+                if m == 3:
+                    x = ca.vertcat(x, ca.sum1(qs))
             self.true_x = ca.Function("true_x", [qs, dqs, lss, o_], [x, ca.jtimes(x, qs, dqs)])
         if mode == "fixed" and self.perturbed:
             from fxtsym.models.task import task_origin

@@ -181,10 +181,10 @@ class ParametricSimulator:
         return self._feas.problems(scenario.sim.q0, self._origin(scenario), p.spikes, q_true)
 
     def _origin(self, scenario: Scenario) -> tuple:
-        if scenario.readings.x0 != "origin_at_q0":
+        if scenario.readings.x0 != "origin_at_q0" or scenario.plant.urdf:
             return (0.0, 0.0)
         if not hasattr(self, "_origin_cache") or self._origin_cache[0] != scenario.sim.q0:
-            pos = np.asarray(self.entry.kin(np.asarray(scenario.sim.q0, dtype=float))[0]).ravel()
+            pos = np.asarray(self.entry.kin(np.asarray(scenario.sim.q0, dtype=float))[0]).ravel()[:2]
             self._origin_cache = (scenario.sim.q0, tuple(float(v) for v in pos))
         return self._origin_cache[1]
 

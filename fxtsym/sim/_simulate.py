@@ -158,7 +158,7 @@ def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str
     scenario = scenario or paper_scenario()
     options = options or scenario.controller
     control = scenario.sim.control if control is None else control
-    if scenario.readings.x0 == "printed":
+    if scenario.readings.x0 == "printed" and not scenario.plant.urdf:  # a joint task has no origin
         raise ConfigError(["readings.x0='printed': Table I's x(0) = [0, 0] is the singular configuration "
                            "q2 = pi (det J = l1 l2 sin q2 = 0) and contradicts q(0); only 'from_q0' runs"])
     problems = validate(controller_name, scenario, options)

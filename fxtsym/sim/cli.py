@@ -109,9 +109,10 @@ def _run(args, scenario, options, dt, out, stem) -> int:
             res.save_csv(out / f"{stem}.csv")
     write_json(out / f"{stem}.json", summary)
     rm = ", ".join(f"{v:.3g}" for v in summary.get("rmse", []))
-    unit = "m" if len(summary.get("rmse", [])) != 3 else "m, m, rad"  # pose tasks: x, y, phi
-    msg = (f"{args.controller}: rmse [{rm}] {unit}, min margin {summary.get('min_margin', float('nan')):.3g}, "
-           f"max|u| {summary.get('max_abs_u', float('nan')):.3g} N, wall {summary.get('wall_s', 0):.3f} s -> {out}")
+    joint = bool(scenario.plant.urdf)  # joint space: angles and torques
+    unit = "rad" if joint else "m" if len(summary.get("rmse", [])) != 3 else "m, m, rad"  # pose tasks: x, y, phi
+    msg = (f"{args.controller}: rmse [{rm}] {unit}, min margin {summary.get('min_margin', float('nan')):.3g}"
+           f"{' rad' if joint else ''}, max|u| {summary.get('max_abs_u', float('nan')):.3g} {'N m' if joint else 'N'}, wall {summary.get('wall_s', 0):.3f} s -> {out}")
     print(msg)
     if summary.get("left_constraints"):
         print(f"fxtsym: FINDING: left the constraint set at t = {summary['left_constraints_t']} s", file=sys.stderr)

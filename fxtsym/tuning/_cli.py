@@ -12,6 +12,19 @@ def _num(x, unit: str) -> str:
     """``x`` with 4 significant digits and its unit, or ``n/a`` (a loop that did not run)."""
     return "n/a" if x is None else f"{x:.4g} {unit}"
 
+def _u_max(text: str):
+    """``--u-max``: a number, comma-separated numbers (one per axis) or ``urdf``."""
+    import argparse
+
+    if text.strip() == "urdf":
+        return "urdf"
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, comma-separated numbers or 'urdf', got {text!r}") from None
+    return vals[0] if len(vals) == 1 else tuple(vals)
+
+
 def _cmd_design(args) -> int:
     from fxtsym._io import report_set
     from fxtsym._preflight import check_work, work_estimate
@@ -40,7 +53,7 @@ def _cmd_design(args) -> int:
     c, lp = res.certified, res.loop
     print(f"{res.verdict}: {targets.bound} bound {c['T_bound']:.6g} s (T_max {c['T_max']:.6g} s, T_tight "
           f"{c['T_tight']:.6g} s), |z1| bound {c['z1_bound']:.4g} m (E = {res.E:.4g} m), simulated max |u| "
-          f"{_num(lp.get('max_abs_u'), 'N')} (U = {targets.u_max:g} N), settles to 1 mm "
+          f"{_num(lp.get('max_abs_u'), 'N')} (U = {targets.u_text(scenario)}), settles to 1 mm "
           f"{'at ' + _num(lp.get('t_settle_1mm'), 's') if lp.get('t_settle_1mm') is not None else 'never'}; "
           f"{res.wall_s:.1f} s")
     for b in res.binding:
@@ -65,8 +78,9 @@ def register_cli(subparsers) -> None:
     d.add_argument("--t-max", type=float, required=True, metavar="T", help="settling-time bound to certify [s]")
     d.add_argument("--residual-error", type=float, default=None, metavar="E",
                    help="bound on |z1_i| implied by the residual set [m] (default and maximum: min_t k_c_i)")
-    d.add_argument("--u-max", type=float, default=500.0, metavar="U", help="simulated max |u_i| allowed [N] "
-                                                                          "(default 500)")
+    d.add_argument("--u-max", type=_u_max, default=500.0, metavar="U",
+                   help="simulated max |u_i| allowed [N; N m in joint space]: a number, one per axis (comma-separated), "
+                        "or 'urdf' for a URDF plant's effort limits (default 500)")
     d.add_argument("--bound", default="classical", help="classical (Lemma 1's T_max) or tight (T*/v)")
     d.add_argument("--controller", default="fxt-nn", help="fxt-nn (Theorem 2, default) or fxt (Theorem 1)")
     d.add_argument("--pareto", type=int, default=4, metavar="N",

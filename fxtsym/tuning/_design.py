@@ -62,6 +62,8 @@ class DesignResult:
     """Wall time of the design [s]."""
     notes: list = field(default_factory=list)
     """Caveats in words."""
+    u_limits: tuple = ()
+    """``U_i`` per axis [N or N m] (:meth:`DesignTargets.limits`)."""
 
     def to_json(self) -> dict:
         """A JSON-ready dict (strict JSON through :func:`fxtsym._io.write_json`).
@@ -72,7 +74,7 @@ class DesignResult:
         """
         g = self.scenario.gains
         return {"verdict": self.verdict, "binding": self.binding, "source": self.source,
-                "targets": dataclasses.asdict(self.targets), "E": self.E,
+                "targets": dataclasses.asdict(self.targets), "u_limits": list(self.u_limits), "E": self.E,
                 "gains": dataclasses.asdict(g), "v": self.certified.get("v"),
                 "certified": self.certified, "loop": self.loop, "iterations": self.iterations,
                 "pareto": self.pareto, "analysis": self.analysis, "lambda_max_Mx": self.lam_max_mx,
@@ -275,7 +277,8 @@ def design(scenario: Scenario, targets: DesignTargets, *, source: str = "paper (
     if problems:
         raise ConfigError(problems)
     ctx = _Ctx(scenario, targets)
-    T, U, E = targets.t_max, targets.u_max, ctx.E
+    T, E = targets.t_max, ctx.E
+    U, U_txt = targets.limits(scenario), targets.u_text(scenario)  # per axis (a URDF's efforts differ by joint)
     binding, notes, analysis = [], [], {"exponents": len(ctx.exps)}
     residual = ctx.nn
     cands = ctx.solve_all(T=T, residual=residual)
@@ -329,7 +332,7 @@ def design(scenario: Scenario, targets: DesignTargets, *, source: str = "paper (
         if not loop["ok"]:
             binding.append(f"closed loop: the simulation of the designed gains failed ({loop['error'][:200]})")
             break
-        if loop["max_abs_u"] <= U:
+        if np.all(np.asarray(loop["max_abs_u_per_axis"], dtype=float) <= U):
             break
         # the proxy missed the loop's max |u|: tighten its bound by the measured ratio, per axis
         meas = np.asarray(loop["max_abs_u_per_axis"], dtype=float)
@@ -344,11 +347,12 @@ def design(scenario: Scenario, targets: DesignTargets, *, source: str = "paper (
             binding.append("actuator limit: no gains meet the tightened effort bound")
             break
         sol, g, c, qq = nxt[0]
-    if loop.get("ok") and loop["max_abs_u"] > U:
-        binding.append(f"actuator limit: after {len(iterations)} outer iterations the simulated max |u| = "
-                       f"{loop['max_abs_u']:.4g} N > U = {U:g} N")
+    over = loop.get("ok") and bool(np.any(np.asarray(loop["max_abs_u_per_axis"], dtype=float) > U))
+    if over:
+        binding.append(f"actuator limit: after {len(iterations)} outer iterations the simulated max |u_i| = "
+                       f"{[round(float(x), 4) for x in loop['max_abs_u_per_axis']]} exceeds U = {U_txt}")
     if loop.get("ok") and "T unreachable" in iterations[-1]["nlp"]:
-        binding.append(f"actuator limit with T_max: under U = {U:g} N the best certified bound found is "
+        binding.append(f"actuator limit with T_max: under U = {U_txt} the best certified bound found is "
                        f"{ctx.bound_of(c):.4g} s > T = {T:g} s (the last iteration's Pareto point)")
         analysis["best_T_under_U"] = ctx.bound_of(c)
     if loop.get("ok") and not loop["min_margin"] > 0:
@@ -369,7 +373,7 @@ def design(scenario: Scenario, targets: DesignTargets, *, source: str = "paper (
                      f"model_based_known={scenario.readings.model_based_known!r} the law omits F_x, which the "
                      "bound does not cover")
     return DesignResult(verdict, binding, targets, E, designed, cert, loop, iterations, pareto, analysis, ctx.lam,
-                        source, time.perf_counter() - t0, notes)
+                        source, time.perf_counter() - t0, notes, tuple(float(x) for x in U))
 
 
 def _pareto(ctx: _Ctx, residual: bool, simulate, say) -> list:

@@ -56,6 +56,9 @@ def scenario_toml(scenario: Scenario, header: str = "") -> str:
                 fr = odd_ratio(val)
                 lines.append(f'q_c = "{fr.numerator}/{fr.denominator}"')
                 continue
+            if name == "plant" and f.name == "fixed":  # (joint, value) pairs: an inline table
+                lines.append("fixed = {" + ", ".join(f"{json.dumps(k)} = {_value(v)}" for k, v in val) + "}")
+                continue
             lines.append(f"{f.name} = {_value(val)}")
         lines.append("")
     return "\n".join(lines)
@@ -83,7 +86,9 @@ def _plot(res, path: Path) -> None:
     if its:
         ax.plot([r["T_bound"] for r in its], [r["sim_max_abs_u"] for r in its], "s", mfc="none",
                 label="outer iterations")
-    ax.axhline(res.targets.u_max, color="tab:red", ls="--", lw=1, label=f"U = {res.targets.u_max:g} N")
+    u = res.targets.u_max
+    ax.axhline(min(u) if isinstance(u, (list, tuple)) else (min(res.u_limits) if u == "urdf" else u),
+               color="tab:red", ls="--", lw=1, label=f"U = {res.targets.u_text() if u != 'urdf' else 'urdf (smallest)'}")
     ax.axvline(res.targets.t_max, color="tab:gray", ls=":", lw=1, label=f"T = {res.targets.t_max:g} s")
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -123,7 +128,7 @@ def _markdown(res, tmax, toml_name: str, png: str | None) -> str:
     a(f"| T_tight = T* [s] (T*/v = {_f(c['T_tight_v'], 6)}) | | {_f(c['T_tight'], 6)} |")
     a(f"| residual set V <= | | {_f(c['residual_V'], 6)} |")
     a(f"| implied abs z1_i bound [m] | <= E = {res.E:.4g} | {_f(c['z1_bound'], 6)} |")
-    a(f"| simulated max abs u [N] | <= {t.u_max:g} | {_f(lp.get('max_abs_u'), 5)} (per axis {lp.get('max_abs_u_per_axis')}) |")
+    a(f"| simulated max abs u [N] | <= {t.u_text() if t.u_max != 'urdf' else 'urdf ' + str(list(res.u_limits))} | {_f(lp.get('max_abs_u'), 5)} (per axis {lp.get('max_abs_u_per_axis')}) |")
     a(f"| simulated min margin [m] | > 0 | {_f(lp.get('min_margin'), 4)} |")
     a(f"| abs z1 <= E from t = [s] | | {_f(lp.get('t_settle_E'))} |")
     a(f"| abs z1 <= 1 mm from t = [s] | | {_f(lp.get('t_settle_1mm'))} |")

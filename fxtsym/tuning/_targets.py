@@ -88,8 +88,9 @@ class DesignTargets:
     residual_error: float | None = None
     """``--residual-error``: ``E`` [m], the residual set's implied ``|z1_i|`` bound must be ``<= E``;
     ``None``: the constraint set's half-width :func:`residual_box`."""
-    u_max: float = 500.0
-    """``--u-max``: the largest simulated ``|u_i(t)|`` allowed [N], ``> 0``."""
+    u_max: float | tuple | str = 500.0
+    """``--u-max``: the largest simulated ``|u_i(t)|`` allowed [N, or N m in joint space], ``> 0``: one number for
+    every axis, one per axis, or ``"urdf"`` for a URDF plant's effort limits (:meth:`limits`)."""
     bound: str = "classical"
     """``--bound``: ``"classical"`` (Lemma 1's ``T_max``) or ``"tight"`` (``T*/v``, the Gamma-function bound)."""
     controller: str = "fxt-nn"
@@ -125,8 +126,12 @@ class DesignTargets:
             out.append(f"--t-max must be a finite number > 0 [s], got {self.t_max!r}")
         if self.residual_error is not None and not (num(self.residual_error) and self.residual_error > 0):
             out.append(f"--residual-error must be a finite number > 0 [m], got {self.residual_error!r}")
-        if not (num(self.u_max) and self.u_max > 0):
-            out.append(f"--u-max must be a finite number > 0 [N], got {self.u_max!r}")
+        u = self.u_max
+        if isinstance(u, (list, tuple)):
+            if not u or not all(num(x) and x > 0 for x in u):
+                out.append(f"--u-max must be finite numbers > 0 [N], got {list(u)!r}")
+        elif u != "urdf" and not (num(u) and u > 0):
+            out.append(f"--u-max must be a finite number > 0 [N], a list of them or 'urdf', got {u!r}")
         if self.bound not in BOUND_KINDS:
             out.append(f"--bound must be one of {', '.join(BOUND_KINDS)}, got {self.bound!r}")
         known = design_controllers()
@@ -137,12 +142,68 @@ class DesignTargets:
             out.append(f"--pareto must be an integer in [0, 50], got {self.pareto!r}")
         if not (isinstance(self.outer, int) and not isinstance(self.outer, bool) and 1 <= self.outer <= 20):
             out.append(f"outer iterations must be an integer in [1, 20], got {self.outer!r}")
+        if scenario is not None and not out:
+            try:
+                self.limits(scenario)
+            except ValueError as exc:
+                out.append(str(exc))
         if scenario is not None and not out and self.residual_error is not None:
             box = residual_box(scenario)
             if self.residual_error > box:
                 out.append(f"--residual-error {self.residual_error:g} m is larger than the constraint set allows: "
                            f"E <= min_t k_c_i = {box:.6g} m (the residual set must lie inside the constraint set)")
         return out
+
+    def limits(self, scenario: Scenario):
+        """``U_i`` per task axis [N or N m].
+
+        Parameters
+        ----------
+        scenario : fxtsym.config.Scenario
+
+        Returns
+        -------
+        numpy.ndarray
+            ``m`` entries.
+
+        Raises
+        ------
+        ValueError
+            ``"urdf"`` for a planar arm, a URDF joint without an effort limit, or a list of the wrong length.
+        """
+        import numpy as np
+
+        m, u = scenario.m, self.u_max
+        if u == "urdf":
+            if not scenario.plant.urdf:
+                raise ValueError("--u-max urdf takes the effort limits of a URDF plant; this scenario's is planar")
+            eff = scenario.plant.efforts()
+            bad = [j for j, e in zip(scenario.plant.joints, eff) if not (math.isfinite(e) and e > 0)]
+            if bad:
+                raise ValueError(f"--u-max urdf: {scenario.plant.urdf}: joints {bad} have no positive <limit effort=...>")
+            return np.asarray(eff, dtype=float)
+        if isinstance(u, (list, tuple)):
+            if len(u) != m:
+                raise ValueError(f"--u-max has {len(u)} entries, the task has m = {m} axes")
+            return np.asarray(u, dtype=float)
+        return np.full(m, float(u))
+
+    def u_text(self, scenario: Scenario | None = None) -> str:
+        """``U`` for the messages: one number, or the list.
+
+        Parameters
+        ----------
+        scenario : fxtsym.config.Scenario, optional
+            Resolves ``"urdf"`` and lists.
+
+        Returns
+        -------
+        str
+        """
+        if scenario is None or not isinstance(self.u_max, (list, tuple, str)):
+            return f"{self.u_max:g}" if not isinstance(self.u_max, (list, tuple, str)) else str(self.u_max)
+        lim = self.limits(scenario)
+        return f"{lim[0]:g}" if len(set(lim.tolist())) == 1 else "[" + ", ".join(f"{x:g}" for x in lim) + "]"
 
     def error_bound(self, scenario: Scenario) -> float:
         """``E`` [m]: ``residual_error`` or :func:`residual_box`.
