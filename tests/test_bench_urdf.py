@@ -66,7 +66,7 @@ def test_smoke_run_writes_the_report(bench, tmp_path):
     (row,) = doc["controllers"]
     assert row["controller"] == "fxt-nn"
     for key in ("step_ns", "update_ns", "step_update_ns", "step_over_dynamics", "step_update_over_dynamics",
-                "step_over_model_dynamics", "step_over_rnea_dynamics"):
+                "step_over_model_dynamics", "step_over_christoffel_dynamics"):
         positive(row[key])
     assert isinstance(row["goal_met"], bool)
     assert row["goal_met"] == (row["step_over_dynamics"]["median"] <= doc["goal_ratio"])

@@ -59,14 +59,19 @@ def test_simulate_keeps_every_joint_inside_its_bounds(ctrl, tmp_path):
 
 
 def test_tmax_certifies_a_finite_bound_for_the_ur5(tmp_path):
-    assert main(["tmax", "--config", str(UR5), "--json", str(tmp_path / "t.json"),
+    """With a tenth of the example's cells (400 instead of 4000: the bound is looser, still certified)."""
+    text = UR5.read_text().replace('workspace = "box"', 'workspace = "box"\nmax_cells = 400')
+    assert "max_cells = 400" in text
+    cfg = tmp_path / "ur5.toml"
+    cfg.write_text(text)
+    assert main(["tmax", "--config", str(cfg), "--json", str(tmp_path / "t.json"),
                  "--report", str(tmp_path / "t.md")]) == 0
     d = json.loads((tmp_path / "t.json").read_text())
     lm = d["lambda_max_Mx"]
     assert d["certified"] and lm["status"] == "certified"
     # the certified bound is above every sampled lambda_max(M) (M_x = M in joint space) and finite
     assert math.isfinite(lm["value"]) and lm["value"] >= lm["sampled"] > 0
-    assert math.isfinite(d["constants"]["T_max"]) if "constants" in d else math.isfinite(_find(d, "T_max"))
+    assert math.isfinite(_find(d, "T_max"))
 
 
 def _find(d, key):

@@ -253,7 +253,7 @@ def lambda_max_nd(scenario: Scenario, settings: BoundsSettings, which: str = "Mx
         return MatrixBound(None, None, f"no sampled configuration lies in the workspace ({where})", False,
                            "empty or too small to sample", evaluations=evals, certified=False)
     label = {"Mx": "lambda_max(M_x)", "M": "lambda_max(M)", "Minv": "lambda_max(M^-1) = 1/lambda_min(M)"}[which]
-    qdom = (f"q in the joint box {describe_box(scenario, settings) if not everywhere else 'of the URDF limits'}"
+    qdom = (f"q in the {describe_box(scenario, settings) if not everywhere else 'box of the URDF limits'}"
             if P.joint else f"q in [-pi, pi]^{n}")
     base = (f"branch and bound in joint space {qdom}, python-flint arb ball arithmetic on the task "
             f"Function's instructions, LDL^T certificate of {P.kind} with centred forms; {evals} cells in "

@@ -172,9 +172,12 @@ def _argmin_label(d: dict, keys) -> list:
 def _mx_bounds(scenario: Scenario, settings: BoundsSettings) -> tuple:
     """``lambda_max(M_x)`` on the workspace and on the box, ``lambda_max(M)`` over all q, the closed form."""
     small = dataclasses.replace(settings, max_cells=max(10, settings.max_cells // 4))
-    box = dataclasses.replace(settings if scenario.n == 2 else small, workspace="box")
-    lm_box = lambda_max_cartesian(scenario, box)
-    lm = lm_box if settings.workspace == "box" else lambda_max_cartesian(scenario, settings)
+    if scenario.plant.urdf:  # joint space: the workspace is the box of q, one search with the whole budget
+        lm = lm_box = lambda_max_cartesian(scenario, dataclasses.replace(settings, workspace="box"))
+    else:
+        box = dataclasses.replace(settings if scenario.n == 2 else small, workspace="box")
+        lm_box = lambda_max_cartesian(scenario, box)
+        lm = lm_box if settings.workspace == "box" else lambda_max_cartesian(scenario, settings)
     lm_joint = lambda_max_joint(scenario) if scenario.n == 2 else lambda_max_joint(
         dataclasses.replace(scenario, bounds=small))
     closed = None

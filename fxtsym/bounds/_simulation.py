@@ -146,7 +146,7 @@ def _row(scenario: Scenario, res, name: str, mode: str, r) -> dict:
     for frac in (1e-2, 1e-4):
         row[f"t_V_below_{frac:g}_V0"] = _entry_times(t, V, frac * V[0])[0]
     x = getattr(r, "x", None)
-    if x is not None:
+    if x is not None and not scenario.plant.urdf:  # base-frame radii are a planar arm's (a joint box has none)
         x = np.asarray(x, dtype=float)
         x = x if x.ndim == 2 and x.shape[0] == t.size else x.T
         o = task_origin(scenario)

@@ -324,6 +324,6 @@ def describe_box(scenario: Scenario, settings: BoundsSettings) -> str:
                + " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(lo, hi)))
     else:
         box = f"box |x_i| < {settings.box} of |k_c_i(t)| = {[round(h, 6) for h in hi]}"
-    if settings.workspace == "annulus":
+    if settings.workspace == "annulus" and not scenario.plant.urdf:  # joint space: the box of q is the workspace
         box += f" intersected with {settings.r_min} <= |p| <= {settings.r_max} (base frame)"
     return f"{settings.workspace}: {box}"

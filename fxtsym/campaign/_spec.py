@@ -486,6 +486,14 @@ def spec_from_dict(data: dict, root: str | Path = ".", name: str = "campaign", s
     from fxtsym.sim._cache import plugin_key
 
     raw["laws"] = {x: plugin_key(x, paper_scenario()) for x in ctrls}
+    pt = base.get("plant") if isinstance(base.get("plant"), dict) else {}
+    if isinstance(pt.get("urdf"), str) and pt["urdf"]:  # likewise the robot's file: an edited URDF is another arm
+        from fxtsym.config._urdf import read_urdf, resolve_urdf
+
+        try:
+            raw["robot"] = read_urdf(resolve_urdf(pt["urdf"])).digest
+        except ValueError:
+            pass  # the base scenario's own check names it
     return CampaignSpec(name=str(c.get("name", name)), base=base, controllers=tuple(ctrls), seed=seed,
                         seeds=seeds, samples=samples, axes=tuple(axes), points=tuple(dict(p) for p in pts),
                         draws=tuple(draws), run=rs, source=source, raw=raw)

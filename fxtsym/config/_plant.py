@@ -144,8 +144,14 @@ class Plant:
     def _urdf_problems(self) -> list:
         out = [f"[plant] {k} is a URDF key; set [plant] urdf" for k in ("joints", "tip", "fixed")
                if getattr(self, k) and not self.urdf]
+        if self.limit_margin != 0.0 and not self.urdf:
+            out.append("[plant] limit_margin is a URDF key; set [plant] urdf")
         if not self.urdf:
             return out
+        if not (math.isfinite(self.gravity) and self.gravity >= 0):
+            out.append(f"[plant] gravity must be finite and >= 0, got {self.gravity}")
+        if self.disturbance not in DISTURBANCES:
+            out.append(f"[plant] disturbance must be one of {list(DISTURBANCES)}, got {self.disturbance!r}")
         if not (math.isfinite(self.limit_margin) and self.limit_margin >= 0):
             out.append(f"[plant] limit_margin must be finite and >= 0, got {self.limit_margin}")
         bad = [v for _, v in self.fixed if not is_number(v)]

@@ -66,6 +66,8 @@ class UrdfDescription:
     links: tuple
     root: str
     masses: dict
+    digest: str = ""
+    """SHA-256 of the file's bytes: what every cache of the robot's dynamics is keyed on (not the path)."""
 
     def problems(self, joints: tuple, tip: str, fixed: dict, where: str = "[plant]") -> list:
         """Every reason why ``joints`` / ``tip`` / ``fixed`` do not describe a fixed-base serial arm of this file.
@@ -240,9 +242,8 @@ def _num(el, key: str) -> float:
         return math.nan
 
 
-@lru_cache(maxsize=16)
 def read_urdf(path: Path) -> UrdfDescription:
-    """Parse ``path`` (cached per path).
+    """Parse ``path`` (cached per path, size and modification time: an edited file is read again).
 
     Parameters
     ----------
@@ -255,10 +256,60 @@ def read_urdf(path: Path) -> UrdfDescription:
     Raises
     ------
     ValueError
-        Naming the file, if it is not XML, not a ``<robot>``, or has a joint without parent or child.
+        Naming the file and the element: not XML, not a ``<robot>``, a joint without parent or child, an
+        origin, axis, mass or inertia that is not numbers of the right count, a zero joint axis.
     """
     try:
-        root = ET.parse(path).getroot()
+        st = Path(path).stat()
+    except OSError as exc:
+        raise ValueError(f"[plant] urdf: {path} is not a readable URDF file ({exc})") from None
+    return _read_urdf(Path(path), st.st_mtime_ns, st.st_size)
+
+
+def _vector(el, key: str, size: int, where: str, default: str | None = None) -> tuple:
+    """Attribute ``key`` of ``el`` as ``size`` finite floats (``default`` where absent), else ValueError naming it."""
+    text = el.get(key, default) if el is not None else default
+    if text is None:
+        raise ValueError(f"{where} has no {key}=")
+    try:
+        vals = tuple(float(v) for v in text.split())
+    except ValueError:
+        vals = ()
+    if len(vals) != size or not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"{where} {key}={text!r} must be {size} finite numbers separated by spaces")
+    return vals
+
+
+def _check_numbers(root, path: Path) -> None:
+    """Every number adam and MuJoCo will read, checked here so that a bad one is named before any build."""
+    for el in root.findall("joint"):
+        name, kind = el.get("name"), el.get("type", "")
+        o = el.find("origin")
+        for k in ("xyz", "rpy"):
+            _vector(o, k, 3, f"[plant] urdf: {path}: joint {name!r} <origin>", "0 0 0")
+        if kind in MOVING:
+            axis = _vector(el.find("axis"), "xyz", 3, f"[plant] urdf: {path}: joint {name!r} <axis>", "1 0 0")
+            if not math.hypot(*axis) > 0:
+                raise ValueError(f"[plant] urdf: {path}: joint {name!r} <axis xyz=...> is the zero vector")
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"[plant] urdf: {path}: link {link.get('name')!r} <inertial>"
+        for k in ("xyz", "rpy"):
+            _vector(inertial.find("origin"), k, 3, where + " <origin>", "0 0 0")
+        it = inertial.find("inertia")
+        for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+            _vector(it, k, 1, where + " <inertia>", "0")
+
+
+@lru_cache(maxsize=16)
+def _read_urdf(path: Path, mtime_ns: int, size: int) -> UrdfDescription:
+    import hashlib
+
+    try:
+        data = path.read_bytes()
+        root = ET.fromstring(data)
     except (ET.ParseError, OSError) as exc:
         raise ValueError(f"[plant] urdf: {path} is not a readable URDF file ({exc})") from None
     if root.tag != "robot":
@@ -271,7 +322,7 @@ def read_urdf(path: Path) -> UrdfDescription:
     for el in root.findall("link"):
         m = el.find("inertial/mass")
         masses[el.get("name")] = _num(m, "value") if m is not None else 0.0
-        if not masses[el.get("name")] >= 0:
+        if not (math.isfinite(masses[el.get("name")]) and masses[el.get("name")] >= 0):
             raise ValueError(f"[plant] urdf: {path}: link {el.get('name')!r} has <mass value={m.get('value')!r}>: "
                              "a mass is a number >= 0")
     joints = {}
@@ -298,4 +349,6 @@ def read_urdf(path: Path) -> UrdfDescription:
     roots = [ln for ln in links if ln not in children]
     if len(roots) != 1:
         raise ValueError(f"[plant] urdf: {path}: a robot has one root link, found {roots}")
-    return UrdfDescription(path, root.get("name", ""), joints, links, roots[0], masses)
+    _check_numbers(root, path)
+    return UrdfDescription(path, root.get("name", ""), joints, links, roots[0], masses,
+                           hashlib.sha256(data).hexdigest())

@@ -35,6 +35,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from fxtsym.config import ConfigError
 from fxtsym.config._urdf import MOVING, read_urdf, resolve_urdf
 
 __all__ = ["UrdfArm", "UrdfModel", "export_urdf_model", "urdf_true_arm_function", "missing_extra", "EXTRA"]
@@ -76,6 +77,8 @@ class UrdfArm:
     """``g`` [m/s^2] along the base's ``-z``."""
     disturbance: str = "none"
     """A URDF has no unmodelled ``F``: always ``"none"``."""
+    digest: str = ""
+    """SHA-256 of the file: the in-process caches of the dynamics are keyed on the content, not the path."""
 
     @classmethod
     def from_plant(cls, plant) -> "UrdfArm":
@@ -89,8 +92,9 @@ class UrdfArm:
         -------
         UrdfArm
         """
-        return cls(str(resolve_urdf(plant.urdf)), tuple(plant.joints), plant.tip, tuple(plant.fixed),
-                   float(plant.gravity), "none")
+        path = resolve_urdf(plant.urdf)
+        return cls(str(path), tuple(plant.joints), plant.tip, tuple(plant.fixed), float(plant.gravity), "none",
+                   read_urdf(path).digest)
 
     @property
     def n(self) -> int:
@@ -233,14 +237,39 @@ def _freeze(joint, value: float) -> None:
             joint.remove(e)
 
 
+def _spec_defaults(joint, moving: bool) -> None:
+    """The URDF spec's defaults written out (adam reads them as present): ``<origin>`` zero, and a moving joint's
+    ``<axis>`` ``1 0 0``, normalised (adam does not normalise an axis; pinocchio and MuJoCo do)."""
+    o = joint.find("origin")
+    if o is None:
+        o = ET.SubElement(joint, "origin")
+    o.set("xyz", o.get("xyz", "0 0 0"))
+    o.set("rpy", o.get("rpy", "0 0 0"))
+    if moving:
+        ax = joint.find("axis")
+        if ax is None:
+            ax = ET.SubElement(joint, "axis")
+        a = np.array([float(v) for v in ax.get("xyz", "1 0 0").split()])
+        ax.set("xyz", " ".join(repr(float(v)) for v in a / np.linalg.norm(a)))  # read_urdf refused a zero axis
+
+
 def _urdf_text(arm: UrdfArm, keep=None) -> str:
     """The URDF for adam: every moving joint that is not controlled frozen at its ``fixed`` value (0 by default);
     with ``keep``, every link outside it massless (one link group's share of the dynamics)."""
     root = ET.fromstring(Path(arm.path).read_text())
-    frozen = read_urdf(Path(arm.path)).frozen_values(arm.joints, dict(arm.fixed))  # a mimic follows its master
+    d = read_urdf(Path(arm.path))
+    if arm.digest and d.digest != arm.digest:
+        raise ConfigError([f"[plant] urdf: {arm.path} changed since the arm was read (its content hash differs)"])
+    frozen = d.frozen_values(arm.joints, dict(arm.fixed))  # a mimic follows its master
     for j in root.findall("joint"):
+        _spec_defaults(j, j.get("type") in MOVING)
         if j.get("name") in frozen:
             _freeze(j, frozen[j.get("name")])
+    for inertial in root.iter("inertial"):
+        if inertial.find("origin") is None:
+            ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+        if inertial.find("inertia") is None:  # a point mass
+            ET.SubElement(inertial, "inertia", ixx="0", ixy="0", ixz="0", iyy="0", iyz="0", izz="0")
     for link in root.findall("link") if keep is not None else ():
         inertial = link.find("inertial")
         if link.get("name") in keep or inertial is None:
@@ -266,17 +295,29 @@ def _adam_terms(text: str, arm: UrdfArm, q: ca.SX, dq: ca.SX | None = None):
     try:  # urdf_parser_py prints a line per attribute it does not know (the Panda's <dynamics D=...>)
         with contextlib.redirect_stderr(io.StringIO()):
             kd = KinDynComputations(tmp, list(arm.joints), gravity=np.array([0.0, 0.0, -arm.gravity, 0.0, 0.0, 0.0]))
+            H = ca.SX.eye(4)
+            M = kd.mass_matrix(H, q)[6:, 6:]
+            G = kd.gravity_term(H, q)[6:]
+            Ht = kd.forward_kinematics(arm.tip, H, q)
+            # RNEA's C(q, dq) dq + G: a fraction of the Christoffel matrix's cost, where only the torque is needed
+            b = None if dq is None else kd.bias_force(H, q, ca.SX.zeros(6), dq)[6:]
+    except Exception as exc:  # noqa: BLE001 -- whatever adam trips on in a file the checks let through
+        raise ConfigError([f"[plant] urdf: {arm.path}: adam {_adam_version()} could not build the dynamics "
+                           f"({type(exc).__name__}: {' '.join(str(exc).split())[:300]})"]) from None
     finally:
         Path(tmp).unlink(missing_ok=True)
-    H = ca.SX.eye(4)
-    M = kd.mass_matrix(H, q)[6:, 6:]
-    G = kd.gravity_term(H, q)[6:]
-    Ht = kd.forward_kinematics(arm.tip, H, q)
     if dq is None:
         return ca.SX(M), ca.SX(G), ca.SX(Ht)
-    # RNEA's C(q, dq) dq + G: a fraction of the Christoffel matrix's cost, where only the torque is needed
-    b = kd.bias_force(H, q, ca.SX.zeros(6), dq)[6:]
     return ca.SX(M), ca.SX(G), ca.SX(Ht), ca.SX(b)
+
+
+def _adam_version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("adam-robotics")
+    except metadata.PackageNotFoundError:
+        return "?"
 
 
 @lru_cache(maxsize=8)

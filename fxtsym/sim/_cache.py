@@ -229,6 +229,8 @@ def _structure(scenario: Scenario, paths=RUNTIME_PATHS) -> tuple:
                 out.append((p, f"{len(v)} spikes"))
             elif p not in paths:
                 out.append((p, repr(v)))
+    if scenario.plant.urdf:  # the scenario names the robot; its dynamics are the file's content
+        out.append(("plant.urdf#content", robot_key(scenario)))
     return tuple(out)
 
 

@@ -56,6 +56,8 @@ def scenario_toml(scenario: Scenario, header: str = "") -> str:
                 fr = odd_ratio(val)
                 lines.append(f'q_c = "{fr.numerator}/{fr.denominator}"')
                 continue
+            if name == "plant" and not table.urdf and f.name in ("urdf", "joints", "tip", "fixed", "limit_margin"):
+                continue  # a planar arm's file stays as it was (the URDF keys at their defaults)
             if name == "plant" and f.name == "fixed":  # (joint, value) pairs: an inline table
                 lines.append("fixed = {" + ", ".join(f"{json.dumps(k)} = {_value(v)}" for k, v in val) + "}")
                 continue
@@ -88,7 +90,7 @@ def _plot(res, path: Path) -> None:
                 label="outer iterations")
     u = res.targets.u_max
     ax.axhline(min(u) if isinstance(u, (list, tuple)) else (min(res.u_limits) if u == "urdf" else u),
-               color="tab:red", ls="--", lw=1, label=f"U = {res.targets.u_text() if u != 'urdf' else 'urdf (smallest)'}")
+               color="tab:red", ls="--", lw=1, label=f"U = {res.targets.u_text(res.scenario) if u != 'urdf' else 'urdf (smallest)'}")
     ax.axvline(res.targets.t_max, color="tab:gray", ls=":", lw=1, label=f"T = {res.targets.t_max:g} s")
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -128,7 +130,7 @@ def _markdown(res, tmax, toml_name: str, png: str | None) -> str:
     a(f"| T_tight = T* [s] (T*/v = {_f(c['T_tight_v'], 6)}) | | {_f(c['T_tight'], 6)} |")
     a(f"| residual set V <= | | {_f(c['residual_V'], 6)} |")
     a(f"| implied abs z1_i bound [m] | <= E = {res.E:.4g} | {_f(c['z1_bound'], 6)} |")
-    a(f"| simulated max abs u [N] | <= {t.u_text() if t.u_max != 'urdf' else 'urdf ' + str(list(res.u_limits))} | {_f(lp.get('max_abs_u'), 5)} (per axis {lp.get('max_abs_u_per_axis')}) |")
+    a(f"| simulated max abs u [N] | <= {t.u_text(res.scenario)} | {_f(lp.get('max_abs_u'), 5)} (per axis {lp.get('max_abs_u_per_axis')}) |")
     a(f"| simulated min margin [m] | > 0 | {_f(lp.get('min_margin'), 4)} |")
     a(f"| abs z1 <= E from t = [s] | | {_f(lp.get('t_settle_E'))} |")
     a(f"| abs z1 <= 1 mm from t = [s] | | {_f(lp.get('t_settle_1mm'))} |")

@@ -200,10 +200,13 @@ class DesignTargets:
         -------
         str
         """
+        unit = "N m" if scenario is not None and scenario.plant.urdf else "N"
         if scenario is None or not isinstance(self.u_max, (list, tuple, str)):
-            return f"{self.u_max:g}" if not isinstance(self.u_max, (list, tuple, str)) else str(self.u_max)
+            return (f"{self.u_max:g} {unit}" if not isinstance(self.u_max, (list, tuple, str))
+                    else f"{self.u_max} {unit}")
         lim = self.limits(scenario)
-        return f"{lim[0]:g}" if len(set(lim.tolist())) == 1 else "[" + ", ".join(f"{x:g}" for x in lim) + "]"
+        return (f"{lim[0]:g} {unit}" if len(set(lim.tolist())) == 1
+                else "[" + ", ".join(f"{x:g}" for x in lim) + f"] {unit}")
 
     def error_bound(self, scenario: Scenario) -> float:
         """``E`` [m]: ``residual_error`` or :func:`residual_box`.
