@@ -24,9 +24,11 @@ UR5 = ROOT / "examples" / "ur5_joint_space.toml"
 
 
 def _short(tmp_path: Path, t_final: float) -> Path:
-    """The example with a shorter ``[sim] t_final`` (its URDF is a robot name: the copy needs no neighbours)."""
+    """The example with a shorter ``[sim] t_final`` and a tenth of the bound's cells (400: looser, still certified;
+    its URDF is a robot name: the copy needs no neighbours)."""
     text = UR5.read_text().replace("t_final = 10.0", f"t_final = {t_final}")
-    assert f"t_final = {t_final}" in text
+    text = text.replace('workspace = "box"', 'workspace = "box"\nmax_cells = 400')
+    assert f"t_final = {t_final}" in text and "max_cells = 400" in text
     out = tmp_path / "ur5.toml"
     out.write_text(text)
     return out
@@ -60,10 +62,7 @@ def test_simulate_keeps_every_joint_inside_its_bounds(ctrl, tmp_path):
 
 def test_tmax_certifies_a_finite_bound_for_the_ur5(tmp_path):
     """With a tenth of the example's cells (400 instead of 4000: the bound is looser, still certified)."""
-    text = UR5.read_text().replace('workspace = "box"', 'workspace = "box"\nmax_cells = 400')
-    assert "max_cells = 400" in text
-    cfg = tmp_path / "ur5.toml"
-    cfg.write_text(text)
+    cfg = _short(tmp_path, 10.0)
     assert main(["tmax", "--config", str(cfg), "--json", str(tmp_path / "t.json"),
                  "--report", str(tmp_path / "t.md")]) == 0
     d = json.loads((tmp_path / "t.json").read_text())
@@ -132,6 +131,7 @@ seeds = 3
 [run]
 t_final = 1.0
 rmse_t0 = 0.5
+lyapunov = false
 
 [montecarlo]
 "perturbation.mass_scale" = {{ uniform = [0.8, 1.2], size = 6 }}

@@ -16,7 +16,7 @@ import pytest
 from fxtsym.config import ConfigError, load
 from fxtsym.models.urdf import UrdfArm, export_urdf_model
 
-from test_urdf_config import joint, link, robot, two_link, two_toml, write
+from test_urdf_config import two_link, two_toml, write
 
 pin = pytest.importorskip("pinocchio")
 

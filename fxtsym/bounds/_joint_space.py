@@ -204,6 +204,24 @@ def lambda_max_nd(scenario: Scenario, settings: BoundsSettings, which: str = "Mx
         ``certified=True`` with ``value`` a rigorous upper bound where branch and bound closed (every
         remaining cell bounded), else ``certified=False``, ``value=None`` and the ``sampled`` maximum.
     """
+    # the bound depends on the arm, the constraint set and the settings, not on the gains: design's NLP and its
+    # report (tmax of the designed gains) ask for the same one; a search takes tens of seconds on a 6-DoF arm
+    from fxtsym.config._urdf import robot_key
+
+    key = (scenario.plant, scenario.constraints, scenario.sim, scenario.readings, robot_key(scenario.plant), settings,
+           which, everywhere, seed)
+    if key not in _MEMO:
+        if len(_MEMO) >= 16:
+            _MEMO.pop(next(iter(_MEMO)))
+        _MEMO[key] = _lambda_max_nd(scenario, settings, which, everywhere, seed)
+    return _MEMO[key]
+
+
+#: lambda_max_nd's results in this process (see the comment there)
+_MEMO: dict = {}
+
+
+def _lambda_max_nd(scenario, settings, which, everywhere, seed) -> MatrixBound:
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     P = _Problem(scenario, settings, which, everywhere)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-__all__ = ["ROBOTS", "UrdfJoint", "UrdfDescription", "resolve_urdf", "read_urdf", "ERD_PREFIX"]
+__all__ = ["ROBOTS", "UrdfJoint", "UrdfDescription", "resolve_urdf", "read_urdf", "robot_key", "ERD_PREFIX"]
 
 #: short names of the arms that ``example-robot-data`` ships -> their URDF below its ``robots/`` folder
 ROBOTS = {
@@ -178,6 +178,29 @@ class UrdfDescription:
             out.append(j.name)
             link = j.parent
         return out[::-1]
+
+
+def robot_key(plant) -> str:
+    """What a URDF plant's dynamics are made of beyond its scenario text: the file's SHA-256 and adam's version
+    ("" for the planar arm). Every cache of a built loop or a bound keys on it: an edited URDF is a new arm.
+
+    Parameters
+    ----------
+    plant : fxtsym.config.Plant
+
+    Returns
+    -------
+    str
+    """
+    if not plant.urdf:
+        return ""
+    from importlib import metadata
+
+    try:
+        adam_v = metadata.version("adam-robotics")
+    except metadata.PackageNotFoundError:
+        adam_v = "none"
+    return read_urdf(resolve_urdf(plant.urdf)).digest[:16] + "|adam " + adam_v
 
 
 def is_num(v) -> bool:

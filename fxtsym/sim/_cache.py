@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from fxtsym.config import TABLES, Scenario
+from fxtsym.config._urdf import robot_key
 from fxtsym.laws.controllers import (Controller, build_controller)
 from fxtsym.sim._common import CHUNK, RUNTIME_PATHS
 from fxtsym.sim._feasibility import _Feasibility, _REF_FUNS, _kin_function
@@ -173,25 +174,6 @@ def plugin_key(controller_name: str, scenario: Scenario) -> str:
 _PROCESS_NONCE: list = []
 
 
-def robot_key(scenario: Scenario) -> str:
-    """The hash of a URDF plant's file and of the adam that reads it ("" for the planar arm).
-
-    The scenario names the robot by a path or a name; the dynamics are the file's: an edited URDF is a
-    new loop.
-    """
-    if not scenario.plant.urdf:
-        return ""
-    from importlib import metadata
-
-    from fxtsym.config._urdf import resolve_urdf
-
-    try:
-        adam_v = metadata.version("adam-robotics")
-    except metadata.PackageNotFoundError:
-        adam_v = "none"
-    return hashlib.sha256(resolve_urdf(scenario.plant.urdf).read_bytes()).hexdigest()[:16] + "|adam " + adam_v
-
-
 def _law_source_key(fn) -> str:
     """The hash of the file the law function is defined in (a law registered by a script, or by a module a
     plugin imports, is covered too); a law with no source file (a notebook cell, ``exec``) gets a key of this
@@ -230,7 +212,7 @@ def _structure(scenario: Scenario, paths=RUNTIME_PATHS) -> tuple:
             elif p not in paths:
                 out.append((p, repr(v)))
     if scenario.plant.urdf:  # the scenario names the robot; its dynamics are the file's content
-        out.append(("plant.urdf#content", robot_key(scenario)))
+        out.append(("plant.urdf#content", robot_key(scenario.plant)))
     return tuple(out)
 
 
@@ -304,7 +286,7 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
     key = _key(mode, struct_key, controller_name, repr(options), integrator, control, dt_v, n_sub, compile != False,  # noqa: E712
                abstol, reltol, CHUNK, rg, plugin_key(controller_name, scenario),
                scenario.barrier.spec,  # a [barrier] name stands for the registered text: key on the text
-               robot_key(scenario))
+               robot_key(scenario.plant))
     e = _MEMORY.get(key)
     if e is None and integrator == "rk" and compile is not False:
         e = _load_entry(key, scenario)

@@ -319,11 +319,11 @@ def _structure(scenario) -> tuple:
 
     from fxtsym.config import TABLES
 
-    from fxtsym.sim._cache import robot_key
+    from fxtsym.config._urdf import robot_key
 
     return tuple((f"{t}.{f.name}", repr(getattr(getattr(scenario, t), f.name))) for t in TABLES
                  for f in fields(getattr(scenario, t)) if f"{t}.{f.name}" not in _NOT_IN_THE_MAP) + (
-        ("plant.urdf#content", robot_key(scenario)),)
+        ("plant.urdf#content", robot_key(scenario.plant)),)
 
 
 #: the maps built by :func:`sampling_check` (not those of the simulator's cache), by loop (most recent last)
