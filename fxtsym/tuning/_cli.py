@@ -51,9 +51,10 @@ def _cmd_design(args) -> int:
                      progress=None if args.quiet else (lambda s: print("  " + s, file=sys.stderr)))
         paths = write_outputs(res, Path(args.out))
     c, lp = res.certified, res.loop
+    ux, uu = ("rad", "N m") if scenario.plant.urdf else ("m", "N")  # joint space: angles and torques
     print(f"{res.verdict}: {targets.bound} bound {c['T_bound']:.6g} s (T_max {c['T_max']:.6g} s, T_tight "
-          f"{c['T_tight']:.6g} s), |z1| bound {c['z1_bound']:.4g} m (E = {res.E:.4g} m), simulated max |u| "
-          f"{_num(lp.get('max_abs_u'), 'N')} (U = {targets.u_text(scenario)}), settles to 1 mm "
+          f"{c['T_tight']:.6g} s), |z1| bound {c['z1_bound']:.4g} {ux} (E = {res.E:.4g} {ux}), simulated max |u| "
+          f"{_num(lp.get('max_abs_u'), uu)} (U = {targets.u_text(scenario)}), settles to 1 mm "
           f"{'at ' + _num(lp.get('t_settle_1mm'), 's') if lp.get('t_settle_1mm') is not None else 'never'}; "
           f"{res.wall_s:.1f} s")
     for b in res.binding:
