@@ -304,8 +304,9 @@ def compute(scenario: Scenario | None = None, settings: BoundsSettings | None = 
     zb = (math.sqrt(2 * om) if bc.c_low == 0.5 else math.sqrt(om / bc.c_low)) \
         if bc.c_low is not None and math.isfinite(om) else None
     if zb is not None and zb > width:
-        notes.append(f"the residual set V <= {om:.4g} allows |z1_i| up to {zb:.3g} m, more than the "
-                     f"width {width:.3g} m of the constrained box: with these gains Lemma 1 says nothing "
+        u = "rad" if scenario.plant.urdf else "m"  # a joint box is in rad
+        notes.append(f"the residual set V <= {om:.4g} allows |z1_i| up to {zb:.3g} {u}, more than the "
+                     f"width {width:.3g} {u} of the constrained box: with these gains Lemma 1 says nothing "
                      f"about the final tracking error (the barrier keeps x in the box anyway)")
     if not scenario.constraints.asymmetric and scenario.readings.kc_sign == "literal":
         notes.append("kc_sign = 'literal': the printed set |x2| <= k_c2 < 0 is empty; the workspace uses |k_c|")
