@@ -16,7 +16,7 @@ import pytest
 from fxtsym.config import ConfigError, load
 from fxtsym.models.urdf import UrdfArm, export_urdf_model
 
-from test_urdf_config import two_link, two_toml, write
+from test_urdf_config import joint, link, robot, two_link, two_toml, write
 
 pin = pytest.importorskip("pinocchio")
 
@@ -121,3 +121,28 @@ def test_an_edited_urdf_is_a_new_arm_in_the_same_process(tmp_path):
     M1 = np.asarray(export_urdf_model(UrdfArm.from_plant(after.plant)).functions["dynamics"]([0.2, 0.1], [0, 0])[0])
     assert abs(M1 - M0).max() > 0.1  # ...but the arm is the new one
     assert _structure(after) != s0 and spec_from_dict(spec, root=tmp_path).hash != h0
+
+
+ONE = robot(link("base"), '<link name="l1"><inertial><origin xyz="0.2 0 0"/><mass value="1.0"/>'
+            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>',
+            joint("j1", "revolute", "base", "l1"))
+
+
+def test_a_one_joint_arm_runs_and_its_inertia_is_the_certified_bound(tmp_path):
+    """One revolute joint about y with a 1 kg link whose centre of mass is 0.2 m out: M = I_yy + m r^2 = 0.05
+    kg m^2 for every q (parallel axes), which the certified lambda_max(M) must enclose within its rtol, and the
+    loop runs inside the bounds."""
+    from fxtsym import bounds, sim
+
+    toml = (two_toml(joints='["j1"]', tip="l1", lower='["-1"]', upper='["1"]', x_d='["0.2*sin(t)"]', q0="[0.0]")
+            .replace("[10.0, 10.0]", "[10.0]").replace("[0.01, 0.01]", "[0.01]").replace("[5.0, 5.0]", "[5.0]")
+            .replace("[20.0, 20.0]", "[20.0]").replace("[40.0, 40.0]", "[40.0]").replace("[2.0, 2.0]", "[2.0]")
+            .replace("[100.0, 100.0]", "[100.0]").replace('["0", "0"]', '["0"]').replace("[0.1, 0.1]", "[0.1]")
+            .replace("dq0 = [0.0, 0.0]", "dq0 = [0.0]"))
+    sc = load(write(tmp_path, "one", toml, {"two.urdf": ONE}))
+    assert sc.n == sc.m == 1
+    r = sim.simulate(sc, "fxt", compile=False)
+    s = r.summary()
+    assert s["min_margin"] > 0 and not s["left_constraints"] and s["rmse"][0] < 0.01
+    lm = bounds.lambda_max_cartesian(sc)
+    assert lm.certified and 0.05 <= lm.value <= 0.05 * (1 + 1e-5) and abs(lm.lower - 0.05) < 1e-12

@@ -128,7 +128,7 @@ class _Problem:
             for q, ls, rs in ((Q[:, k], l1, r1), (Q0[:, k], l0, r0)):
                 x, A = (np.asarray(v) for v in self.f_point(q))
                 ls.append(np.linalg.eigvalsh(A) if np.all(np.isfinite(A)) else np.zeros(A.shape[0]))
-                rs.append(np.hypot(x[0, 0] + o[0], x[1, 0] + o[1]))
+                rs.append(0.0 if self.joint else np.hypot(x[0, 0] + o[0], x[1, 0] + o[1]))  # no radius in q
         self.rotation_free = bool(np.allclose(l1, l0, rtol=1e-8, atol=1e-12)
                                   and (self.joint or np.allclose(r1, r0, atol=1e-12)))  # no radius in joint space
         return ""

@@ -143,7 +143,7 @@ def check(s: Scenario) -> list:
     """
     out = []
     n, m = s.plant.n, s.plant.m
-    if n < 2:
+    if n < (1 if s.plant.urdf else 2):  # a URDF arm may have one joint; a planar task needs two axes
         return out  # [plant] reported it; counts per axis are meaningless
     axes = s.plant.axes_text()
     if s.plant.urdf and s.plant.problems():

@@ -74,7 +74,8 @@ class _Feasibility:
 
         def task_x(q, p):  # the origin shifts the tip position, never phi nor a joint task (origin 0)
             x = p.ravel().copy()
-            x[:2] -= np.asarray(origin)
+            k = min(2, x.size)  # a one-joint arm's task has one axis (its origin is 0 anyway)
+            x[:k] -= np.asarray(origin, dtype=float)[:k]
             return x
 
         starts = [("[sim] q0", task_x(q0, pos))]
