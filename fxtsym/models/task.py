@@ -188,8 +188,10 @@ class TaskModel:
             ``plant(q, dq, tau, fe) -> ddq`` with ``tau`` of size n and ``fe`` of size m.
         """
         tau, fe = ca.SX.sym("tau", self.n), ca.SX.sym("fe", self.m)
-        bias = self.C @ self.dq + self.G if self.bias is None else self.bias
-        rhs = tau + self.J.T @ fe - bias - self.F
+        if self.bias is None:  # the planar arm's expression, operation for operation (its runs are bit-stable)
+            rhs = tau + self.J.T @ fe - self.C @ self.dq - self.G - self.F
+        else:
+            rhs = tau + self.J.T @ fe - self.bias - self.F
         ddq = ca.solve(self.M, rhs)
         return ca.Function("plant", [self.q, self.dq, tau, fe], [ddq], ["q", "dq", "tau", "fe"], ["ddq"])
 
