@@ -338,6 +338,8 @@ def export_urdf_model(arm: UrdfArm) -> UrdfModel:
     ------
     ImportError
         If adam is missing (:func:`missing_extra` says what to install).
+    fxtsym.config.ConfigError
+        If adam cannot build the file (naming it), or the file changed since ``arm`` was read.
     """
     n = arm.n
     q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
@@ -359,7 +361,8 @@ def export_urdf_model(arm: UrdfArm) -> UrdfModel:
 
 @lru_cache(maxsize=4)
 def _group_terms(arm: UrdfArm):
-    """``(q, dq, [(M_j, C_j, G_j)])``: the arm's terms carried by each controlled joint's link group."""
+    """``(q, dq, [(M_j, b_j)])``: the inertia and the RNEA bias ``C_j dq + G_j`` each controlled joint's link
+    group carries alone."""
     q, dq = ca.SX.sym("q", arm.n), ca.SX.sym("dq", arm.n)
     out = []
     for group in arm.groups():
@@ -373,7 +376,7 @@ def urdf_true_arm_function(arm: UrdfArm) -> ca.Function:
 
     ``ddq = M(s)^-1 (tau + tau_e - C(s) dq - G(s))``, ``M(s) = sum_j s_j M_j`` (the module docstring); the bias
     ``C(s) dq + G(s) = sum_j s_j b_j`` comes from adam's RNEA per group (the plant needs the torque, not the
-    matrix: about a seventh of the Christoffel matrix's instructions).
+    matrix: the UR5's scaled arm is 4433 SX instructions this way, 15609 with the Christoffel matrices).
     The signature is :func:`fxtsym.models.plant.true_arm_function`'s; ``length_scale`` must be ones (a
     URDF's lengths are not scaled: ``[perturbation]`` refuses other values) and is not used.
 
