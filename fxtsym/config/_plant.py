@@ -148,10 +148,6 @@ class Plant:
             out.append("[plant] limit_margin is a URDF key; set [plant] urdf")
         if not self.urdf:
             return out
-        if not (math.isfinite(self.gravity) and self.gravity >= 0):
-            out.append(f"[plant] gravity must be finite and >= 0, got {self.gravity}")
-        if self.disturbance not in DISTURBANCES:
-            out.append(f"[plant] disturbance must be one of {list(DISTURBANCES)}, got {self.disturbance!r}")
         if not (math.isfinite(self.limit_margin) and self.limit_margin >= 0):
             out.append(f"[plant] limit_margin must be finite and >= 0, got {self.limit_margin}")
         bad = [v for _, v in self.fixed if not is_number(v)]
@@ -181,7 +177,12 @@ class Plant:
         list of str
             Messages naming ``[plant]`` and the key.
         """
-        out = self._urdf_problems()
+        out = []  # what both kinds share, then each kind's own
+        if not (math.isfinite(self.gravity) and self.gravity >= 0):
+            out.append(f"[plant] gravity must be finite and >= 0, got {self.gravity}")
+        if self.disturbance not in DISTURBANCES:
+            out.append(f"[plant] disturbance must be one of {list(DISTURBANCES)}, got {self.disturbance!r}")
+        out += self._urdf_problems()
         if self.urdf:
             return out
         if self.n < 2:
@@ -192,11 +193,7 @@ class Plant:
                 for i, m in enumerate(self.masses) if not (math.isfinite(m) and m > 0)]
         out += [f"[plant] lengths[{i}] must be finite and > 0, got {x}"
                 for i, x in enumerate(self.lengths) if not (math.isfinite(x) and x > 0)]
-        if not (math.isfinite(self.gravity) and self.gravity >= 0):
-            out.append(f"[plant] gravity must be finite and >= 0, got {self.gravity}")
-        if self.disturbance not in DISTURBANCES:
-            out.append(f"[plant] disturbance must be one of {list(DISTURBANCES)}, got {self.disturbance!r}")
-        elif self.disturbance == "paper" and self.n != 2:
+        if self.disturbance == "paper" and self.n != 2:
             out.append("[plant] disturbance='paper' is Section IV's F of the 2-link arm; use 'none' or 'auto' "
                        f"for n = {self.n}")
         if self.redundancy not in REDUNDANCY:

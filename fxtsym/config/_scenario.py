@@ -203,34 +203,42 @@ def _joint_space_problems(s: Scenario) -> list:
     The bounds are sampled on the run's grid (at most :data:`fxtsym.config._signals.MAX_GRID` points) and
     compared with the URDF's position limits shrunk by ``[plant] limit_margin``; the reference ``x_d`` must lie
     inside the constraints at every sample, or no law can track it (the admittance reference then too,
-    when the human lets go).
+    when the human lets go). Cached on the tables it reads and the file's content: a campaign builds a
+    scenario per run (17 ms each for the UR5 otherwise), as :func:`_asymmetric_gap` is for the bounds.
     """
+    from fxtsym.config._urdf import robot_key
+
+    return list(_joint_space_checks(s.plant, s.constraints, s.trajectory, s.sim, robot_key(s.plant)))
+
+
+@lru_cache(maxsize=64)
+def _joint_space_checks(plant, c, tr, st, robot: str) -> tuple:
+    # robot: the URDF's content key, only for the cache (the limits are the file's, the plant names the file)
     import sympy as sp
 
     from fxtsym.config._constraints import parse_time_expression
     from fxtsym.config._signals import MAX_GRID, numeric, parse_signal
 
-    out, p, c, tr = [], s.plant, s.constraints, s.trajectory
+    out, p = [], plant
     if not tr.x_d:
-        return [f"[trajectory] x_d: a URDF plant is controlled in joint space; give the reference of each of its "
-                f"{p.n} joints {list(p.joints)} as formulas in t [rad or m] (the paper's circle is a tip path)"]
+        return (f"[trajectory] x_d: a URDF plant is controlled in joint space; give the reference of each of its "
+                f"{p.n} joints {list(p.joints)} as formulas in t [rad or m] (the paper's circle is a tip path)",)
     lo, hi = p.joint_limits()
-    st = s.sim
     if not (math.isfinite(st.t_final) and math.isfinite(st.dt) and st.dt > 0) or c.problems() or len(tr.x_d) != p.n:
-        return out
+        return tuple(out)
     N = int(round(st.t_final / st.dt)) + 1
     grid = np.linspace(0.0, st.t_final, min(N, MAX_GRID))
     try:
         if c.asymmetric:
             if len(c.lower) != p.n or len(c.upper) != p.n:
-                return out
+                return tuple(out)
             exprs = [(parse_time_expression(a), parse_time_expression(b)) for a, b in zip(c.lower, c.upper)]
             fns = [sp.lambdify(T, list(e), "numpy") for e in exprs]
             with np.errstate(all="ignore"):
                 bounds = [tuple(np.broadcast_to(np.asarray(v, dtype=float), grid.shape) for v in f(grid)) for f in fns]
         else:
             if len(c.offset) != p.n:
-                return out
+                return tuple(out)
             bounds = []
             for o, a, w, ph in zip(c.offset, c.amp, c.freq, c.phase):
                 k = np.abs(o + a * np.cos(w * grid + ph))
@@ -238,7 +246,7 @@ def _joint_space_problems(s: Scenario) -> list:
         with np.errstate(all="ignore"):
             xd = [np.broadcast_to(np.asarray(numeric(parse_signal(e))(grid), dtype=float), grid.shape) for e in tr.x_d]
     except (ValueError, TypeError, NotImplementedError, KeyError, RecursionError):
-        return out  # the tables' own checks name it
+        return tuple(out)  # the tables' own checks name it
     margin = p.limit_margin
     for i, ((kl, ku), r) in enumerate(zip(bounds, xd)):
         name = p.joints[i]
@@ -259,12 +267,12 @@ def _joint_space_problems(s: Scenario) -> list:
             k = int(bad[0])
             out.append(f"[trajectory] x_d[{i}] ({name}) = {r[k]:.6g} at t = {grid[k]:g} s is outside the constraints "
                        f"({kl[k]:.6g}, {ku[k]:.6g}): the reference is infeasible")
-    q0 = s.sim.q0
+    q0 = st.q0
     if len(q0) == p.n:
         for i, v in enumerate(q0):
             if math.isfinite(lo[i]) and not lo[i] <= v <= hi[i]:
                 out.append(f"[sim] q0[{i}] ({p.joints[i]}) = {v} is outside the URDF limits [{lo[i]}, {hi[i]}]")
-    return out
+    return tuple(out)
 
 
 def _barrier_problems(b: Barrier, asymmetric: bool) -> list:

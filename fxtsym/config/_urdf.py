@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+from fxtsym.config._base import is_number
+
 __all__ = ["ROBOTS", "UrdfJoint", "UrdfDescription", "resolve_urdf", "read_urdf", "robot_key", "ERD_PREFIX"]
 
 #: short names of the arms that ``example-robot-data`` ships -> their URDF below its ``robots/`` folder
@@ -119,7 +121,7 @@ class UrdfDescription:
             if j.mimic and j.name not in joints and j.mimic_of in joints:
                 out.append(f"{where} joints: {f}: joint {j.name!r} mimics the controlled joint {j.mimic_of!r}; a "
                            "frozen copy cannot follow it (control neither or model the coupling yourself)")
-            elif (j.mimic and j.name in fixed and is_num(fixed[j.name]) and is_num(fixed.get(j.mimic_of, 0.0))
+            elif (j.mimic and j.name in fixed and _finite(fixed[j.name]) and _finite(fixed.get(j.mimic_of, 0.0))
                   and abs(fixed[j.name] - (j.multiplier * fixed.get(j.mimic_of, 0.0) + j.offset)) > 1e-12):
                 out.append(f"{where} fixed: {f}: joint {j.name!r} is a <mimic> of {j.mimic_of!r}: it follows that "
                            f"joint (multiplier {j.multiplier:g}, offset {j.offset:g}), so {j.name} = "
@@ -130,7 +132,7 @@ class UrdfDescription:
                 out.append(f"{where} fixed: {f} has no moving joint {jn!r}")
             elif jn in joints:
                 out.append(f"{where} fixed: joint {jn!r} is both controlled and fixed")
-            elif not isinstance(v, (int, float)) or not math.isfinite(v):
+            elif not _finite(v):
                 out.append(f"{where} fixed: {jn} must be a finite number, got {v!r}")
             elif j.bounded and not j.lower <= v <= j.upper:
                 out.append(f"{where} fixed: {jn} = {v} is outside its URDF limits [{j.lower}, {j.upper}]")
@@ -203,9 +205,9 @@ def robot_key(plant) -> str:
     return read_urdf(resolve_urdf(plant.urdf)).digest[:16] + "|adam " + adam_v
 
 
-def is_num(v) -> bool:
-    """A finite real number (not a bool)."""
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+def _finite(v) -> bool:
+    """A finite real number (:func:`fxtsym.config._base.is_number`, and finite)."""
+    return is_number(v) and math.isfinite(v)
 
 
 def resolve_urdf(ref: str, base: Path | None = None) -> Path:

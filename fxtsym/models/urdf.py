@@ -282,9 +282,9 @@ def _urdf_text(arm: UrdfArm, keep=None) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _adam_terms(text: str, arm: UrdfArm, q: ca.SX, dq: ca.SX | None = None):
-    """``M, G, H_tip`` (and, with ``dq``, the bias ``C dq + G``) of adam for the controlled joints, at the identity
-    base pose and zero base velocity."""
+def _adam_terms(text: str, arm: UrdfArm, q: ca.SX, *rates: ca.SX):
+    """``M, G, H_tip`` and, for each of ``rates``, the bias ``C(q, w) w + G`` of adam for the controlled joints, at
+    the identity base pose and zero base velocity (one adam model for all of them)."""
     import tempfile
 
     from adam.casadi import KinDynComputations
@@ -299,16 +299,14 @@ def _adam_terms(text: str, arm: UrdfArm, q: ca.SX, dq: ca.SX | None = None):
             M = kd.mass_matrix(H, q)[6:, 6:]
             G = kd.gravity_term(H, q)[6:]
             Ht = kd.forward_kinematics(arm.tip, H, q)
-            # RNEA's C(q, dq) dq + G: a fraction of the Christoffel matrix's cost, where only the torque is needed
-            b = None if dq is None else kd.bias_force(H, q, ca.SX.zeros(6), dq)[6:]
+            # RNEA's C(q, w) w + G: a fraction of the Christoffel matrix's cost, where only the torque is needed
+            b = [ca.SX(kd.bias_force(H, q, ca.SX.zeros(6), w)[6:]) for w in rates]
     except Exception as exc:  # noqa: BLE001 -- whatever adam trips on in a file the checks let through
         raise ConfigError([f"[plant] urdf: {arm.path}: adam {_adam_version()} could not build the dynamics "
                            f"({type(exc).__name__}: {' '.join(str(exc).split())[:300]})"]) from None
     finally:
         Path(tmp).unlink(missing_ok=True)
-    if dq is None:
-        return ca.SX(M), ca.SX(G), ca.SX(Ht)
-    return ca.SX(M), ca.SX(G), ca.SX(Ht), ca.SX(b)
+    return (ca.SX(M), ca.SX(G), ca.SX(Ht), *b)
 
 
 def _adam_version() -> str:
@@ -343,10 +341,9 @@ def export_urdf_model(arm: UrdfArm) -> UrdfModel:
     """
     n = arm.n
     q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
-    text = _urdf_text(arm)
-    M, G, Ht, bias = _adam_terms(text, arm, q, dq)
     w = ca.SX.sym("w", n)
-    h = ca.Function("coriolis_rnea", [q, w], [_adam_terms(text, arm, q, w)[3] - G])  # C(q, w) w
+    M, G, Ht, bias, bias_w = _adam_terms(_urdf_text(arm), arm, q, dq, w)
+    h = ca.Function("coriolis_rnea", [q, w], [bias_w - G])  # C(q, w) w
     M = 0.5 * (M + M.T)  # CRBA fills both triangles from the same sums; keep it exactly symmetric
     C = christoffel(M, q, dq)
     fk, R = Ht[:3, 3], Ht[:3, :3]
@@ -396,7 +393,8 @@ def urdf_true_arm_function(arm: UrdfArm) -> ca.Function:
     bias = sum((ms[j] * t[1] for j, t in enumerate(terms)), ca.SX.zeros(n, 1))  # C(s) dq + G(s), by RNEA
     tau, fe = ca.SX.sym("tau", n), ca.SX.sym("fe", n)
     ddq = ca.solve(M, tau + fe - bias)
-    pos = ca.substitute(export_urdf_model(arm).fk, export_urdf_model(arm).q, q)
+    model = export_urdf_model(arm)
+    pos = ca.substitute(model.fk, model.q, q)
     return ca.Function("true_arm", [q, dq, tau, fe, ms, ls], [ddq, pos],
                        ["q", "dq", "tau", "fe", "mass_scale", "length_scale"], ["ddq", "pos"])
 
