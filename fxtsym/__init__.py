@@ -24,22 +24,12 @@ The extension API (README, "Extending fxtsym"), the same for the paper's plugin 
 The claim modules are imported only by the verifier (``fxtsym verify``); :mod:`fxtsym.claims` is the plugins'
 light registry.
 """
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-from fxtsym.config import (Admittance, Barrier, BoundsSettings, ConfigError, Constraints, ControllerSettings,
-                           Gains, NNConfig, Plant, Readings, Scenario, SimSettings, Trajectory, load,
-                           paper_scenario)
-from fxtsym.laws.controllers import Controller, LawBlocks, LawTerms, build_controller
-from fxtsym.plugins import PluginError
-from fxtsym.plugins import load as load_plugin
-from fxtsym.laws.registry import REGISTRY, ControllerSpec, law, register
-from fxtsym.laws.registry import names as controller_names
-from fxtsym.sim import SimResult, SimulationError, simulate
-
-try:
-    __version__ = version("fxtsym")
-except PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0+unknown"
+# Every public name is resolved on first access (PEP 562, :func:`__getattr__` and :data:`_LAZY` below):
+# `import fxtsym` then costs a few ms and imports neither SymPy, NumPy, CasADi nor matplotlib, and
+# `fxtsym --version`, `fxtsym --help` and a warm-cache `fxtsym simulate` pay only for what they use
+# (issue 20). `from fxtsym import simulate` works as before: Python falls back to __getattr__.
 
 
 def tmax(scenario=None, **kw):
@@ -79,6 +69,7 @@ def design_gains(t_max, scenario=None, **kw):
     fxtsym.tuning.DesignResult
     """
     from fxtsym import tuning
+    from fxtsym.config import paper_scenario
 
     return tuning.design(scenario or paper_scenario(), tuning.DesignTargets(t_max=t_max, **kw))
 
@@ -106,49 +97,47 @@ def export_c(name, scenario=None, out_dir=None, **kw):
     return codegen.export_c(name, scenario, out_dir, **kw)
 
 
-__all__ = ["__version__", "Scenario", "Plant", "Gains", "Admittance", "NNConfig", "Constraints", "Trajectory",
-           "Readings", "SimSettings", "ControllerSettings", "BoundsSettings", "Barrier", "ConfigError", "load",
-           "paper_scenario", "REGISTRY", "ControllerSpec", "register", "law", "LawBlocks", "LawTerms",
-           "controller_names", "load_plugin", "PluginError", "Controller",
-           "build_controller", "simulate", "SimResult", "SimulationError", "tmax", "design_gains", "export_c"]
-
-
-# ----------------------------------------------------------------------------------------------------------
-# The claims API of plugins (issue 18), resolved lazily by the module-level __getattr__ below, so that
-# `import fxtsym` (and `fxtsym simulate`) never imports the verifier or the interval arithmetic; the
-# registering names come from fxtsym.claims, which is light itself.
-#   fxtsym.claim(id, section=..., latex=..., printed=..., summary=...)   a check function
-#   fxtsym.certificate(id)                                               its certificate domain
-#   fxtsym.claim_modules(*names)                                         claim modules imported by the verifier
-#   Context, Result, compare, inequality, result_from_compare, lambdify  (fxtsym.verify)
-#   Problem, Domain, coord, NotApplicable                                (fxtsym.certify)
-#   register_barrier, barriers                                           (fxtsym.blf, a barrier of a plugin)
+#: where each public name lives (module, attribute), imported on first access
 _LAZY = {
-    "claim": "fxtsym.claims", "certificate": "fxtsym.claims", "claim_modules": "fxtsym.claims",
-    "Context": "fxtsym.verify", "Result": "fxtsym.verify", "compare": "fxtsym.verify",
-    "inequality": "fxtsym.verify", "result_from_compare": "fxtsym.verify", "lambdify": "fxtsym.verify",
-    "Problem": "fxtsym.certify", "Domain": "fxtsym.certify", "coord": "fxtsym.certify",
-    "NotApplicable": "fxtsym.certify",
-    "register_barrier": "fxtsym.blf", "barriers": "fxtsym.blf",
+    # settings (fxtsym.config)
+    **{n: ("fxtsym.config", n) for n in ("Scenario", "Plant", "Gains", "Admittance", "NNConfig", "Constraints",
+                                         "Trajectory", "Readings", "SimSettings", "ControllerSettings",
+                                         "BoundsSettings", "Barrier", "ConfigError", "load", "paper_scenario")},
+    # controllers: the live registry and the CasADi laws
+    "REGISTRY": ("fxtsym.laws.registry", "REGISTRY"), "ControllerSpec": ("fxtsym.laws.registry", "ControllerSpec"),
+    "register": ("fxtsym.laws.registry", "register"), "law": ("fxtsym.laws.registry", "law"),
+    "controller_names": ("fxtsym.laws.registry", "names"),
+    **{n: ("fxtsym.laws.controllers", n) for n in ("LawBlocks", "LawTerms", "Controller", "build_controller")},
+    "load_plugin": ("fxtsym.plugins", "load"), "PluginError": ("fxtsym.plugins", "PluginError"),
+    # simulation
+    **{n: ("fxtsym.sim", n) for n in ("simulate", "SimResult", "SimulationError")},
+    # the claims API of plugins (issue 18); the registering names come from fxtsym.claims, which is light
+    # itself, so that a plugin's import never imports the verifier or the interval arithmetic:
+    #   fxtsym.claim(id, section=..., latex=..., printed=..., summary=...)   a check function
+    #   fxtsym.certificate(id)                                               its certificate domain
+    #   fxtsym.claim_modules(*names)                                         claim modules imported by the verifier
+    #   Context, Result, compare, inequality, result_from_compare, lambdify  (fxtsym.verify)
+    #   Problem, Domain, coord, NotApplicable                                (fxtsym.certify)
+    #   register_barrier, barriers                                           (fxtsym.blf, a barrier of a plugin)
+    **{n: ("fxtsym.claims", n) for n in ("claim", "certificate", "claim_modules")},
+    **{n: ("fxtsym.verify", n) for n in ("Context", "Result", "compare", "inequality", "result_from_compare",
+                                         "lambdify")},
+    **{n: ("fxtsym.certify", n) for n in ("Problem", "Domain", "coord", "NotApplicable")},
+    **{n: ("fxtsym.blf", n) for n in ("register_barrier", "barriers")},
 }
 
-
-def __getattr__(name):
-    """``fxtsym.claim``, ``fxtsym.Context``, ...: imported on first access (see :data:`_LAZY`)."""
-    mod = _LAZY.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'fxtsym' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(mod), name)
-    globals()[name] = value  # later accesses do not come here
-    return value
+__all__ = ["__version__", *_LAZY, "tmax", "design_gains", "export_c"]
 
 
-def __dir__():
-    """The module's names with the lazy ones of :data:`_LAZY` (for completion)."""
-    return sorted(set(globals()) | set(_LAZY))
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("fxtsym")
+    except PackageNotFoundError:  # running from a source tree that was never installed
+        return "0+unknown"
 
 
-__all__ += list(_LAZY)
-# ------------------------------------------------------------------------------- end of the claims API
+from fxtsym._lazy import attach  # noqa: E402
+
+__getattr__, __dir__ = attach(__name__, _LAZY, {"__version__": _version})

@@ -18,9 +18,9 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "write_text", "write_json", "finite_json", "writable_dir", "writable_file",
+__all__ = ["cache_dir", "atomic_path", "write_text", "write_json", "finite_json", "writable_dir", "writable_file",
            "report_set", "ReportSet", "dir_lock", "LockError", "check_manifest", "recover", "current_path",
-           "committing", "LOCK_NAME", "SCHEMAS", "schema", "schema_problems"]
+           "committing", "LOCK_NAME", "SCHEMAS", "schema", "schema_problems", "captured_output", "Captured"]
 
 #: the lock file of an output directory (held with ``fcntl.flock`` while a writer runs)
 LOCK_NAME = ".fxtsym.lock"
@@ -29,6 +29,25 @@ _COMMIT = "COMMIT.json"  # inside a staging directory: the set is being renamed 
 _ACTIVE: list = []     # report sets open in this process, innermost last
 _HELD: dict = {}       # output directory -> [lock file descriptor, depth] held by this process
 _COMMITTING = [0]      # commits in progress in this process (a hard exit on Ctrl-C waits for them)
+
+
+def cache_dir() -> Path:
+    """The user cache of fxtsym: compiled libraries (``*.so``, :func:`fxtsym.codegen.jit`), built simulators
+    (``sim/``), the C backend's exports, derivations and the entry-point index of the installed plugins.
+
+    Created on demand; removing it (``rm -rf ~/.cache/fxtsym``) is always safe, everything is rebuilt.
+
+    Returns
+    -------
+    pathlib.Path
+        ``$FXTSYM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/fxtsym``, else ``~/.cache/fxtsym`` (per user:
+        the libraries are loaded into the process, another user's must not be).
+    """
+    d = os.environ.get("FXTSYM_CACHE_DIR")
+    if d:
+        return Path(d)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "fxtsym"
 
 
 def disk_memo(kind: str, key: str, compute, *, valid=lambda v: True):
@@ -54,12 +73,7 @@ def disk_memo(kind: str, key: str, compute, *, valid=lambda v: True):
     """
     import pickle
 
-    try:
-        from fxtsym.codegen._build import cache_dir
-
-        path = cache_dir() / kind / f"{key}.pickle"
-    except ImportError:
-        return compute()
+    path = cache_dir() / kind / f"{key}.pickle"
     if path.is_file():
         try:
             with open(path, "rb") as f:
@@ -97,6 +111,71 @@ def source_key(*files, extra: str = "") -> str:
     for f in files:
         h.update(Path(f).read_bytes())
     return h.hexdigest()[:24]
+
+
+class Captured:
+    """What :func:`captured_output` caught: :attr:`text` (set when the block ends)."""
+
+    def __init__(self):
+        self.text = ""
+
+    @property
+    def lines(self) -> list:
+        """The caught text's non-empty lines.
+
+        Returns
+        -------
+        list of str
+        """
+        return [ln for ln in self.text.splitlines() if ln.strip()]
+
+
+def _flush_all() -> None:
+    for f in (sys.stdout, sys.stderr):
+        try:
+            f.flush()
+        except (AttributeError, ValueError, OSError):
+            pass
+    try:  # C stdio buffers (CasADi's std::cout is synchronised with them), e.g. printf of SUNDIALS
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError, TypeError):
+        pass
+
+
+@contextmanager
+def captured_output():
+    """Everything written to file descriptors 1 and 2 inside the block, C libraries included.
+
+    CasADi and SUNDIALS print from C (``Function F (0x...)``, ``Input 0 (x0): [...]``, ``mxstep steps taken
+    before reaching tout``): a ``sys.stdout`` swap does not catch that, a ``dup2`` of the descriptors does.
+    Python's own writes to ``sys.stdout``/``sys.stderr`` inside the block are caught too when those are the
+    process's descriptors 1 and 2. Not thread-safe: the descriptors are the process's.
+
+    Yields
+    ------
+    Captured
+        ``.text`` holds the caught output once the block has ended (also on an exception).
+    """
+    box = Captured()
+    _flush_all()
+    saved = [os.dup(1), os.dup(2)]
+    try:
+        with tempfile.TemporaryFile() as f:
+            os.dup2(f.fileno(), 1)
+            os.dup2(f.fileno(), 2)
+            try:
+                yield box
+            finally:
+                _flush_all()
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+                f.seek(0)
+                box.text = f.read().decode("utf-8", errors="replace")
+    finally:
+        os.close(saved[0])
+        os.close(saved[1])
 
 
 def committing() -> bool:

@@ -1,8 +1,9 @@
-"""Command line of fxtsym: verify, simulate, reproduce, tmax, export-c.
+"""Command line of fxtsym: verify, simulate, reproduce, tmax, design, export-c, campaign, validate.
 
 Every subcommand is registered in :data:`SUBCOMMANDS` (one place); each validates its arguments
 and the scenario before any long work and exits with a message naming the bad parameter
-(exit code 2) instead of a traceback.
+(exit code 2) instead of a traceback. A command line imports the module of its own subcommand only;
+``fxtsym --help`` and ``fxtsym --version`` import none (their one-line helps are :data:`HELP`).
 """
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ import os
 import signal
 import sys
 
-__all__ = ["main", "console", "build_parser", "preload_plugins", "SUBCOMMANDS", "COMMANDS"]
+__all__ = ["main", "console", "build_parser", "overview_parser", "preload_plugins", "SUBCOMMANDS", "COMMANDS",
+           "HELP"]
 
 #: modules that add a subcommand with ``register_cli(subparsers)``, in the order of ``fxtsym --help``
 SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim.cli", "fxtsym.reproduction.reproduce", "fxtsym.bounds", "fxtsym.tuning", "fxtsym.codegen",
@@ -21,6 +23,21 @@ SUBCOMMANDS = ("fxtsym.verify._cli", "fxtsym.sim.cli", "fxtsym.reproduction.repr
 COMMANDS = {"verify": "fxtsym.verify._cli", "simulate": "fxtsym.sim.cli", "reproduce": "fxtsym.reproduction.reproduce",
             "tmax": "fxtsym.bounds", "design": "fxtsym.tuning", "export-c": "fxtsym.codegen", "campaign": "fxtsym.campaign",
             "validate": "fxtsym.validate._cli"}
+#: the one-line help of each subcommand, as its ``register_cli`` gives it: ``fxtsym --help`` lists the commands
+#: without importing their modules (seconds of SymPy, CasADi, matplotlib; issue 20). tests/test_startup.py
+#: checks this table against every module's own help, so the two cannot drift apart.
+HELP = {
+    "verify": "check every claim of the loaded plugins (the paper's formulas; --plugin adds yours), and the design "
+              "claims of a scenario, against an independent computation",
+    "simulate": "closed-loop simulation of one controller (NPZ + JSON, CSV with --csv)",
+    "reproduce": "run every registered controller, write Table II, Figs. 5-9, reproduction.md",
+    "tmax": "fixed-time constants lambda1..6, alpha, beta, sigma, T_max from the gains",
+    "design": "gains from targets: certified settling bound, residual set inside the constraint set, simulated "
+              "actuator limit (IPOPT, checked in the loop)",
+    "export-c": "generate a standalone C99 library of a controller",
+    "campaign": "sweep a scenario over axes, controllers and Monte Carlo seeds, in parallel",
+    "validate": "run the exported C controller on an independent plant (MuJoCo) and compare with fxtsym simulate",
+}
 
 
 class UsageError(ValueError):
@@ -40,14 +57,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
     """
-    from fxtsym import __version__
-
-    p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0], epilog=_laws_epilog(only),
-                                formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
-    p.add_argument("--version", action="version", version=f"fxtsym {__version__}")
-    p.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE", dest="plugin_before_command",
-                   help="a plugin to load first (also accepted after the command)")
-    sub = p.add_subparsers(dest="command", required=True)
+    p, sub = _top_parser(_laws_epilog(only))
     for mod in ((COMMANDS[only],) if only in COMMANDS else SUBCOMMANDS):
         importlib.import_module(mod).register_cli(sub)
     for cmd in sub.choices.values():
@@ -56,6 +66,67 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                          help="a plugin to load first (its laws, barriers and claims): a module name or a .py file; "
                               "repeatable (see README, Extending fxtsym)")
     return p
+
+
+def overview_parser(epilog: bool = True) -> argparse.ArgumentParser:
+    """The ``fxtsym`` parser of a command line that names no subcommand (``--help``, ``--version``, a typo).
+
+    Every subcommand of :data:`COMMANDS` is listed with its one-line help of :data:`HELP`, and none of their
+    modules is imported: such a command line only prints (help, version, or a usage error).
+
+    Parameters
+    ----------
+    epilog : bool
+        Add the registered laws (:func:`_laws_epilog`: loads the installed plugins); only ``--help`` shows it.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
+    p, sub = _top_parser(_laws_epilog(None) if epilog else None)
+    for name in COMMANDS:
+        sub.add_parser(name, help=HELP[name], add_help=False)
+    return p
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, read (``importlib.metadata``) only when it is asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show program's version number and exit"):
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from fxtsym import __version__
+
+        print(f"fxtsym {__version__}")
+        parser.exit()
+
+
+def _top_parser(epilog):
+    p = argparse.ArgumentParser(prog="fxtsym", description=__doc__.splitlines()[0], epilog=epilog,
+                                formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
+    p.add_argument("--version", action=_VersionAction)
+    p.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE", dest="plugin_before_command",
+                   help="a plugin to load first (also accepted after the command)")
+    return p, p.add_subparsers(dest="command", required=True)
+
+
+def _command(argv) -> str | None:
+    """The subcommand a command line names: its first word that is neither an option nor the value of a
+    top-level ``--plugin``; ``None`` for no command or an unknown one, and when ``--help`` or ``--version``
+    comes first (argparse acts on them before it reads the command: ``fxtsym --help simulate`` is the overview)."""
+    skip = False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--plugin":
+            skip = True
+        elif a in ("-h", "--help", "--version"):
+            return None
+        elif not a.startswith("-"):
+            return a if a in COMMANDS else None
+    return None
 
 
 def _laws_epilog(only) -> str | None:
@@ -153,8 +224,11 @@ def main(argv=None, *, exit_quietly: bool = False) -> int:
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
     try:
         preload_plugins(argv)
-        # a command line that starts with a subcommand gets its parser alone; `fxtsym --help` and typos get every one
-        parser = build_parser(argv[0] if argv else None)
+        # a command line that names a subcommand gets its parser alone; `fxtsym --help`, `--version` and typos
+        # get the overview, which imports no subcommand
+        command = _command(argv)
+        parser = (build_parser(command) if command is not None
+                  else overview_parser(epilog=any(a in ("-h", "--help") for a in argv)))
     except ValueError as exc:  # PluginError (also of an installed plugin): named, one line, before any work
         print(f"fxtsym: error: {exc}", file=sys.stderr)
         return 2

@@ -367,17 +367,66 @@ def load_entry_points() -> list:
     if _EP["state"] != "new" or os.environ.get("FXTSYM_ENTRY_POINTS", "1") == "0":
         return []
     _EP["state"] = "loading"
-    from importlib.metadata import entry_points
-
     out = []
     try:
-        eps = sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name)
-        for ep in eps:
-            dist = getattr(getattr(ep, "dist", None), "name", "?")
-            out.append(load(ep.value.split(":")[0], origin=f"entry point {ep.name!r} of distribution {dist!r}"))
+        for name, value, dist in _entry_point_index():
+            out.append(load(value.split(":")[0], origin=f"entry point {name!r} of distribution {dist!r}"))
     finally:
         _EP["state"] = "done"
     return out
+
+
+def _entry_point_index() -> list:
+    """``(name, value, distribution)`` of every entry point of :data:`ENTRY_POINT_GROUP`, sorted by name.
+
+    ``importlib.metadata`` reads the metadata of every installed distribution to find them (80 ms in a
+    venv with the robot extras, on every command), so the answer is kept in the user cache under the
+    modification times of the ``sys.path`` directories: installing or removing a distribution adds or
+    removes entries of its directory and so changes the stamp, and the next call scans again. Any cache
+    trouble falls back to the scan.
+    """
+    import json
+
+    from fxtsym._io import cache_dir
+
+    stamp = []
+    for p in sys.path:
+        try:
+            st = os.stat(p or ".")
+        except OSError:
+            continue
+        stamp.append([p, st.st_mtime_ns, st.st_ino])
+    # one file per interpreter and path list (not per stamp: a changing working directory on the path
+    # rewrites its file instead of adding one)
+    key = hashlib.sha256(json.dumps([ENTRY_POINT_GROUP, sys.executable, sys.version, [s[0] for s in stamp]])
+                         .encode()).hexdigest()[:32]
+    path = cache_dir() / "entry-points" / f"{key}.json"
+    try:
+        data = json.loads(path.read_text())
+        rows = data["rows"]
+        if data["stamp"] == stamp and isinstance(rows, list) and all(
+                isinstance(r, list) and len(r) == 3 and all(isinstance(x, str) for x in r) for r in rows):
+            return [tuple(r) for r in rows]
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    from importlib.metadata import entry_points
+
+    rows = sorted(((ep.name, ep.value, getattr(getattr(ep, "dist", None), "name", "?"))
+                   for ep in entry_points(group=ENTRY_POINT_GROUP)), key=lambda r: r[0])
+    import tempfile
+
+    tmp = None
+    try:  # one rename: a reader sees a whole index or none
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".ep.", dir=path.parent)
+        with os.fdopen(fd, "w") as f:
+            json.dump({"stamp": stamp, "rows": [list(r) for r in rows]}, f)
+        os.replace(tmp, path)
+    except OSError:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+    return rows
 
 
 def loaded() -> tuple:

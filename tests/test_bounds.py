@@ -331,6 +331,40 @@ def test_tmax_paper_defaults_consistent_with_formulas():
     assert res.limiting["most_sensitive_gain"] == "k5"
 
 
+def test_per_run_rate_constants_equal_compute_at_each_gain_point():
+    """What a campaign's workers compute per run from the shipped gain-free constants (issue 20) is what
+    ``compute`` gives, to the bit, at several gain points, both laws, and each way of choosing Lemma 1's v; a
+    structure of another arm (planted: lambda_max(M_x) 1 % off) is not."""
+    from fxtsym.bounds import _rate_constants as R
+
+    sc = paper_scenario()
+    g = sc.gains
+    cases = [sc, dataclasses.replace(sc, gains=dataclasses.replace(g, k2=(50.0, 2000.0), theta1=(3.0, 20.0))),
+             dataclasses.replace(sc, gains=dataclasses.replace(g, k4=0.01, k5=0.002)),
+             dataclasses.replace(sc, bounds=dataclasses.replace(sc.bounds, residual_max=50.0)),
+             dataclasses.replace(sc, bounds=dataclasses.replace(sc.bounds, v=0.7))]
+    st = R.structure_constants(sc)
+    assert st.problems == () and st.c_up == 1.0
+    seen = set()
+    for s in cases:
+        r = bounds.compute(s, envelope=False)
+        assert st.lam_max_mx == r.lam_max_Mx.estimate
+        nn = R.rate_constants(s, True, R.structure_constants(s))
+        mb = R.rate_constants(s, False, R.structure_constants(s))
+        assert nn == {"which": "model_free_nn", "alpha": r.alpha, "beta": r.beta, "p": r.p, "q": r.q,
+                      "sigma": r.sigma_total, "residual_V": r.residual_V, "T_max": r.T_max}
+        assert mb == {"which": "model_based", "alpha": r.model_based["v1"], "beta": r.model_based["v2"], "p": r.p,
+                      "q": r.q, "sigma": 0.0, "residual_V": 0.0, "T_max": r.model_based["T_max"]}
+        seen.add((nn["T_max"], mb["T_max"]))
+    assert len(seen) == len(cases)  # every case is another point: the equalities are not of one number
+    off = R.StructureConstants((), st.lam_max_mx * 1.01, st.c_up)
+    assert R.rate_constants(sc, False, off)["T_max"] != R.rate_constants(sc, False, st)["T_max"]
+    # refused as compute refuses (the workspace part comes from the structure, the exponents from the gains)
+    bad = dataclasses.replace(sc, gains=dataclasses.replace(g, p_c=2.5))
+    with pytest.raises(ConfigError, match="2 p_c - 1 must be an odd integer"):
+        R.rate_constants(bad, False, st)
+
+
 def test_default_annulus_contains_reference_envelope():
     env = bounds.reference_envelope(paper_scenario())
     if env["r_min"] is None:

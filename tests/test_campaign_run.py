@@ -83,10 +83,10 @@ def test_a_failing_run_is_an_error_record_and_exit_1(tmp_path, monkeypatch, caps
 
     real = _execute.simulate_run
 
-    def planted(scenario, controller, vary):
+    def planted(scenario, controller, vary, **kw):
         if scenario.gains.k1[0] == 6.0:
             raise RuntimeError("planted failure")
-        return real(scenario, controller, vary)
+        return real(scenario, controller, vary, **kw)
 
     monkeypatch.setattr(_execute, "simulate_run", planted)
     f = tmp_path / "c.toml"
@@ -207,3 +207,156 @@ def test_shipped_campaigns_run_at_limit(tmp_path, name):
         draws = {json.dumps(r["params"], sort_keys=True) for r in res.records}
         assert len(draws) == 1  # the same perturbation for every controller of seed 0
         assert 0.7 <= res.records[0]["params"]["perturbation.mass_scale"][0] <= 1.3
+
+
+BUILD_SPEC = {"campaign": {"name": "once", "controllers": ["tviblf"]},
+              "run": {"t_final": 0.2, "rmse_t0": 0.1, "lyapunov": False},
+              "axes": {"gains.k1[0]": [5.0, 6.0, 7.0, 8.0]}}
+
+
+def test_workers_load_the_simulator_the_parent_built_and_a_damaged_entry_is_rebuilt(tmp_path, monkeypatch):
+    """Issue 20: the parent builds each structure once before the workers start; the two pool workers load it
+    from the disk cache (they build nothing); a damaged library in the entry is found (SHA-256) and rebuilt;
+    without the parent's build the same counter sees the workers build (the check can fail)."""
+    import shutil
+
+    from fxtsym import sim
+    from fxtsym.campaign import _runner
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("FXTSYM_CACHE_DIR", str(cache))
+    sim.clear_cache(disk=False)
+    spec = spec_from_dict(BUILD_SPEC)
+    pool = run_campaign(spec, tmp_path / "pool", workers=2, quiet=True, figures=False)
+    assert pool.counts["ok"] == 4
+    assert pool.builds["structures"] == 1 and pool.builds["built"] == 1 and pool.builds["build_s"] > 0
+    assert pool.builds["worker_built"] == 0 and pool.builds["worker_build_s"] == 0.0
+    meta = json.loads((tmp_path / "pool" / "campaign.json").read_text())
+    assert meta["builds"] == pool.builds
+    (entry,) = [p for p in (cache / "sim").iterdir() if not p.name.startswith(".")]
+    (entry / "run.so").unlink()  # a new file, not the mapped one rewritten in place
+    (entry / "run.so").write_bytes(b"not a library")  # damaged: rebuilt, never loaded
+    sim.clear_cache(disk=False)
+    again = run_campaign(spec, tmp_path / "again", workers=0, quiet=True, figures=False)
+    assert again.builds["built"] == 1 and _strip(again.records) == _strip(pool.records)
+    # the planted failure: no build in the parent, no entry on disk -> the worker (here in-process) builds
+    shutil.rmtree(cache / "sim")
+    sim.clear_cache(disk=False)
+    monkeypatch.setattr(_runner, "prebuild", lambda tasks, progress=None: {"structures": 1, "built": 0})
+    alone = run_campaign(spec, tmp_path / "alone", workers=0, quiet=True, figures=False)
+    assert alone.builds["worker_built"] == 1 and alone.builds["worker_build_s"] > 0
+    assert _strip(alone.records) == _strip(pool.records)
+
+
+def test_two_writers_of_one_cache_entry_leave_one_complete_entry(tmp_path):
+    """The entry is published by one rename: the second writer's copy is dropped, the first stays whole (a
+    reader never meets a half-written or half-deleted entry)."""
+    from fxtsym.sim._cache import _publish
+
+    dest = tmp_path / "entry"
+    for i in (1, 2):
+        tmp = tmp_path / f".tmp{i}"
+        tmp.mkdir()
+        (tmp / "meta.json").write_text(str(i))
+        (tmp / "run.so").write_text(str(i))
+        _publish(tmp, dest)
+        assert not tmp.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["entry"]
+    assert (dest / "meta.json").read_text() == (dest / "run.so").read_text() == "1"
+
+
+BOUND_SPEC = {"campaign": {"name": "bound", "controllers": ["fxt"]},
+              "run": {"t_final": 0.2, "rmse_t0": 0.1},  # the Lyapunov diagnostics on, as shipped
+              "axes": {"gains.k2[0]": [100.0, 50.0]}}
+
+
+def test_workers_get_the_lyapunov_bound_constants_from_the_parent(tmp_path, monkeypatch):
+    """Issue 20: the parent computes the gain-free constants of the Lyapunov bound once per structure and ships
+    them; the pool worker computes none (its counter stays 0) and writes the bound of each gain point. The planted
+    failure: without the shipping (and no cache entry) the same counter sees the worker compute them, with the
+    same records."""
+    from fxtsym.bounds import _rate_constants as R
+    from fxtsym.campaign import _execute
+
+    spec = spec_from_dict(BOUND_SPEC)
+    pool = run_campaign(spec, tmp_path / "pool", workers=1, quiet=True, figures=False)
+    assert pool.counts["ok"] == 2
+    assert pool.builds["bound_structures"] == 1 and pool.builds["worker_bound_computed"] == 0
+    assert pool.builds["worker_bound_s"] == 0.0
+    bounds_ = [r["lyapunov"]["bound"] for r in pool.records]
+    assert all(b["which"] == "model_based" and b["alpha"] > 0 for b in bounds_)
+    assert bounds_[0]["alpha"] != bounds_[1]["alpha"]  # k2 / lambda_max(M_x) is lambda_3: per run
+    real = R.structure_constants(build_runs(spec)[0].scenario)
+    monkeypatch.setattr(_execute, "bound_structures", lambda tasks: {})
+    monkeypatch.setattr(R, "_MEMORY", {})
+    monkeypatch.setenv("FXTSYM_CACHE_DIR", str(tmp_path / "empty"))  # no bound on disk (the loops are in memory)
+    monkeypatch.setattr(R, "_compute", lambda scenario: real)  # the SymPy work itself is not what is tested
+    alone = run_campaign(spec, tmp_path / "alone", workers=0, quiet=True, figures=False)
+    assert alone.builds["worker_bound_computed"] == 1  # once: then from the worker's memory
+    assert _strip(alone.records) == _strip(pool.records)
+
+
+def test_a_worker_of_a_warm_campaign_imports_no_sympy(tmp_path):
+    """A fresh worker process runs a task the parent prepared (simulators built, bound constants shipped) without
+    importing SymPy (0.6 s per worker, plus the seconds of the derivations it would start), to the same records
+    as this process."""
+    import pickle
+
+    from fxtsym.campaign._execute import prebuild, run_task
+    from fxtsym.campaign._runner import make_tasks
+
+    spec = spec_from_dict(BOUND_SPEC)
+    tasks, _ = make_tasks(build_runs(spec), spec, 1)
+    prebuild(tasks)
+    assert all(t["bounds"] for t in tasks)
+    (tmp_path / "tasks.pkl").write_bytes(pickle.dumps(tasks))
+    code = ("import json, pickle, sys\n"
+            "from fxtsym.campaign._execute import run_task\n"
+            f"tasks = pickle.loads(open({str(tmp_path / 'tasks.pkl')!r}, 'rb').read())\n"
+            "out = [o for t in tasks for o in run_task(t)]\n"
+            "print(json.dumps({'sympy': 'sympy' in sys.modules, 'out': out}))\n")
+    got = json.loads(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
+                                    env=dict(os.environ)).stdout.splitlines()[-1])
+    if any(o["build_s"] > 0 for _, o in got["out"]):  # not this code's doing: its sources changed meanwhile
+        pytest.skip("the worker hashed other sources than this process did at its start: it rebuilt the loop")
+    assert got["sympy"] is False
+    here = [list(o) for t in tasks for o in run_task(t)]
+    strip = lambda outs: [(i, {k: v for k, v in o.items() if k != "wall_s"}) for i, o in outs]  # noqa: E731
+    assert strip(got["out"]) == strip(here)
+    assert all(o["bound_setup_s"] == 0.0 and o["lyapunov"]["bound"] for _, o in got["out"])
+
+
+def test_the_parent_computes_the_bound_of_a_shared_structure_and_leaves_a_lone_one_to_its_worker(tmp_path,
+                                                                                               monkeypatch):
+    """A structure of several runs is computed once, in the parent, and shipped to each of its runs; one of a single
+    run (here: each arm of a masses axis) is left to the worker that runs it, in parallel with the others, unless
+    the cache holds it."""
+    from fxtsym.bounds import _rate_constants as R
+    from fxtsym.campaign._execute import bound_structures
+    from fxtsym.campaign._runner import make_tasks
+
+    def tasks(axes):
+        spec = spec_from_dict({"campaign": {"name": "b", "controllers": ["fxt", "tviblf"]}, "run": {"t_final": 0.2},
+                               "axes": axes})
+        return make_tasks(build_runs(spec), spec, 2)[0]
+
+    lone = tasks({"plant.masses": [[1.5, 1.0], [1.6, 1.0]]})
+    shared = tasks({"plant.masses": [[1.5, 1.0], [1.6, 1.0]], "gains.k2[0]": [100.0, 50.0]})
+    monkeypatch.setenv("FXTSYM_CACHE_DIR", str(tmp_path))  # no bound on disk
+    monkeypatch.setattr(R, "_MEMORY", {})
+    made = []
+    monkeypatch.setattr(R, "_compute", lambda scenario: made.append(scenario.plant.masses) or
+                        R.StructureConstants((), 10.0 + len(made), 1.0))
+    assert bound_structures(lone)["bound_left"] == 2 and made == [] and not any(t["bounds"] for t in lone)
+    stats = bound_structures(shared)
+    assert stats["bound_structures"] == 2 and stats["bound_computed"] == 2 and stats["bound_left"] == 0
+    assert sorted(made) == [(1.5, 1.0), (1.6, 1.0)]
+    got = {(r[1].plant.masses, r[1].gains.k2[0]): t["bounds"].get(r[0]) for t in shared for r in t["runs"]
+           if r[2] == "fxt"}
+    assert len(got) == 4 and all(v is not None for v in got.values())  # tviblf prints no bound: none shipped
+    assert got[(1.5, 1.0), 100.0] is got[(1.5, 1.0), 50.0] and got[(1.5, 1.0), 100.0] != got[(1.6, 1.0), 100.0]
+    assert not any(t["bounds"].get(r[0]) for t in shared for r in t["runs"] if r[2] == "tviblf")
+    # the lone structures are on disk now: shipped from the cache without computing
+    made.clear()
+    assert bound_structures(lone)["bound_left"] == 0 and made == []
+    assert all(t["bounds"].get(r[0]) for t in lone for r in t["runs"] if r[2] == "fxt")

@@ -526,7 +526,9 @@ def test_c_step_and_update_match_python_reference(built, name):
         assert s_c == STATUS["OK"]
         assert max_rel(tau_c, tau_p) <= 1e-12
         full_tau = np.asarray(code.step(*args)[0]).ravel()
-        assert max_rel(tau_c, full_tau) <= 1e-11  # the exported law (runtime x_d, k_c; e) is the step's tau
+        # the exported law (runtime x_d, k_c; e; rewritten, fxtsym.codegen._rewrite) is the step's tau: 1e-11
+        # relative, and 1e-13 N m where tau itself is rounding noise (z1 = 0, z2 ~ 0, W = 0: tau ~ 1e-14)
+        assert np.all(np.abs(tau_c - full_tau) <= 1e-11 * np.abs(full_tau) + 1e-13), (tau_c, full_tau)
         u_c, xa_c, w_c = c.update(*args, exact=False)
         u_p, xa_p, w_p = ref_update(code, *args, exact=False)
         assert u_c == u_p == STATUS["OK"]
@@ -869,16 +871,45 @@ def test_export_c_cli_reports_errors_with_exit_code_2(tmp_path, capsys):
 
 
 @needs_cc
-def test_cli_simulate_backend_c_equals_casadi_backend(tmp_path, monkeypatch):
-    """`fxtsym simulate --backend c` (generated C via casadi.external) reproduces the symbolic run exactly."""
+def test_cli_simulate_backend_c_equals_casadi_backend_and_writes_only_out_and_cache(tmp_path, monkeypatch):
+    """`fxtsym simulate --backend c` (generated C via casadi.external) reproduces the symbolic run exactly, writes
+    nothing in the working directory, records its backend, and a second run loads the cached export, library and
+    loop (build_s 0) with the same result."""
+    import json
+
     from fxtsym.cli import main
 
-    monkeypatch.chdir(tmp_path)  # the C library is built under ./codegen/build/external
-
-    for backend in ("c", "casadi"):
-        rc = main(["simulate", "--controller", "fxt-nn", "--t-final", "0.5", "--backend", backend,
-                   "--out", str(tmp_path / backend)])
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    monkeypatch.setenv("FXTSYM_CACHE_DIR", str(tmp_path / "cache"))  # a cold cache: the first run builds
+    for backend in ("c", "casadi", "c"):
+        out = tmp_path / backend
+        rc = main(["simulate", "--controller", "fxt-nn", "--t-final", "0.5", "--backend", backend, "--out", str(out)])
         assert rc == 0
-    a, b = np.load(tmp_path / "c" / "fxt-nn.npz"), np.load(tmp_path / "casadi" / "fxt-nn.npz")
+        summary = json.loads((out / "fxt-nn.json").read_text())
+        assert summary["backend"] == backend
+        if backend == "c":
+            (tmp_path / f"c{summary['build_s'] == 0.0}.npz").write_bytes((out / "fxt-nn.npz").read_bytes())
+            shutil.rmtree(out)
+    assert sorted(os.listdir(cwd)) == []  # no ./codegen/build/...
+    assert sorted(p.name for p in tmp_path.glob("c*.npz")) == ["cFalse.npz", "cTrue.npz"]  # built, then a hit
+    a, hit, b = (np.load(tmp_path / f) for f in ("cFalse.npz", "cTrue.npz", "casadi/fxt-nn.npz"))
     for k in ("q", "dq", "W", "tau"):
         np.testing.assert_allclose(a[k], b[k], rtol=1e-9, atol=1e-12)
+        assert np.array_equal(a[k], hit[k])
+
+
+@needs_cc
+def test_cli_simulate_backend_c_compiler_failure_is_a_clear_error(tmp_path, monkeypatch, capsys):
+    """A compiler that fails on the export (here `false`) is exit 2 naming the compiler step, not an internal error,
+    and leaves no entry in the cache."""
+    from fxtsym.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("FXTSYM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "false")
+    rc = main(["simulate", "--controller", "iblf", "--t-final", "0.1", "--backend", "c", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "the C compiler failed" in err and "internal error" not in err, err
+    assert list((tmp_path / "cache" / "c-backend").iterdir()) == []  # no entry, no temporary directory

@@ -127,4 +127,4 @@ def test_each_group_is_a_subpackage(group):
 
 def test_the_package_root_holds_only_the_facade_and_the_infrastructure():
     root = sorted(p.name for p in PKG.glob("*.py"))
-    assert root == ["__init__.py", "_io.py", "_preflight.py", "cli.py", "plugins.py"]
+    assert root == ["__init__.py", "_io.py", "_lazy.py", "_preflight.py", "cli.py", "plugins.py"]

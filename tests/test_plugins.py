@@ -128,6 +128,29 @@ def test_entry_point_plugin_of_an_installed_distribution_is_loaded_without_namin
     assert "lab-smc" not in r.stdout and "fxt-nn" not in r.stdout  # a bare engine: no plugin at all
 
 
+
+def test_entry_point_index_sees_a_distribution_installed_or_removed_after_it_was_cached(tmp_path):
+    """The entry points are kept in the cache under the ``sys.path`` directories' times: a distribution
+    installed after the index was written is found by the next command, one removed is not loaded."""
+    site, env = tmp_path / "site", {"FXTSYM_CACHE_DIR": str(tmp_path / "cache")}
+    env["PYTHONPATH"] = str(site)
+    site.mkdir()
+    r = _cli(["--help"], tmp_path, env)
+    assert r.returncode == 0 and "lab-late" not in r.stdout
+    assert list((tmp_path / "cache" / "entry-points").glob("*.json"))  # the index was written
+    (site / "labplug-0.2.dist-info").mkdir()
+    (site / "labplug-0.2.dist-info" / "METADATA").write_text("Metadata-Version: 2.1\nName: labplug\nVersion: 0.2\n")
+    (site / "labplug-0.2.dist-info" / "entry_points.txt").write_text("[fxtsym.plugins]\nlate = labplug_late\n")
+    _plugin(site / "labplug_late.py", "lab-late")
+    r = _cli(["--help"], tmp_path, env)
+    assert r.returncode == 0 and "lab-late" in r.stdout, r.stderr
+    import shutil
+
+    shutil.rmtree(site / "labplug-0.2.dist-info")
+    r = _cli(["--help"], tmp_path, env)
+    assert r.returncode == 0 and "lab-late" not in r.stdout, r.stderr
+
+
 BAD = {
     "import": ("import fxtsym\nx = 1\nraise RuntimeError('lab setup missing')\n", "bad_import.py:3",
                "RuntimeError: lab setup missing"),

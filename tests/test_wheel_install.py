@@ -110,7 +110,7 @@ def test_installed_wheel_exports_builds_and_simulates_from_an_empty_directory(in
     for got, ref in zip(summary["rmse"], want):
         assert abs(got - ref) <= 1e-9 * abs(ref), (summary["rmse"], want)
     assert (work / "sim" / "fxt-nn.npz").is_file()
-    assert sorted(p.name for p in work.iterdir()) == ["codegen", "fxtnn", "sim"]  # nothing else written
+    assert sorted(p.name for p in work.iterdir()) == ["fxtnn", "sim"]  # nothing else written (the C in the cache)
 
 
 def test_installed_wheel_verifies_the_paper_and_runs_a_users_plugin(installed, tmp_path):

@@ -18,16 +18,30 @@ of them are finite, smooth and accurate for every ``z1`` in the domain, ``z1 = 0
 * named barriers, the public extension API (``[barrier] name``): :func:`register_barrier`,
   :func:`barriers` (live).
 """
-from fxtsym.blf._asymmetric import (K_L, K_U, AsymmetricDerivation, asymmetric_integrand, asymmetric_points,
-                                    check_asymmetric_domain, derive_asymmetric, derive_asymmetric_default)
-from fxtsym.blf._casadi import (ASYM_OUTPUTS, sympy_to_casadi, tviblf_asym_function, tviblf_asym_sx,
-                                tviblf_function, tviblf_sx)
-from fxtsym.blf._checks import (SAMPLES, BarrierCheck, BarrierError, barrier_derivation, barrier_problems,
-                                check_barrier, parse_barrier)
-from fxtsym.blf._registry import BarrierEntry, barriers, lookup_barrier, register_barrier
-from fxtsym.blf._vform import V_KEY, V_PREFIX, check_v, derive_v, parse_v, v_symbols
-from fxtsym.blf._derive import (DELTA, ETA1, K_C, X_R, Z1, BLFDerivation, BLFDomainError, BLFIntegrationError,
-                                check_domain, derive, derive_paper, paper_integrand)
+from __future__ import annotations
+
+# Every name is imported on first access (PEP 562): the registry of named barriers is light, the
+# derivations are SymPy's, so a plugin that registers a barrier (and `import fxtsym.blf` for a law
+# whose loop is on disk) does not import SymPy (issue 20).
+_MODULES = {
+    "fxtsym.blf._asymmetric": ("K_L", "K_U", "AsymmetricDerivation", "asymmetric_integrand", "asymmetric_points",
+                               "check_asymmetric_domain", "derive_asymmetric", "derive_asymmetric_default"),
+    "fxtsym.blf._casadi": ("ASYM_OUTPUTS", "sympy_to_casadi", "tviblf_asym_function", "tviblf_asym_sx",
+                           "tviblf_function", "tviblf_sx"),
+    "fxtsym.blf._checks": ("SAMPLES", "BarrierCheck", "BarrierError", "barrier_derivation", "barrier_problems",
+                           "check_barrier", "parse_barrier"),
+    "fxtsym.blf._registry": ("BarrierEntry", "barriers", "lookup_barrier", "register_barrier"),
+    "fxtsym.blf._vform": ("V_KEY", "V_PREFIX", "check_v", "derive_v", "parse_v", "v_symbols"),
+    "fxtsym.blf._derive": ("DELTA", "ETA1", "K_C", "X_R", "Z1", "BLFDerivation", "BLFDomainError",
+                           "BLFIntegrationError", "check_domain", "derive", "derive_paper", "paper_integrand"),
+}
+_LAZY = {name: mod for mod, names in _MODULES.items() for name in names}
+
+
+from fxtsym._lazy import attach  # noqa: E402
+
+__getattr__, __dir__ = attach(__name__, _LAZY)
+
 
 __all__ = ["DELTA", "Z1", "X_R", "K_C", "K_L", "K_U", "ETA1",
            "BLFDerivation", "AsymmetricDerivation", "BLFIntegrationError", "BLFDomainError",

@@ -23,21 +23,29 @@ reported); (s3_25) applies Lemma 3 at ``2 q_c - 1`` (``[bounds] lemma3_exponent`
 ``sigma + 1/2 ||eps_bar||^2`` (``sigma_total``). The constrained box contains ``x = 0`` where the 2-link
 ``J`` is singular, so the default workspace is the annulus ``r_min <= |x| <= r_max`` within the box.
 """
-from fxtsym.bounds._barrier import BarrierConstants, BarrierInequality, barrier_constants
-from fxtsym.bounds._certification import MatrixBound, describe_box, lambda_max_cartesian, lambda_max_joint, \
-    lambda_max_mx_closed_form
-from fxtsym.bounds._cli import register_cli
-from fxtsym.bounds._constants import (alpha_beta, lambdas, lemma3_constants, lemma3_exponent_of, model_based_v,
-                                      residual_set, sigma_bound, tmax_classical, tmax_tight, v_for_residual)
-from fxtsym.bounds._joint_space import lambda_max_nd
-from fxtsym.bounds._report import format_table, table_rows, write_report, write_result_json
-from fxtsym.bounds._result import TmaxResult, compute
-from fxtsym.bounds._sensitivity import most_sensitive, sensitivity
-from fxtsym.bounds._simulation import compare_with_simulation, fixed_time_controllers
-from fxtsym.bounds._workspace import (base_radius_range, radius_range, reach, reference_envelope, tmax_problems,
-                                      workspace_box)
-from fxtsym.config import BoundsSettings
-from fxtsym.models.task import task_origin
+from __future__ import annotations
+
+# Every public name is imported on first access (PEP 562): a campaign's worker needs the float path of the
+# Lyapunov diagnostics (:mod:`fxtsym.bounds._rate_constants`), not SymPy, which the barrier's and the mass
+# matrix's certification import (0.5 s, issue 20).
+#: where each public name lives
+_LAZY = {
+    **{n: "fxtsym.bounds._barrier" for n in ("BarrierConstants", "BarrierInequality", "barrier_constants")},
+    **{n: "fxtsym.bounds._certification" for n in ("MatrixBound", "describe_box", "lambda_max_cartesian",
+                                                    "lambda_max_joint", "lambda_max_mx_closed_form")},
+    "register_cli": "fxtsym.bounds._cli",
+    **{n: "fxtsym.bounds._constants" for n in ("alpha_beta", "lambdas", "lemma3_constants", "lemma3_exponent_of",
+                                                "model_based_v", "residual_set", "sigma_bound", "tmax_classical",
+                                                "tmax_tight", "v_for_residual")},
+    "lambda_max_nd": "fxtsym.bounds._joint_space",
+    **{n: "fxtsym.bounds._report" for n in ("format_table", "table_rows", "write_report", "write_result_json")},
+    "TmaxResult": "fxtsym.bounds._result", "compute": "fxtsym.bounds._result",
+    "most_sensitive": "fxtsym.bounds._sensitivity", "sensitivity": "fxtsym.bounds._sensitivity",
+    "compare_with_simulation": "fxtsym.bounds._simulation", "fixed_time_controllers": "fxtsym.bounds._simulation",
+    **{n: "fxtsym.bounds._workspace" for n in ("base_radius_range", "radius_range", "reach", "reference_envelope",
+                                                "tmax_problems", "workspace_box")},
+    "BoundsSettings": "fxtsym.config", "task_origin": "fxtsym.models.task",
+}
 
 __all__ = ["BarrierConstants", "BarrierInequality", "barrier_constants", "BoundsSettings", "MatrixBound", "TmaxResult", "tmax_problems", "lemma3_constants", "lemma3_exponent_of",
            "lambdas", "alpha_beta", "model_based_v", "sigma_bound", "tmax_classical", "tmax_tight", "residual_set",
@@ -45,3 +53,8 @@ __all__ = ["BarrierConstants", "BarrierInequality", "barrier_constants", "Bounds
            "lambda_max_cartesian", "lambda_max_joint", "lambda_max_mx_closed_form", "lambda_max_nd", "describe_box",
            "sensitivity", "most_sensitive", "compute", "compare_with_simulation", "fixed_time_controllers",
            "reference_envelope", "table_rows", "format_table", "write_report", "write_result_json", "register_cli"]
+
+
+from fxtsym._lazy import attach  # noqa: E402
+
+__getattr__, __dir__ = attach(__name__, _LAZY)

@@ -170,7 +170,26 @@ def _argmin_label(d: dict, keys) -> list:
 
 
 def _mx_bounds(scenario: Scenario, settings: BoundsSettings) -> tuple:
-    """``lambda_max(M_x)`` on the workspace and on the box, ``lambda_max(M)`` over all q, the closed form."""
+    """``lambda_max(M_x)`` on the workspace and on the box, ``lambda_max(M)`` over all q, the closed form.
+
+    Memoised per arm, constraint set and settings (not the gains): a campaign's Lyapunov diagnostics ask for
+    every gain point, and the certified search takes half a second."""
+    from fxtsym.config._urdf import robot_key
+
+    key = (scenario.plant, scenario.constraints, scenario.sim, scenario.readings, scenario.bounds,
+           robot_key(scenario.plant), settings)
+    if key not in _MX_MEMO:
+        if len(_MX_MEMO) >= 16:
+            _MX_MEMO.pop(next(iter(_MX_MEMO)))
+        _MX_MEMO[key] = _mx_bounds_uncached(scenario, settings)
+    return _MX_MEMO[key]
+
+
+#: _mx_bounds's results in this process
+_MX_MEMO: dict = {}
+
+
+def _mx_bounds_uncached(scenario: Scenario, settings: BoundsSettings) -> tuple:
     small = dataclasses.replace(settings, max_cells=max(10, settings.max_cells // 4))
     if scenario.plant.urdf:  # joint space: the workspace is the box of q, one search with the whole budget
         lm = lm_box = lambda_max_cartesian(scenario, dataclasses.replace(settings, workspace="box"))

@@ -16,10 +16,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from fxtsym.config import T, BoundsSettings, Scenario, odd_ratio
+from fxtsym.config import BoundsSettings, Scenario, odd_ratio
 from fxtsym.models.task import task_origin
 
-__all__ = ["MatrixBound", "describe_box", "workspace_box", "radius_range", "base_radius_range", "reach", "tmax_problems", "reference_envelope",
+__all__ = ["MatrixBound", "describe_box", "workspace_box", "radius_range", "base_radius_range", "reach", "tmax_problems", "gain_problems",
+           "workspace_problems", "reference_envelope",
            "task_function"]
 
 
@@ -47,7 +48,7 @@ def task_function(scenario: Scenario):
 def _asymmetric_box(lower: tuple, upper: tuple, t_final: float, dt: float, box: str) -> tuple:
     import sympy as sp
 
-    from fxtsym.config import parse_time_expression
+    from fxtsym.config import T, parse_time_expression
 
     grid = np.arange(int(round(t_final / dt)) + 1) * dt
     lo, hi = [], []
@@ -198,7 +199,23 @@ def tmax_problems(scenario: Scenario, v: float | None = None) -> list:
     list of str
         Empty if ``tmax`` can run.
     """
-    g, s = scenario.gains, scenario.bounds
+    return gain_problems(scenario, v) + workspace_problems(scenario)
+
+
+def gain_problems(scenario: Scenario, v: float | None = None) -> list:
+    """The part of :func:`tmax_problems` about the gains' exponents and ``v`` (what differs between a campaign's runs).
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+    v : float, optional
+        As for :func:`tmax_problems`.
+
+    Returns
+    -------
+    list of str
+    """
+    g = scenario.gains
     out = []
     if odd_ratio(g.q_c) is None:
         out.append(f"[gains] q_c must be a ratio of odd integers (Lemmas 3, 6), got {g.q_c}")
@@ -210,6 +227,22 @@ def tmax_problems(scenario: Scenario, v: float | None = None) -> list:
         out.append(f"[gains] p_c: 2 p_c - 1 must be an odd integer (Lemma 5 in s3_26), got p_c = {g.p_c}")
     if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and 0 < v <= 1):
         out.append(f"--v must be in (0, 1] (Lemma 1), got {v}")
+    return out
+
+
+def workspace_problems(scenario: Scenario) -> list:
+    """The part of :func:`tmax_problems` about the workspace (the arm, the constraints, ``[bounds]``: not the gains).
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+
+    Returns
+    -------
+    list of str
+    """
+    s = scenario.bounds
+    out = []
     lo, hi = workspace_box(scenario, s.box)
     empty = [i for i in range(len(lo)) if not hi[i] > lo[i]]
     for i in empty:

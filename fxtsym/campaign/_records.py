@@ -65,22 +65,33 @@ class RecordWriter:
         self.path = Path(path)
         self.fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
 
-    def append(self, record: dict) -> None:
-        """Write ``record`` as one strict-JSON line and flush it to disk.
+    def append(self, record: dict, sync: bool = True) -> None:
+        """Write ``record`` as one strict-JSON line (one ``write``: a kill never leaves half a line but the last).
 
         Parameters
         ----------
         record : dict
+        sync : bool
+            Also flush it to disk (:meth:`sync`); a campaign syncs once per task (an ``fsync`` costs
+            milliseconds, as much as a short run; a killed process loses no written line without it, only a
+            crash of the machine does).
         """
         line = (json.dumps(finite_json(record), allow_nan=False, default=str) + "\n").encode()
         n = os.write(self.fd, line)
         if n != len(line):  # a short write (disk full): make the line unmistakably partial
             raise OSError(f"{self.path}: short write ({n} of {len(line)} bytes)")
-        os.fsync(self.fd)
+        if sync:
+            self.sync()
+
+    def sync(self) -> None:
+        """Flush the lines written so far to disk (``fsync``)."""
+        if self.fd >= 0:
+            os.fsync(self.fd)
 
     def close(self) -> None:
-        """Close the file."""
+        """Flush and close the file."""
         if self.fd >= 0:
+            self.sync()
             os.close(self.fd)
             self.fd = -1
 

@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 from fxtsym.campaign._design import build_runs
-from fxtsym.campaign._execute import _worker_init, accepted_paths, run_task, runtime_paths
+from fxtsym.campaign._execute import _worker_init, accepted_paths, prebuild, run_task, runtime_paths
 from fxtsym.campaign._records import RUNS, RecordWriter, open_out, read_records, write_campaign_json
 from fxtsym.campaign._spec import CampaignSpec, split_path
 from fxtsym.laws.registry import inert_paths
@@ -45,6 +45,12 @@ class CampaignResult:
     """Wall time of this call [s]."""
     counts: dict = field(default_factory=dict)
     """Runs by status."""
+    builds: dict = field(default_factory=dict)
+    """Simulators built: by this process before the workers started (``structures``, ``built``, ``build_s``,
+    ``refused`` of :func:`fxtsym.campaign._execute.prebuild`) and by the workers (``worker_built``,
+    ``worker_build_s``: 0 when they all loaded what this process built); the gain-free constants of the
+    Lyapunov bounds likewise (``bound_structures``, ``bound_computed``, ``bound_s``, ``bound_left`` here;
+    ``worker_bound_computed``, ``worker_bound_s``: 0 when the tasks carried them)."""
 
 
 def _settings(spec: CampaignSpec) -> dict:
@@ -75,7 +81,8 @@ def make_tasks(runs: list, spec: CampaignSpec, workers: int, chunk: int | None =
     runs : list of fxtsym.campaign.Run
     spec : CampaignSpec
     workers : int
-        Used for the default task size (about four tasks per worker, at most 8 runs each).
+        Used for the default task size (about two tasks per worker, at most 8 runs each: a task costs a
+        round trip to the worker, 30-40 ms through a Dask scheduler, as much as four 2-s runs).
     chunk : int, optional
         Runs per task.
 
@@ -106,7 +113,7 @@ def make_tasks(runs: list, spec: CampaignSpec, workers: int, chunk: int | None =
             continue
         groups.setdefault((r.controller, vary, fixed), []).append((r.index, r.scenario, r.controller, vary))
     n = sum(len(g) for g in groups.values())
-    size = chunk or max(1, min(8, math.ceil(n / (4 * max(workers, 1)))))
+    size = chunk or max(1, min(8, math.ceil(n / (2 * max(workers, 1)))))
     tasks = [{"runs": g[a:a + size], "settings": settings} for g in groups.values() for a in range(0, len(g), size)]
     return sorted(tasks, key=lambda t: t["runs"][0][0]), copies
 
@@ -156,6 +163,20 @@ class _Local:
         pass
 
 
+#: what the fork server of a pool imports before it forks the workers (:mod:`fxtsym.campaign._preload`)
+_PRELOAD = ("fxtsym.campaign._preload",)
+
+
+def _start_forkserver() -> None:
+    """Start the fork server (once per process) with :data:`_PRELOAD`: what a worker imports to run a task is
+    imported once, there, while this process builds the simulators, and every worker it forks inherits it."""
+    import multiprocessing as mp
+    from multiprocessing import forkserver
+
+    mp.get_context("forkserver").set_forkserver_preload(list(_PRELOAD))
+    forkserver.ensure_running()
+
+
 class _Pool:
     """A local process pool (spawn / forkserver: CasADi's state is never forked)."""
 
@@ -165,7 +186,7 @@ class _Pool:
 
         ctx = mp.get_context(context)
         if context == "forkserver":
-            ctx.set_forkserver_preload(["fxtsym.campaign._execute", "fxtsym.sim"])
+            _start_forkserver()
         self.ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
 
     def run(self, tasks, stop):
@@ -213,21 +234,41 @@ class _Dask:
                              f"{SCHEDULER_TIMEOUT:g} s ({type(exc).__name__}: {exc})") from None
 
     def run(self, tasks, stop):
+        import queue
+
+        finished = queue.SimpleQueue()
         futs = {self.client.submit(run_task, t, pure=False): t for t in tasks}
+        for f in futs:
+            # the client's callback thread reports each finished future at once (distributed.wait and
+            # as_completed need a default client, which this one must not become; polling the states
+            # added up to a polling interval per task: a task of four 2-s runs takes 30 ms)
+            f.add_done_callback(finished.put)
         pending, cancelled = set(futs), False
         while pending:
             if stop.count and not cancelled:
                 self.client.cancel([f for f in pending if f.status == "pending"])
                 cancelled = True
-            # polling the futures' states (kept current by the client's thread): distributed.wait and
-            # as_completed need a default client, which this one must not become
-            done = {f for f in pending if f.done()}
-            if not done:
-                time.sleep(0.02)
+            try:
+                done = {finished.get(timeout=0.2)}
+            except queue.Empty:
                 continue
+            while True:
+                try:
+                    done.add(finished.get_nowait())
+                except queue.Empty:
+                    break
+            done &= pending
             pending -= done
+            ok = [f for f in done if f.status == "finished"]
+            try:  # one round trip to the workers for the batch (f.result() makes one per future)
+                got = dict(zip(ok, self.client.gather(ok))) if ok else {}
+            except Exception:  # noqa: BLE001 -- a result lost meanwhile: each is asked for below
+                got = {}
             for f in sorted(done, key=lambda f: futs[f]["runs"][0][0]):
                 if f.status == "cancelled":
+                    continue
+                if f in got:
+                    yield futs[f], got[f], None
                     continue
                 try:
                     yield futs[f], f.result(), None
@@ -331,6 +372,7 @@ def run_campaign(spec: CampaignSpec, out, *, workers: int | None = None, schedul
             "workers": None if scheduler else workers, "limit": limit, "total": len(runs)}
     write_campaign_json(d, spec, {"total": len(runs), "done": len(finished), **_counts(finished.values())}, info)
     interrupted, failure, new = False, None, 0
+    builds = {}
     if todo:
         from tqdm import tqdm
 
@@ -344,13 +386,30 @@ def run_campaign(spec: CampaignSpec, out, *, workers: int | None = None, schedul
         for c, src in copies.items():
             if c not in finished:
                 copies_of.setdefault(src, []).append(c)
+        try:
+            # each structure built once, here, before any worker starts: the workers load it from the disk
+            # cache (two processes building the same loop at once take twice as long as one, each)
+            builds = prebuild(tasks, progress=lambda i, n: bar.set_description_str(
+                f"{spec.name} (building {i + 1}/{n})"))
+        except BaseException:
+            bar.close()
+            backend.close(force=True)
+            raise
+        bar.set_description_str(spec.name)
+        builds.update(worker_built=0, worker_build_s=0.0, worker_bound_computed=0, worker_bound_s=0.0)
+        from fxtsym.codegen import cache_dir
+
+        # the workers warn no more about the rate (this process did, once per structure) and look for the
+        # simulators where this process put them
+        settings = {**tasks[0]["settings"], "cache_dir": str(cache_dir()), "check_sampling": False} if tasks else {}
+        tasks = [{**t, "settings": settings} for t in tasks]
 
         def put(i, outcome):
             nonlocal new
             if i in finished:
                 return
             rec = _record(by_index[i], outcome)
-            writer.append(rec)
+            writer.append(rec, sync=False)  # synced once per task (take)
             finished[i] = rec
             new += 1
             tally[rec["status"]] = tally.get(rec["status"], 0) + 1
@@ -364,15 +423,24 @@ def run_campaign(spec: CampaignSpec, out, *, workers: int | None = None, schedul
 
         def take(task, outs, err):
             got = dict(outs) if outs is not None else {}
+            for o in got.values():
+                b = o.pop("build_s", 0.0) or 0.0
+                builds["worker_built"] += b > 0
+                builds["worker_build_s"] = round(builds["worker_build_s"] + b, 3)
+                b = o.pop("bound_setup_s", 0.0) or 0.0
+                builds["worker_bound_computed"] += b > 0
+                builds["worker_bound_s"] = round(builds["worker_bound_s"] + b, 3)
             for i, *_ in task["runs"]:
                 put(i, got.get(i) or {"status": "error", "message": f"task failed: {err}", "wall_s": None})
                 put_copies(i)
+            writer.sync()
 
         force = False
         with _Stop() as stop:
             try:
                 for src in [s for s in copies_of if s in finished]:  # resumed: the source ran before the kill
                     put_copies(src)
+                writer.sync()
                 for task, outs, err in backend.run(tasks, stop):
                     take(task, outs, err)
             except RuntimeError as exc:
@@ -397,9 +465,10 @@ def run_campaign(spec: CampaignSpec, out, *, workers: int | None = None, schedul
         write_text(d / RUNS, "".join(json.dumps(r, allow_nan=False) + "\n" for r in on_disk))
     counts = _counts(records)
     write_campaign_json(d, spec, {"total": len(runs), "done": len(records), **counts},
-                        {**info, "complete": complete, "interrupted": interrupted})
+                        {**info, "complete": complete, "interrupted": interrupted, "builds": builds})
     write_summary(d, spec, records, figures=figures)
-    return CampaignResult(d, records, len(runs), new, interrupted, failure, time.perf_counter() - t_start, counts)
+    return CampaignResult(d, records, len(runs), new, interrupted, failure, time.perf_counter() - t_start, counts,
+                          builds)
 
 
 def run_or_resume(spec_path, out, **kw) -> CampaignResult:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from fxtsym._io import cache_dir
 from fxtsym.codegen._errors import CompileError, CompilerNotFoundError
 
 __all__ = ["STRICT_CFLAGS", "GENERATED_CFLAGS", "GENERATED_SUFFIX", "CANDIDATES", "find_compiler",
@@ -209,24 +210,6 @@ def build_example(out_dir, *, cc: str | None = None) -> Path:
     return out_dir / "main"
 
 
-def cache_dir() -> Path:
-    """The user cache of fxtsym: compiled libraries (``*.so``, :func:`jit`) and built simulators (``sim/``).
-
-    Created on demand; removing it (``rm -rf ~/.cache/fxtsym``) is always safe, everything is rebuilt.
-
-    Returns
-    -------
-    pathlib.Path
-        ``$FXTSYM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/fxtsym``, else ``~/.cache/fxtsym`` (per user:
-        the libraries are loaded into the process, another user's must not be).
-    """
-    d = os.environ.get("FXTSYM_CACHE_DIR")
-    if d:
-        return Path(d)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "fxtsym"
-
-
 def _load(name: str, lib: Path):
     try:
         return ca.external(name, str(lib))
@@ -235,7 +218,7 @@ def _load(name: str, lib: Path):
 
 
 def jit(fun: ca.Function, flags=("-O2", *GENERATED_CFLAGS), *, cc: str | None = None,
-        with_path: bool = False) -> ca.Function | None:
+        with_path: bool = False, extra=()) -> ca.Function | None:
     """``fun`` code-generated to C, compiled to a shared library and loaded with ``casadi.external``.
 
     The library is cached in :func:`cache_dir` under the SHA-256 of the generated
@@ -254,6 +237,9 @@ def jit(fun: ca.Function, flags=("-O2", *GENERATED_CFLAGS), *, cc: str | None = 
         Compiler (see :func:`find_compiler`).
     with_path : bool
         Return ``(function, library path)``.
+    extra : sequence of casadi.Function
+        Compiled into the same library (e.g. ``fun.jacobian()``, which ``casadi.external`` finds there by its
+        name ``jac_<name>``: the loaded Function then has derivatives).
 
     Returns
     -------
@@ -275,7 +261,8 @@ def jit(fun: ca.Function, flags=("-O2", *GENERATED_CFLAGS), *, cc: str | None = 
     with tempfile.TemporaryDirectory() as tmp:
         cname = f"{fun.name()}.c"
         gen = ca.CodeGenerator(cname, {"with_header": False})
-        gen.add(fun)
+        for f in (fun, *extra):
+            gen.add(f)
         gen.generate(tmp + os.sep)
         src = (Path(tmp) / cname).read_bytes()
         key = hashlib.sha256(src + " ".join([*flags, "|", *argv]).encode()).hexdigest()[:24]

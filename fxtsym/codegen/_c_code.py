@@ -163,10 +163,17 @@ def _c_list(values) -> str:
 
 
 def _tagged(code) -> tuple:
-    out = [("TAU", code.tau), ("BOTH", code.both), ("EVAL", code.eval_fn)]
+    """``(tag, Functions)``: the work arrays of one tag serve each of its Functions (the fast path and the full)."""
+    def fast(*fs):
+        return [f for f in fs if f is not None]
+
+    near = lambda nm: getattr(code, nm, None)  # noqa: E731 -- a ControllerCode of an older pickle has none
+    out = [("TAU", fast(code.tau, code.tau_fast, code.branch, near("tau_near"))),
+           ("BOTH", fast(code.both, code.both_fast, code.branch, near("both_near"))),
+           ("EVAL", [code.eval_fn])]
     if code.sched is not None:
-        out.append(("SCHED", code.sched))
-    out += [("DESIRED", code.desired), ("FORCE", code.human_force)]
+        out.append(("SCHED", [code.sched]))
+    out += [("DESIRED", [code.desired]), ("FORCE", [code.human_force])]
     return tuple(out)
 
 
@@ -219,8 +226,8 @@ def stack_bound(code, casadi_c: str) -> int:
         return 8 * (max(1, f.sz_arg()) + max(1, f.sz_res()) + max(1, f.sz_iw()) + max(1, f.sz_w())) + 1024
 
     leaf = 256 + body
-    step = work(code.tau) + leaf
-    update = 1024 + work(code.both) + leaf
+    step = max(work(f) for f in _tagged(code)[0][1]) + leaf
+    update = 1024 + max(work(f) for f in _tagged(code)[1][1]) + leaf
     evaluate = work(code.eval_fn) + max(step, leaf)
     return int(max(step, update, evaluate) + LIBM_STACK_MARGIN)
 
@@ -228,9 +235,9 @@ def stack_bound(code, casadi_c: str) -> int:
 def _sizes(code) -> str:
     """Work-array macros (CasADi's sz_* of each Function, at least 1)."""
     lines = []
-    for tag, f in _tagged(code):
-        sz = {"ARG": max(1, f.sz_arg()), "RES": max(1, f.sz_res()), "IW": max(1, f.sz_iw()),
-              "W": max(1, f.sz_w())}
+    for tag, fs in _tagged(code):
+        sz = {"ARG": max(1, *(f.sz_arg() for f in fs)), "RES": max(1, *(f.sz_res() for f in fs)),
+              "IW": max(1, *(f.sz_iw() for f in fs)), "W": max(1, *(f.sz_w() for f in fs))}
         for k, v in sz.items():
             lines.append(f"#define {code.prefix.upper()}_{tag}_SZ_{k} {v}")
     return "\n".join(lines)
@@ -238,10 +245,12 @@ def _sizes(code) -> str:
 
 def _size_asserts(code) -> str:
     out = []
-    for tag, f in _tagged(code):
-        for k in ("ARG", "RES", "IW", "W"):
-            out.append(f"FXT_ASSERT({tag.lower()}_{k.lower()}, {code.prefix.upper()}_{tag}_SZ_{k} >= "
-                       f"{f.name()}_SZ_{k});")
+    for tag, fs in _tagged(code):
+        for f in fs:
+            sub = f.name()[len(code.prefix) + 1:]
+            for k in ("ARG", "RES", "IW", "W"):
+                out.append(f"FXT_ASSERT({tag.lower()}_{sub}_{k.lower()}, {code.prefix.upper()}_{tag}_SZ_{k} >= "
+                           f"{f.name()}_SZ_{k});")
     return "\n".join(out)
 
 
@@ -468,7 +477,7 @@ def _snippets(code) -> dict:
         amp = "&" if nm in ("k4", "k5") else ""
         law_args.append(f"  arg[{k}] = {amp}s->gains.{nm};")
         k += 1
-    in_finite = "".join(f"\n         && all_finite(in->{nm}, {P}_M)" for nm in code.input_names)
+    in_finite = "".join(f"\n        | any_nonfinite(in->{nm}, {P}_M)" for nm in code.input_names)
     in_null = " || in == NULL" if code.input_names else ""
     if code.gain_names:
         vec = [nm for nm in code.gain_names if nm not in ("k4", "k5")]
@@ -512,7 +521,16 @@ def _snippets(code) -> dict:
     eval_res = "\n".join(f"  res[{i}] = out->{law.name_out(i)};" for i in range(law.n_out()))
     eval_clamp = "\n".join(f"  clamp(out->{law.name_out(i)}, {law.numel_out(i)});" for i in range(law.n_out())
                            if law.numel_out(i) > 0)
-    return {"law_args": "\n".join(law_args), "n_law_in": k, "in_finite": in_finite, "in_null": in_null,
+    if code.branch is not None:
+        tn, bn = getattr(code, "tau_near", None), getattr(code, "both_near", None)
+        # a failed _branch call (it cannot fail: no allocation) takes the full law
+        fast = {"branch_call": f"  if ({code.branch.name()}(arg, &pbranch, iw, w, 0)) branch = 2.0;",
+                "tau_fast": code.tau_fast.name(), "both_fast": code.both_fast.name(),
+                "tau_near": (tn or code.tau).name(), "both_near": (bn or code.both).name()}
+    else:
+        fast = {"branch_call": "  (void)pbranch;", "tau_fast": code.tau.name(), "both_fast": code.both.name(),
+                "tau_near": code.tau.name(), "both_near": code.both.name()}
+    return {**fast, "law_args": "\n".join(law_args), "n_law_in": k, "in_finite": in_finite, "in_null": in_null,
             "gains_default": gains_default, "gains_check": gains_check, "gains_init": gains_init,
             "gains_functions": gains_functions, "sched_body": "\n".join(sched), "eval_res": eval_res,
             "eval_clamp": eval_clamp}

@@ -30,13 +30,14 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
-import mpmath
 import numpy as np
 
+from fxtsym.codegen._core import export_design
 from fxtsym.codegen._errors import ExportError
+from fxtsym.codegen._rewrite import rewrite
 
 __all__ = ["UPDATE_SCHEME", "PLANT_SUBSTEPS", "GUARD", "TAU_LIMIT", "W_LIMIT_MAX", "GAIN_LIMIT", "ZOH_ORDER",
            "ExportOptions", "check_options", "ControllerCode", "prefix_of", "check_name", "plant_rk4",
@@ -60,6 +61,22 @@ UPDATE_SCHEME = (
 
 #: classical RK4 steps per sample of the plant in the C scenario benchmark
 PLANT_SUBSTEPS = 1
+
+#: an IBLF whose constant box lies inside the scenario's bound at every t (``iblf_bound = "min"``, symmetric)
+#: is guarded by that box alone, without evaluating the time-varying bound (``False``: both, intersected)
+CONSTANT_IBLF_GUARD = True
+
+#: ``_step`` and ``_step_update`` first evaluate ``<prefix>_branch`` (the law's branch conditions ``a < b``:
+#: the Taylor branches of the barrier core near ``z1 = 0``); where none holds they call
+#: ``<prefix>_tau_fast`` / ``<prefix>_both_fast``, the same law with every condition false, so that the
+#: branch not taken is not computed (an SX ``if_else`` computes both), else the full Functions
+#: (:func:`fxtsym.codegen._rewrite.rewrite`). ``False``: the full Functions only
+FAST_PATH = True
+
+#: with :data:`FAST_PATH`, also ``<prefix>_tau_near`` / ``<prefix>_both_near``: the law with every branch
+#: condition true, called where every one holds (every axis on the Taylor branch of the core, where the closed
+#: loop spends most samples); the full Functions then run only where the axes disagree
+NEAR_PATH = True
 
 #: names of the guard outputs of the tau/both Functions, in order
 GUARD = ("x", "x_r", "lower", "upper", "det_J")
@@ -269,6 +286,13 @@ class ControllerCode:
     scenario : fxtsym.config.Scenario
     orientation : fxtsym.config.OrientationRef or None
         Explicit orientation reference of a pose task (``None``: the scenario's).
+    tau_fast, both_fast : casadi.Function or None
+        ``tau`` and ``both`` with every branch condition false (:data:`FAST_PATH`); ``None`` without one.
+    branch : casadi.Function or None
+        ``<prefix>_branch``: 0 when no branch condition of the law holds (the fast Functions run), 1 when every
+        one holds (the near Functions), 2 otherwise (the full Functions).
+    tau_near, both_near : casadi.Function or None
+        ``tau`` and ``both`` with every branch condition true (:data:`NEAR_PATH`); ``None`` without them.
     """
 
     name: str
@@ -306,6 +330,11 @@ class ControllerCode:
     dq0: tuple = ()
     scenario: object = field(default=None, repr=False)
     orientation: object = field(default=None, repr=False)
+    tau_fast: ca.Function | None = field(default=None, repr=False)
+    both_fast: ca.Function | None = field(default=None, repr=False)
+    branch: ca.Function | None = field(default=None, repr=False)
+    tau_near: ca.Function | None = field(default=None, repr=False)
+    both_near: ca.Function | None = field(default=None, repr=False)
 
     def functions(self) -> list:
         """The library Functions in generation order.
@@ -313,14 +342,18 @@ class ControllerCode:
         Returns
         -------
         list of casadi.Function
-            ``tau, both, eval_fn, [sched], desired, human_force, ctrl``.
+            ``tau, both, eval_fn, [sched], desired, human_force, ctrl, [tau_fast, both_fast, branch,
+            tau_near, both_near]``.
         """
         return [f for f in (self.tau, self.both, self.eval_fn, self.sched, self.desired, self.human_force,
-                            self.ctrl) if f is not None]
+                            self.ctrl, self.tau_fast, self.both_fast, self.branch, self.tau_near, self.both_near)
+                if f is not None]
 
 
 def _zoh(km: float, kb: float, kk: float, dt: float) -> tuple:
     """Exact ZOH matrices of ``km e'' + kb e' + kk e = f`` over ``dt`` (mpmath, 50 digits)."""
+    import mpmath  # here, not at the top: a warm-cache `fxtsym simulate` imports this package (issue 20)
+
     with mpmath.workdps(50):
         aug = mpmath.matrix([[0, 1, 0], [-mpmath.mpf(kk) / km, -mpmath.mpf(kb) / km, 1 / mpmath.mpf(km)],
                              [0, 0, 0]])
@@ -361,10 +394,29 @@ def _check_admittance(step: ca.Function, xd_fn: ca.Function, adm: tuple, m: int,
                               f"km, kb, kk: the exact ZOH update does not apply (max diff {np.max(abs(got - want))})")
 
 
-def _guard_set(ctl, out: dict, m: int) -> tuple:
+def _constant_box_inside(ctl, bounds: str) -> bool:
+    """Whether the scenario's (kc) bound holds the IBLF's constant box at every t, in floating point.
+
+    ``[controller] iblf_bound = "min"`` with symmetric bounds is ``k_d = |o| - |a|`` and the bound is
+    ``|o + a cos(w t + p)|`` (written ``sign(o) (o + a cos)``, or ``o >= 0``): with ``|cos| <= 1`` and
+    rounding monotone, ``fl(o + fl(a c)) >= fl(o - |a|)``, so ``max(-k_c(t), -k_d) = -k_d`` exactly. Then the
+    guard needs no time-varying bound (issue 20: its 2 cos and 4 fmin/fmax were a tenth of the IBLF step).
+    """
+    sc = ctl.scenario
+    opts = getattr(ctl, "options", None) or sc.controller
+    c = getattr(sc, "constraints", None)
+    return (bounds == "scenario" and getattr(ctl, "k_c_design", None) is not None and c is not None
+            and not c.asymmetric and opts.iblf_bound == "min"
+            and (sc.readings.kc_sign == "abs" or all(o >= 0 for o in c.offset)))
+
+
+def _guard_set(ctl, out: dict, m: int, bounds: str = "runtime") -> tuple:
     """``(lower, upper)`` the C accepts: the safety set within the law's barrier domain."""
     lo, hi = out["lower"], out["upper"]
     kd = getattr(ctl, "k_c_design", None)
+    if CONSTANT_IBLF_GUARD and _constant_box_inside(ctl, bounds):
+        k = ca.DM([float(v) for v in kd])
+        return -k + 0 * out["k_c"], k + 0 * out["k_c"]
     if bool(getattr(getattr(ctl.scenario, "constraints", None), "asymmetric", False)):
         if kd is not None:  # IBLF: the constant box of the law
             lo = ca.fmax(lo, ca.DM(list(kd[0])))
@@ -510,14 +562,33 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
     sx = [ca.SX.sym(law.name_in(i), law.sparsity_in(i)) for i in range(law.n_in())]
     args = dict(zip(law.name_in(), sx))
     out = law.call(args)
+    # the step and step_update over the export's stabilising function (fxtsym.codegen._core: the barrier
+    # core's near branch and rates from SymPy's forms); _eval_fn and _ctrl keep the simulator's
+    design = export_design(ctl) if opts.gains == "compiled" else None
+    out_x = out if design is None else law_function(
+        replace(ctl, design=design), reference=opts.reference, bounds=opts.bounds, gains=opts.gains).call(args)
     Jq = ca.substitute(ctl.task.J, ctl.task.q, args["q"])
     detJ = ca.det(Jq) if Jq.size1() == Jq.size2() else ca.sqrt(ca.det(Jq @ Jq.T))
-    lo, hi = _guard_set(ctl, out, m)
+    lo, hi = _guard_set(ctl, out, m, opts.bounds)
     guard = [out["x"], out["x_r"], lo, hi, detJ]
     ins = list(law.name_in())
-    tau = ca.Function(prefix + "_tau", sx, [out["tau"], *guard], ins, ["tau", *GUARD], {"cse": True})
-    both = ca.Function(prefix + "_both", sx, [out["tau"], out["dW"], *guard], ins, ["tau", "dW", *GUARD],
-                       {"cse": True})
+    # the step and the fused step_update are rewritten (exact algebra, fxtsym.codegen._rewrite); _ctrl and
+    # _eval_fn keep the law's own operations
+    tau_law = ca.Function(prefix + "_tau", sx, [out_x["tau"], *guard], ins, ["tau", *GUARD], {"cse": True})
+    both_law = ca.Function(prefix + "_both", sx, [out_x["tau"], out_x["dW"], *guard], ins, ["tau", "dW", *GUARD],
+                           {"cse": True})
+    tau, both = rewrite(tau_law), rewrite(both_law)
+    tau_fast = both_fast = branch = tau_near = both_near = None
+    if FAST_PATH:
+        tau_fast, branch, count = rewrite(tau_law, branch=True, name=prefix + "_tau_fast")
+        both_fast, _, _ = rewrite(both_law, branch=True, name=prefix + "_both_fast")
+        if NEAR_PATH:
+            tau_near, _, _ = rewrite(tau_law, branch=True, assume=1.0, name=prefix + "_tau_near")
+            both_near, _, _ = rewrite(both_law, branch=True, assume=1.0, name=prefix + "_both_near")
+        branch = ca.Function(prefix + "_branch", branch.sx_in(), branch.call(branch.sx_in()),
+                             list(branch.name_in()), ["branch"], {"cse": True})
+        if count == 0:  # nothing to specialise: the fast Functions would be the full ones
+            tau_fast = both_fast = branch = tau_near = both_near = None
     eval_fn = ca.Function(prefix + "_eval_fn", sx, [out[k] for k in law.name_out()], ins,
                           [k for k in law.name_out()], {"cse": True})
 
@@ -550,4 +621,5 @@ def controller_code(name: str, scenario=None, *, controller=None, step: ca.Funct
                           n_xa, n_W, dt, opts, tuple(input_names), tuple(gain_names), _default_gains(scenario),
                           tuple(float(v) for v in task_origin(scenario)), _w_limit(scenario, ctl.nn_law, bool(gain_names)),
                           ctl.nn_law, bool(check_jacobian), float(det_tol), A, B, Ad, Bd, plant_step, kinematics,
-                          tuple(scenario.sim.q0), tuple(scenario.sim.dq0), scenario, orientation)
+                          tuple(scenario.sim.q0), tuple(scenario.sim.dq0), scenario, orientation, tau_fast, both_fast,
+                          branch, tau_near, both_near)

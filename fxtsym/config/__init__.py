@@ -26,7 +26,7 @@ from fxtsym.config._admittance import Admittance
 from fxtsym.config._barrier import Barrier
 from fxtsym.config._base import ConfigError, field_docs, odd_ratio, parse_formula, parse_number, read_toml
 from fxtsym.config._bounds import BoundsSettings
-from fxtsym.config._constraints import T, Constraints, parse_time_expression
+from fxtsym.config._constraints import Constraints, parse_time_expression
 from fxtsym.config._controller import NN_LAWS, REG_SCOPES, ControllerSettings
 from fxtsym.config._gains import Gains
 from fxtsym.config._nn import NNConfig
@@ -43,3 +43,11 @@ __all__ = ["ConfigError", "READINGS", "NN_LAWS", "REG_SCOPES", "TABLES", "Plant"
            "BoundsSettings", "Barrier", "Scenario", "check", "paper_scenario", "load", "read_toml", "from_dict",
            "parse_number", "odd_ratio", "parse_time_expression", "parse_formula", "field_docs", "T", "Perturbation",
            "ForceSpike", "Plugins", "get_path", "with_paths", "CONTROL_MODES"]
+
+
+# ``T``, the time symbol of the formulas, is a SymPy symbol: made on first access, so that reading a scenario
+# without formulas never imports SymPy (:func:`fxtsym.config._constraints.time_symbol`)
+from fxtsym._lazy import attach  # noqa: E402
+from fxtsym.config._constraints import time_symbol  # noqa: E402
+
+__getattr__, __dir__ = attach(__name__, {}, {"T": time_symbol})

@@ -61,14 +61,14 @@ class Barrier:
         ``""`` (the paper's), the integrand's text, or ``"V=" + V``; a name is resolved in the live
         registry (``""`` if it is not registered: :func:`fxtsym.config.check` reports that).
         """
-        from fxtsym.blf._vform import V_PREFIX
-
         if self.name.strip():
             from fxtsym.blf._registry import lookup_barrier
 
             entry = lookup_barrier(self.name.strip())
             return entry.spec if entry is not None else ""
         if self.V.strip():
+            from fxtsym.blf._vform import V_PREFIX  # a SymPy module: only for a barrier given as V
+
             return V_PREFIX + self.V
         return self.integrand
 

@@ -254,7 +254,9 @@ def with_field_docs(cls):
     """Class decorator: the attribute docstring of each field (do-mpc style) also in ``help(cls)``.
 
     Python drops the string literal after a field at run time; this reads it from the source and
-    appends a numpydoc ``Attributes`` section to the class docstring.
+    appends a numpydoc ``Attributes`` section to the class docstring. The source is read on the first
+    access of ``cls.__doc__`` (``help``, numpydoc), not when the class is defined: reading and parsing the
+    sources of the sixteen tables cost 0.1 s of every ``import fxtsym.config`` (issue 20).
 
     Parameters
     ----------
@@ -266,15 +268,30 @@ def with_field_docs(cls):
     type
         ``cls``, with ``__doc__`` extended.
     """
-    import inspect
-    import textwrap
-
-    docs = field_docs(cls)
-    rows = [f"{name} : {cls.__annotations__.get(name, '')}\n"
-            + textwrap.fill(doc, 96, initial_indent="    ", subsequent_indent="    ") for name, doc in docs.items()]
-    if rows:
-        cls.__doc__ = (inspect.cleandoc(cls.__doc__ or "") + "\n\nAttributes\n----------\n" + "\n".join(rows))
+    cls.__doc__ = _FieldDocs(cls.__doc__)
     return cls
+
+
+class _FieldDocs:
+    """A class's ``__doc__`` with its fields' docstrings, made on first access (``type.__doc__`` calls the
+    ``__get__`` of what the class dict holds under ``__doc__``)."""
+
+    def __init__(self, doc):
+        self.doc, self.full = doc, None
+
+    def __get__(self, obj, owner=None):
+        if self.full is None:
+            import inspect
+            import textwrap
+
+            cls = owner if owner is not None else type(obj)
+            docs = field_docs(cls)
+            rows = [f"{name} : {cls.__annotations__.get(name, '')}\n"
+                    + textwrap.fill(doc, 96, initial_indent="    ", subsequent_indent="    ")
+                    for name, doc in docs.items()]
+            self.full = (inspect.cleandoc(self.doc or "") + "\n\nAttributes\n----------\n" + "\n".join(rows)
+                         if rows else self.doc)
+        return self.full
 
 
 def field_docs(cls) -> dict:

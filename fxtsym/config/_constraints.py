@@ -9,15 +9,36 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
-import sympy as sp
-
+from fxtsym._lazy import attach
 from fxtsym.config._base import parse_formula, raise_if, type_problems, vec, with_field_docs
 
 __all__ = ["Constraints", "T", "parse_time_expression"]
 
-#: the time symbol of ``lower``/``upper`` expressions
-T = sp.Symbol("t", real=True)
+if TYPE_CHECKING:
+    import sympy as sp
+
+    T: sp.Symbol  # the time symbol ``t`` of ``lower``/``upper`` expressions: :func:`time_symbol`
+
+
+@lru_cache(maxsize=None)
+def time_symbol():
+    """:data:`T`, the time symbol ``t`` of the formulas of a scenario (made on first use: SymPy is imported
+    only where a formula is parsed, so a scenario without formulas is read without it).
+
+    Returns
+    -------
+    sympy.Symbol
+        ``Symbol("t", real=True)``.
+    """
+    import sympy as sp
+
+    return sp.Symbol("t", real=True)
+
+
+# ``T``: :func:`time_symbol` (PEP 562; ``from fxtsym.config._constraints import T`` imports SymPy then)
+__getattr__, _ = attach(__name__, {}, {"T": time_symbol})
 
 
 @lru_cache(maxsize=256)
@@ -41,6 +62,9 @@ def parse_time_expression(text: str, *, heaviside: bool = False) -> sp.Expr:
     ValueError
         If the text does not parse, or has a free symbol other than ``t``.
     """
+    import sympy as sp
+
+    T = time_symbol()
     what = "a formula of fe or x_d" if heaviside else "a bound"
     names = {"t": T, "Heaviside": sp.Heaviside} if heaviside else {"t": T}
     try:

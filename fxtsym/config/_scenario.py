@@ -19,7 +19,7 @@ from fxtsym.config._admittance import Admittance
 from fxtsym.config._barrier import Barrier
 from fxtsym.config._base import ConfigError, parse_number, raise_if, read_toml, with_field_docs
 from fxtsym.config._bounds import BoundsSettings
-from fxtsym.config._constraints import T, Constraints
+from fxtsym.config._constraints import Constraints
 from fxtsym.config._controller import ControllerSettings
 from fxtsym.config._gains import Gains
 from fxtsym.config._nn import NNConfig
@@ -105,7 +105,7 @@ def _asymmetric_gap(lower: tuple, upper: tuple, t_final: float, dt: float) -> li
     """The first sample per axis at which ``k_u - k_l <= 0`` on the control grid, as problems."""
     import sympy as sp
 
-    from fxtsym.config._constraints import parse_time_expression
+    from fxtsym.config._constraints import T, parse_time_expression
 
     grid = np.arange(int(round(t_final / dt)) + 1) * dt
     out = []
@@ -216,7 +216,7 @@ def _joint_space_checks(plant, c, tr, st, robot: str) -> tuple:
     # robot: the URDF's content key, only for the cache (the limits are the file's, the plant names the file)
     import sympy as sp
 
-    from fxtsym.config._constraints import parse_time_expression
+    from fxtsym.config._constraints import T, parse_time_expression
     from fxtsym.config._signals import MAX_GRID, numeric, parse_signal
 
     out, p = [], plant

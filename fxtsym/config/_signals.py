@@ -21,11 +21,16 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 
-from fxtsym.config._constraints import T, parse_time_expression
+from fxtsym.config._constraints import parse_time_expression, time_symbol
+
+# SymPy is imported inside the functions that parse or derive a formula: a scenario without formulas
+# (the paper's) is read without it (issue 20: a warm-cache `fxtsym simulate` never imports it)
+if TYPE_CHECKING:
+    import sympy as sp
 
 __all__ = ["parse_signal", "signal_parse_problems", "reference_derivatives", "numeric", "signal_problems",
            "reach_problems", "MAX_GRID"]
@@ -53,6 +58,8 @@ def parse_signal(text: str) -> sp.Expr:
     ValueError
         If the text is not an allowed formula in ``t`` alone, or is not real.
     """
+    import sympy as sp
+
     expr = parse_time_expression(text, heaviside=True)
     if expr.has(sp.I):
         raise ValueError(f"{text!r} is not real (it has the imaginary unit)")
@@ -88,6 +95,8 @@ def signal_parse_problems(table: str, key: str, texts: tuple) -> list:
 
 def _strip(expr: sp.Expr):
     """``expr`` without its ``DiracDelta`` terms, and those terms as ``(weight, argument)`` pairs."""
+    import sympy as sp
+
     deltas = sorted(expr.atoms(sp.DiracDelta), key=str)
     out = []
     for d in deltas:
@@ -119,6 +128,9 @@ def reference_derivatives(text: str) -> tuple:
     ValueError
         As :func:`parse_signal`.
     """
+    import sympy as sp
+
+    T = time_symbol()
     x = parse_signal(text)
     dx, imp1 = _strip(sp.diff(x, T))
     ddx, imp2 = _strip(sp.diff(dx, T))
@@ -137,7 +149,9 @@ def numeric(expr: sp.Expr):
     callable
         ``f(t) -> numpy.ndarray`` of the shape of ``t`` (constants broadcast; NaN where it is not real).
     """
-    f = sp.lambdify(T, expr, modules=[{"Heaviside": lambda x, h0=0.5: np.heaviside(x, float(h0))}, "numpy"])
+    import sympy as sp
+
+    f = sp.lambdify(time_symbol(), expr, modules=[{"Heaviside": lambda x, h0=0.5: np.heaviside(x, float(h0))}, "numpy"])
 
     def ev(ts):
         ts = np.asarray(ts, dtype=float)
@@ -178,6 +192,9 @@ def _roots(f, grid: np.ndarray) -> list:
 
 def _impulse_problems(where: str, text: str, impulses, grid) -> list:
     """A jump of ``x_d`` or of its velocity inside the run (a ``DiracDelta`` of nonzero weight)."""
+    import sympy as sp
+
+    T = time_symbol()
     out = []
     for order, weight, arg, higher in impulses:
         what = "jumps" if order == 1 else "has a kink (its velocity jumps)"

@@ -11,7 +11,6 @@ A robot is named by a path (relative to the scenario file) or by the name of a r
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -331,6 +330,7 @@ def _check_numbers(root, path: Path) -> None:
 @lru_cache(maxsize=16)
 def _read_urdf(path: Path, mtime_ns: int, size: int) -> UrdfDescription:
     import hashlib
+    import xml.etree.ElementTree as ET  # only a URDF plant reads XML
 
     try:
         data = path.read_bytes()

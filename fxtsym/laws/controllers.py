@@ -70,7 +70,7 @@ import casadi as ca
 import numpy as np
 
 from fxtsym.models.admittance import admittance_accel, desired_sx, human_force_sx
-from fxtsym.config import ConfigError, ControllerSettings, Scenario, T
+from fxtsym.config import ConfigError, ControllerSettings, Scenario
 from fxtsym.laws.stabilising import design_function
 from fxtsym.laws.rbfnn import adaptive_law, nn_output, rbf_features, signed_power
 from fxtsym.laws.registry import ControllerSpec, names, spec
@@ -139,6 +139,7 @@ def bounds_sx(t, scenario: Scenario) -> dict:
     c = scenario.constraints
     if c.asymmetric:
         from fxtsym.blf import sympy_to_casadi
+        from fxtsym.config import T
 
         lo, hi = c.expressions()
         kl = ca.vertcat(*[sympy_to_casadi(e, {T: t}) + 0 * t for e in lo])
@@ -202,6 +203,8 @@ def design_bound(scenario: Scenario, options: ControllerSettings | None = None) 
     c = scenario.constraints
     if c.asymmetric:
         import sympy as sp
+
+        from fxtsym.config import T
 
         lo, hi = c.expressions()
         grid = _run_grid(scenario)

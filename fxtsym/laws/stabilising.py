@@ -25,9 +25,8 @@ from __future__ import annotations
 from functools import lru_cache
 
 import casadi as ca
-import sympy as sp
 
-from fxtsym import blf
+from fxtsym import blf  # lazy: the SymPy core is imported when a law is built
 from fxtsym.laws.rbfnn import signed_power
 
 __all__ = ["design_function", "SYMMETRIC_INPUTS", "ASYMMETRIC_INPUTS", "OUTPUTS"]
@@ -42,6 +41,8 @@ OUTPUTS = ("alpha", "dalpha", "gain", "V1")
 
 def _printed_omega_sx(z1, xr, k, order: int = 4, tau: float = 1e-3):
     """(s3_7) *as printed* (reading ``omega="printed"``), with a SymPy Taylor branch near ``z1 = 0``."""
+    import sympy as sp
+
     from fxtsym.laws.printed import printed_omega  # the single transcription of (s3_7)
 
     expr = printed_omega()

@@ -17,10 +17,14 @@ import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-import casadi as ca
-import sympy as sp
+from typing import TYPE_CHECKING
 
-from fxtsym.blf import sympy_to_casadi
+import casadi as ca
+
+# SymPy (and the core's sympy_to_casadi) is imported by the functions that derive: a loop taken from the
+# disk cache never imports it (issue 20)
+if TYPE_CHECKING:
+    import sympy as sp
 
 __all__ = ["true_arm_function", "PlanarArm", "paper_arm", "cartesian_coefficients", "planar_arm_sympy", "paper_two_link_printed",
            "PlantModel", "export_plant_model", "paper_disturbance_sympy", "GRAVITY"]
@@ -138,6 +142,8 @@ def paper_disturbance_sympy(q) -> sp.Matrix:
     sympy.Matrix
         The 2 x 1 disturbance torque.
     """
+    import sympy as sp
+
     c1, s2 = sp.cos(q[0]), sp.sin(q[1])
     f = 4 * c1 * s2 + 6 * c1**2 - 2
     return sp.Matrix([f, -f])
@@ -167,6 +173,8 @@ def planar_arm_sympy(n: int, closed_form: bool | None = None) -> dict:
     ValueError
         If ``n < 1``.
     """
+    import sympy as sp
+
     from fxtsym._io import disk_memo, source_key
 
     if n < 1:
@@ -206,6 +214,8 @@ def _planar_arm_sympy(n: int, closed_form: bool | None = None) -> dict:
     ValueError
         If ``n < 1``.
     """
+    import sympy as sp
+
     if n < 1:
         raise ValueError(f"n must be >= 1 links, got {n}")
     closed_form = n > 3 if closed_form is None else closed_form
@@ -254,6 +264,8 @@ def paper_two_link_printed() -> dict:
         The printed ``tau`` equations, ``M``, ``C``, ``G``, ``F`` and ``J`` in the symbols
         of :func:`planar_arm_sympy` ``(2)``.
     """
+    import sympy as sp
+
     s = planar_arm_sympy(2)
     q1, q2 = s["q"]
     dq1, dq2 = s["dq"]
@@ -366,6 +378,8 @@ _ANGLE_ADDITION = True
 
 def _angle_coefficients(arg, qs) -> tuple | None:
     """Integer coefficients of ``arg`` in the joint angles ``qs``, or ``None`` if it is not such a sum."""
+    import sympy as sp
+
     coeffs = {}
     for term in sp.Add.make_args(arg):
         c, v = term.as_coeff_Mul()
@@ -400,6 +414,8 @@ def _angle_table(qs, q):
 
 def _trig_substitutions(exprs, qs, q) -> tuple:
     """``(xreplace map atom -> dummy, dummy -> CasADi value)`` for each ``sin``/``cos`` of an angle sum in ``exprs``."""
+    import sympy as sp
+
     table, rep, vals = _angle_table(qs, q), {}, {}
     for e in exprs:
         for atom in e.atoms(sp.sin, sp.cos):
@@ -438,6 +454,8 @@ def export_plant_model(arm: PlanarArm | None = None, *, angle_addition: bool | N
         ``kinematics`` (q, dq -> x, dx, J, Jdot) and, for two links, ``cartesian``
         (q, dq -> Mx, Cx, Gx, Fx).
     """
+    from fxtsym.blf import sympy_to_casadi
+
     arm = arm if arm is not None else paper_arm()
     s = planar_arm_sympy(arm.n)
     q, dq = ca.SX.sym("q", arm.n), ca.SX.sym("dq", arm.n)

@@ -7,9 +7,16 @@ import numpy as np
 
 from fxtsym import config
 from fxtsym.reproduction import plots
+from fxtsym.reproduction._runs import Digest
 from fxtsym.laws.registry import specs
 
-__all__ = ["chattering", "table2_md", "reproduction_md", "CHATTER_WINDOWS", "STOP_STUDY"]
+__all__ = ["chattering", "table2_md", "reproduction_md", "CHATTER_WINDOWS", "STOP_STUDY", "EPS_ROWS",
+           "TIGHT_TOLERANCE"]
+
+#: (abstol, reltol) of the check of the CVODES rows' tolerance (100x the default)
+TIGHT_TOLERANCE = (1e-12, 1e-11)
+#: the two CVODES rows that measure the regularisation where the unregularised law runs
+EPS_ROWS = ("eps=0, cvodes continuous, x0=from_q0 (fxt)", "eps=1e-4, cvodes continuous, x0=from_q0 (fxt)")
 
 #: the labels of the runs that say when the stopping NN controllers stop, in the order of the text
 STOP_STUDY = ("1 kHz ZOH (default)", "10 kHz ZOH", "continuous, RK4 0.25 ms", "continuous, RK4 25 us",
@@ -49,7 +56,7 @@ def _fmt(x, spec=".3g"):
     return "—" if x is None or (isinstance(x, float) and not np.isfinite(x)) else format(x, spec)
 
 
-def table2_md(results, failed, source=None, best=None, search=None) -> str:
+def table2_md(results, failed, source=None, best=None, search=None, stored=False) -> str:
     from fxtsym.sim import RMSE_ERROR
 
     best = best or {}
@@ -64,7 +71,10 @@ def table2_md(results, failed, source=None, best=None, search=None) -> str:
     if best:
         lines += ["", "**Search's best common setting** (`fxtsym reproduce --search`, `table2_search.md`): "
                   + ", ".join(f"`{k} = {v}`" for k, v in search["best"]["params"].items())
-                  + ". The printed values stay the defaults: the paper states none of these."]
+                  + ". The printed values stay the defaults: the paper states none of these. "
+                  + ("Its RMSE are the numbers the search stored in `table2_search.json`, not run by this "
+                     "reproduce (`fxtsym reproduce --search-best` runs them here)." if stored else
+                     "Its RMSE are of its runs in this reproduce (`--search-best`).")]
     head = "| controller | axis | ours | paper | ours / paper | min margin (scenario) | min margin (law) |"
     lines += ["", head + (" search's best common | its ratio |" if best else ""),
               "|---" * (7 + 2 * bool(best)) + "|"]
@@ -124,7 +134,8 @@ def _claims(main, summaries) -> list:
     return out
 
 
-def reproduction_md(scenario, main, alt, summaries, figs, wall, source=None, alt_lyap=None) -> str:
+def reproduction_md(scenario, main, alt, summaries, figs, wall, source=None, alt_lyap=None, workers=1,
+                    tolerance=None) -> str:
     rd = scenario.readings
     paper = scenario == config.paper_scenario()
     first = next(iter(summaries.values()))
@@ -135,7 +146,7 @@ def reproduction_md(scenario, main, alt, summaries, figs, wall, source=None, alt
          f"{len(summaries)} controllers, {first.get('t_final', scenario.sim.t_final):g} s at "
          f"{1 / first.get('dt', scenario.sim.dt):g} Hz, integrator "
          f"{first.get('integrator')}, control {first.get('control')}; "
-         f"all runs took {wall:.1f} s wall.", "",
+         f"all runs took {wall:.1f} s wall ({'in one process' if workers <= 1 else f'{workers} processes'}).", "",
          "## Readings chosen (defaults)" if paper else "## Readings", "",
          "| reading | value | why |", "|---|---|---|"]
     docs = config.field_docs(config.Readings)
@@ -164,42 +175,90 @@ def reproduction_md(scenario, main, alt, summaries, figs, wall, source=None, alt
               "leaves the constraint set is reported, not hidden.", "",
               "| variant | controller | what | outcome | RMSE | min margin (scenario) [m] | min margin (law) [m] | "
               "min W_hat | max abs u [N] |", "|---|---|---|---|---|---|---|---|---|"]
-    for label, (name, what, res, err) in alt.items():
-        if err is not None and res is None:
+    for label, (name, what, d, err) in alt.items():
+        if err is not None and d is None:
             L.append(f"| `{label}` | {name} | {what} | refused: {str(err).splitlines()[-1]} | — | — | — | — | — |")
             continue
-        s = res.summary() if res is not None and len(res) > 1 else None
+        s = d.summary if d is not None else None
         outcome = "ran" if err is None else f"**stopped**: {str(err).split(';')[0]}"
         if s is None:
             L.append(f"| `{label}` | {name} | {what} | {outcome} | — | — | — | — | — |")
         else:
             L.append(f"| `{label}` | {name} | {what} | {outcome} | "
                      f"{', '.join(f'{v:.3g}' for v in s['rmse'])} | {_margin_cell(s['min_margin'])} | "
-                     f"{_margin_cell(s['min_margin_law'])} | {_fmt(float(res.W.min()) if res.W.size else None)} | "
-                     f"{s['max_abs_u']:.3g} |")
-    a, b = alt.get("eps=0, cvodes continuous, x0=from_q0 (fxt)"), alt.get("eps=1e-4, cvodes continuous, x0=from_q0 (fxt)")
+                     f"{_margin_cell(s['min_margin_law'])} | {_fmt(d.W_min)} | {s['max_abs_u']:.3g} |")
+    a, b = alt.get(EPS_ROWS[0]), alt.get(EPS_ROWS[1])
     if a and b and a[3] is None and b[3] is None:
-        sa, sb = a[2].summary(), b[2].summary()
-        drm = max(abs(x - y) / abs(y) for x, y in zip(sa["rmse"], sb["rmse"]))
-        du = abs(sa["max_abs_u"] - sb["max_abs_u"]) / sb["max_abs_u"]
-        effort = [float(np.sqrt(np.mean(r.u ** 2))) for r in (a[2], b[2])]
+        sa, sb = a[2].summary, b[2].summary
         L += ["", f"Regularisation sig_eps(z)^r = z (z^2 + eps^2)^((r-1)/2), eps = 1e-4, against the unregularised "
               f"law where that one runs (FxTTVIBLF, CVODES, continuous control, x0=from_q0): RMSE differs by "
-              f"{drm:.2g} (relative, worst axis), max abs u by {du:.2g}, RMS control effort "
-              f"{effort[0]:.6g} vs {effort[1]:.6g} N. With x0=origin_at_q0, z1_2(0) = 0 exactly and the "
+              f"{_rel_diff(sa['rmse'], sb['rmse']):.2g} (relative, worst axis), max abs u by "
+              f"{_rel_diff([sa['max_abs_u']], [sb['max_abs_u']]):.2g}, RMS control effort "
+              f"{a[2].u_rms:.6g} vs {b[2].u_rms:.6g} N. With x0=origin_at_q0, z1_2(0) = 0 exactly and the "
               "unregularised derivative |z1|^(2q_c-2) is infinite at t = 0 (the eps=0 row above)."]
+    L += _cvodes_md(alt, tolerance or {})
     L += ["", "## The paper's qualitative claims" + ("" if paper else ", measured on this scenario"), "",
           "| claim | holds? | evidence |", "|---|---|---|"]
     for claim, holds, ev in _claims(main, summaries):
         L.append(f"| {claim} | {'yes' if holds else '**no**'} | {ev} |")
     L += _lyapunov_md(summaries, alt_lyap or {})
     if paper:
-        L += _nn_stops(main, failed_of(summaries), alt)
+        L += _nn_stops({n: Digest.of(r) for n, r in main.items()}, failed_of(summaries), alt)
         L += _paper_differences()
     L += ["", "## Figures", ""]
     for fname in figs:
         L.append(f"- ![{fname}]({fname})")
     return "\n".join(L) + "\n"
+
+
+def _rel_diff(a, b) -> float:
+    """The largest relative difference of two equally long sequences."""
+    return max(abs(x - y) / abs(y) for x, y in zip(a, b))
+
+
+def _cvodes_md(alt, tolerance) -> list:
+    """How the CVODES rows are integrated, and their tolerance measured against a 100x tighter one.
+
+    ``tolerance``: ``{row label: (tight-tolerance Digest, Stop or None)}`` of this run's check runs.
+    """
+    from fxtsym.sim._loop import CVODES_MAX_STEPS
+
+    rows = [k for k, v in alt.items() if v[2] is not None and "CVODES" in k.upper()]
+    if not rows:
+        return []
+    L = ["", "## The CVODES rows", "",
+         "CVODES (variable-step BDF) integrates these continuous-control rows with the right-hand side and its "
+         "Jacobian compiled to C, in one solve across the samples (the continuous law changes nothing at a "
+         "sample time), the states output on the sample grid. Earlier versions of `fxtsym reproduce` restarted "
+         "the solver at every sample; their numbers of these rows agree with these to the digits their reports "
+         "printed, not to the bit (the Table II runs and the fixed-step rows are the same to the bit). A run stops "
+         f"where CVODES gives up within one sample ({CVODES_MAX_STEPS} steps: `CV_TOO_MUCH_WORK`). Tolerances: abstol 1e-10, "
+         f"reltol 1e-9, measured against a solve with abstol {TIGHT_TOLERANCE[0]:g}, reltol "
+         f"{TIGHT_TOLERANCE[1]:g} in this run:", "",
+         "| row | RMSE (1e-10, 1e-9) | RMSE (tighter) | relative difference | stops at t [s] (1e-10, 1e-9) | "
+         "stops at t [s] (tighter) |", "|---|---|---|---|---|---|"]
+    for k in rows:
+        d, e = alt[k][2], alt[k][3]
+        td, te = tolerance.get(k, (None, None))
+        if d.summary is None or td is None or td.summary is None:
+            continue
+        stop = "ran to the end" if e is None else f"{e.t:.6g}"
+        tstop = "ran to the end" if te is None else f"{te.t:.6g}"
+        L.append(f"| `{k}` | {', '.join(f'{v:.10g}' for v in d.summary['rmse'])} | "
+                 f"{', '.join(f'{v:.10g}' for v in td.summary['rmse'])} | "
+                 f"{_rel_diff(d.summary['rmse'], td.summary['rmse']):.2g} | {stop} | {tstop} |")
+    a, b = tolerance.get(EPS_ROWS[0]), tolerance.get(EPS_ROWS[1])
+    if a and b and a[1] is None and b[1] is None and a[0].summary and b[0].summary:
+        d_tight = _rel_diff(a[0].summary["rmse"], b[0].summary["rmse"])
+        d_def = _rel_diff(alt[EPS_ROWS[0]][2].summary["rmse"], alt[EPS_ROWS[1]][2].summary["rmse"])
+        err = max(_rel_diff(alt[k][2].summary["rmse"], tolerance[k][0].summary["rmse"]) for k in EPS_ROWS)
+        L += ["", f"The regularisation's effect on the RMSE (eps=0 against eps=1e-4, worst axis) is {d_def:.2g} at "
+              f"the default tolerance and {d_tight:.2g} at the tighter one, while each RMSE moves by up to {err:.2g} "
+              "between the two tolerances (an error the two runs share: the same law away from z = 0): "
+              + ("the effect is the same at both tolerances, so it is resolved." if abs(d_def - d_tight) <= 0.3 * d_tight
+                 else "the effect changes with the tolerance, so it is not resolved: the two laws are the same to "
+                      "that accuracy.")]
+    return L
 
 
 def failed_of(summaries) -> dict:
@@ -236,7 +295,10 @@ def _lyapunov_md(summaries, alt_lyap) -> list:
 
 
 def _nn_stops(main, stopped, alt) -> list:
-    """When the NN controllers that stop do so, under each sampling and integrator (measured in this run)."""
+    """When the NN controllers that stop do so, under each sampling and integrator (measured in this run).
+
+    ``main``: the :class:`fxtsym.reproduction._runs.Digest` of each default run; ``alt``: the variants' rows.
+    """
     if not stopped:
         return []
     L = ["", "## When and where the NN controllers stop", "",
@@ -249,10 +311,9 @@ def _nn_stops(main, stopped, alt) -> list:
             v = alt.get(f"{label} ({n})")
             if v is not None and v[2] is not None:
                 rows.append((label, v[2], None if v[3] is None else float(v[3].t)))
-        for label, res, t in rows:
-            lm = float(res.law_margin().min()) if len(res) else None
+        for label, d, t in rows:
             L.append(f"| {plots.label(n)} | {label} | {'ran to the end' if t is None else f'{t:.4g}'} | "
-                     f"{_fmt(lm)} | {_fmt(float(res.W.min()) if res.W.size else None)} |")
+                     f"{_fmt(d.law_margin_min)} | {_fmt(d.W_min)} |")
     return L
 
 

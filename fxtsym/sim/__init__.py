@@ -70,15 +70,26 @@ Modules (each small enough to read at once; every public name is re-exported her
 """
 from __future__ import annotations
 
-from fxtsym.sim.results import RMSE_ERROR, SimResult, SimulationError
-from fxtsym.sim._c_backend import simulate_c
-from fxtsym.sim._cache import clear_cache, sim_cache_dir
-from fxtsym.sim._common import CHUNK, CONTROL_MODES, INTEGRATORS, LOGGED, RUNTIME_PATHS
-from fxtsym.sim._feasibility import check_feasible
-from fxtsym.sim._loop import Simulator, build_simulator, sensor_noise
-from fxtsym.sim._parametric import ParametricSimulator, runtime_paths, simulator_for
-from fxtsym.sim._sampling import SamplingCheck, SamplingWarning, sampling_check
-from fxtsym.sim._simulate import result_from_log, simulate
+# Every name is imported from its module on first access (PEP 562): `fxtsym simulate` with a loop on
+# disk imports what it runs, not the parametric simulator, the C backend or SymPy (issue 20).
+_MODULES = {
+    "fxtsym.sim.results": ("RMSE_ERROR", "SimResult", "SimulationError"),
+    "fxtsym.sim._c_backend": ("simulate_c",),
+    "fxtsym.sim._cache": ("clear_cache", "sim_cache_dir"),
+    "fxtsym.sim._common": ("CHUNK", "CONTROL_MODES", "INTEGRATORS", "LOGGED", "RUNTIME_PATHS"),
+    "fxtsym.sim._feasibility": ("check_feasible",),
+    "fxtsym.sim._loop": ("Simulator", "build_simulator", "sensor_noise"),
+    "fxtsym.sim._parametric": ("ParametricSimulator", "runtime_paths", "simulator_for"),
+    "fxtsym.sim._sampling": ("SamplingCheck", "SamplingWarning", "sampling_check"),
+    "fxtsym.sim._simulate": ("result_from_log", "simulate"),
+}
+_LAZY = {name: mod for mod, names in _MODULES.items() for name in names}
+
+
+from fxtsym._lazy import attach  # noqa: E402
+
+__getattr__, __dir__ = attach(__name__, _LAZY)
+
 
 __all__ = ["SimResult", "SimulationError", "RMSE_ERROR", "simulate", "simulate_c", "build_simulator", "Simulator", "INTEGRATORS",
            "CONTROL_MODES", "LOGGED", "check_feasible", "result_from_log", "CHUNK", "RUNTIME_PATHS",

@@ -216,46 +216,158 @@ def _structure(scenario: Scenario, paths=RUNTIME_PATHS) -> tuple:
     return tuple(out)
 
 
+#: the format of a disk-cache entry (an entry of another format is a miss)
+_ENTRY_FORMAT = 2
+#: the files of an entry besides ``meta.json`` (``samp.casadi`` only where the loop has a sampling map)
+_ENTRY_FILES = ("log.casadi", "kin.casadi", "bound.casadi", "samp.casadi", "run.so")
+#: loops this process built (not loaded): ``count`` and ``seconds`` (what a campaign reports per worker)
+BUILDS = {"count": 0, "seconds": 0.0}
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _discard(d: Path) -> None:
+    """Remove an entry: renamed away first (atomic), so that no reader meets it half-deleted."""
+    trash = d.with_name(f".trash-{d.name}-{os.getpid()}-{os.urandom(4).hex()}")
+    try:
+        os.rename(d, trash)
+    except OSError:
+        return  # gone already, or replaced by another process
+    shutil.rmtree(trash, ignore_errors=True)
+
+
+def _publish(tmp: Path, dest: Path) -> None:
+    """Move a complete entry ``tmp`` to ``dest`` in one rename; if another process published ``dest`` first
+    (same key: the same loop), its entry stays and ``tmp`` is dropped."""
+    try:
+        os.rename(tmp, dest)  # a directory is never visible half-written
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if not dest.is_dir():
+            raise
+
+
 def _save_entry(key: str, e: _Entry) -> None:
-    """Write a disk-cache entry (compiled loops only), atomically; never fatal."""
+    """Write a disk-cache entry (compiled loops only), complete and atomically; never fatal.
+
+    The entry holds everything a process needs to run the loop without building it: the compiled library
+    (copied into the entry), the log, kinematics, bound and sampling Functions, the
+    controller's :class:`_Info` and the SHA-256 of every file (checked on load: a damaged entry is rebuilt).
+    """
     if not e.sim.compiled or not e.sim.library:
         return
     root = sim_cache_dir()
+    tmp = None
     try:
         root.mkdir(parents=True, exist_ok=True)
+        if (root / key / "meta.json").is_file():
+            _save_feas(key, e)  # the loop is there already (another process or an earlier call)
+            return
         tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
         s = e.sim
-        meta = dict(integrator=s.integrator, control=s.control, dt=s.dt, N=s.N, n_sub=s.n_sub, nx=s.nx,
-                    log_sizes=s.log_sizes, chunk=s.chunk, abstol=s.abstol, reltol=s.reltol, rk_chunk=s.rk_chunk,
-                    n_par=s.n_par, noisy=s.noisy, library=s.library, run_name=s.run.name(),
-                    info={k: v for k, v in asdict(e.info).items() if k != "scenario"},
-                    feas={json.dumps(list(k)): v for k, v in e.feas.items()})
-        (tmp / "meta.json").write_text(json.dumps(meta))
+        # a copy, not a hard link: the entry does not share an inode with the library loaded in this process
+        shutil.copyfile(s.library, tmp / "run.so")
         s.log.save(str(tmp / "log.casadi"))
         e.kin.save(str(tmp / "kin.casadi"))
         e.bound.save(str(tmp / "bound.casadi"))
         if e.samp is not None:  # issue 18: the sampling check's map
             e.samp.save(str(tmp / "samp.casadi"))
-        dest = root / key
-        if dest.exists():
-            shutil.rmtree(dest, ignore_errors=True)
-        os.replace(tmp, dest)
+        files = {f: _sha256(tmp / f) for f in _ENTRY_FILES if (tmp / f).is_file()}
+        meta = dict(format=_ENTRY_FORMAT, files=files, integrator=s.integrator, control=s.control, dt=s.dt, N=s.N,
+                    n_sub=s.n_sub, nx=s.nx, log_sizes=s.log_sizes, chunk=s.chunk, abstol=s.abstol, reltol=s.reltol,
+                    rk_chunk=s.rk_chunk, n_par=s.n_par, noisy=s.noisy, run_name=s.run.name(),
+                    info={k: v for k, v in asdict(e.info).items() if k != "scenario"})
+        (tmp / "meta.json").write_text(json.dumps(meta))
+        (tmp / "feas.json").write_text(json.dumps(_feas_json(e)))
+        _publish(tmp, root / key)
     except OSError:
-        shutil.rmtree(tmp, ignore_errors=True) if "tmp" in locals() else None
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _feas_json(e: _Entry) -> dict:
+    return {json.dumps(list(k)): v for k, v in e.feas.items()}
+
+
+def _save_feas(key: str, e: _Entry) -> None:
+    """Replace the feasibility results of an entry on disk (one small file, ``os.replace``: atomic)."""
+    d = sim_cache_dir() / key
+    if not (d / "meta.json").is_file():
+        return
+    part = d / f".feas.{os.getpid()}.{os.urandom(4).hex()}.tmp"
+    try:
+        part.write_text(json.dumps(_feas_json(e)))
+        os.replace(part, d / "feas.json")
+    except OSError:
+        part.unlink(missing_ok=True)
+
+
+def _small_path(kind: str, key: str) -> Path:
+    return sim_cache_dir().parent / f"sim-{kind}" / f"{key}.json"
+
+
+def load_small(kind: str, key: str):
+    """A small JSON result cached on disk beside the loops (``sim-<kind>/<key>.json``), or ``None``.
+
+    Parameters
+    ----------
+    kind : str
+        What it is (a directory name).
+    key : str
+        :func:`_key` of what it depends on.
+
+    Returns
+    -------
+    object or None
+        The stored value, ``None`` when missing or unreadable.
+    """
+    try:
+        return json.loads(_small_path(kind, key).read_text())["value"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def save_small(kind: str, key: str, value) -> None:
+    """Store ``value`` (JSON-able) for :func:`load_small`, atomically (``os.replace``); never fatal.
+
+    Parameters
+    ----------
+    kind : str
+    key : str
+    value : object
+    """
+    path = _small_path(kind, key)
+    part = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(4).hex()}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        part.write_text(json.dumps({"value": value}))
+        os.replace(part, path)
+    except OSError:
+        part.unlink(missing_ok=True)
 
 
 def _load_entry(key: str, scenario: Scenario) -> _Entry | None:
-    """A disk-cache entry, or ``None`` (missing, corrupt, or its library gone: the caller rebuilds)."""
+    """A disk-cache entry, or ``None`` (missing, of another format, damaged: a damaged one is removed and the
+    caller rebuilds)."""
     d = sim_cache_dir() / key
     if not (d / "meta.json").is_file():
         return None
     try:
         meta = json.loads((d / "meta.json").read_text())
-        run = ca.external(meta["run_name"], meta["library"])
+        files = meta["files"]
+        if meta.get("format") != _ENTRY_FORMAT or "run.so" not in files or "log.casadi" not in files:
+            raise ValueError("an entry of another format")
+        for f, digest in files.items():  # a truncated or altered file is a rebuild, never a crash in dlopen
+            if f not in _ENTRY_FILES or _sha256(d / f) != digest:
+                raise ValueError(f"{f}: damaged")
+        library = str(d / "run.so")
+        run = ca.external(meta["run_name"], library)
         log = ca.Function.load(str(d / "log.casadi"))
         kin = ca.Function.load(str(d / "kin.casadi"))
         bound = ca.Function.load(str(d / "bound.casadi"))
-        samp = ca.Function.load(str(d / "samp.casadi")) if (d / "samp.casadi").is_file() else None
+        samp = ca.Function.load(str(d / "samp.casadi")) if "samp.casadi" in files else None
         i = meta["info"]
         kd = i["k_c_design"]
         if kd is not None:
@@ -264,11 +376,14 @@ def _load_entry(key: str, scenario: Scenario) -> _Entry | None:
                      tuple(i["xa0"]), scenario)
         sim = Simulator(info, meta["integrator"], meta["control"], meta["dt"], meta["N"], meta["n_sub"], log, run,
                         True, 0.0, meta["nx"], meta["log_sizes"], meta["chunk"], meta["abstol"], meta["reltol"],
-                        meta["rk_chunk"], meta["n_par"], meta["noisy"], meta["library"])
-        feas = {tuple(json.loads(k)): v for k, v in meta["feas"].items()}
+                        meta["rk_chunk"], meta["n_par"], meta["noisy"], library)
+        try:
+            feas = {tuple(json.loads(k)): v for k, v in json.loads((d / "feas.json").read_text()).items()}
+        except (OSError, ValueError):  # feasibility results are recomputed on demand
+            feas = {}
         return _Entry(sim, info, kin, bound, None, feas, samp)
     except Exception:  # noqa: BLE001 -- any damage means: rebuild
-        shutil.rmtree(d, ignore_errors=True)
+        _discard(d)
         return None
 
 
@@ -293,6 +408,9 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
         if e is not None:
             _MEMORY[key] = e
     if e is None:
+        import time
+
+        t_build = time.perf_counter()
         ctrl = build_controller(controller_name, scenario, options)
         sim = build_simulator(ctrl, integrator=integrator, control=control, dt=dt, t_final=t_final, n_sub=n_sub,
                               compile=compile, abstol=abstol, reltol=reltol, mode=mode, runtime_gains=runtime_gains)
@@ -301,6 +419,8 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
         e = _Entry(replace(sim, ctrl=info), info, _kin_function(ctrl), ctrl.bound,
                    samp=sampling_function(ctrl, control=sim.control, n_sub=sim.n_sub, integrator=integrator,
                                           strict=False))
+        BUILDS["count"] += 1
+        BUILDS["seconds"] += time.perf_counter() - t_build
         _MEMORY[key] = e
         _save_entry(key, e)
     tf = float(scenario.sim.t_final if t_final is None else t_final)
@@ -320,7 +440,7 @@ def _feasibility_problems(key: str, e: _Entry, scenario: Scenario, allow_infeasi
                          allow_infeasible)
         q_true = np.asarray(scenario.sim.q0) + np.asarray(p.per_joint("q0_offset", scenario.n))
         e.feas[fk] = f.problems(scenario.sim.q0, task_origin(scenario), p.spikes, q_true)
-        _save_entry(key, e)
+        _save_feas(key, e)
     return e.feas[fk]
 
 

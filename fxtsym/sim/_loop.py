@@ -9,11 +9,17 @@ import casadi as ca
 import numpy as np
 
 from fxtsym.models.admittance import spike_force_sx, spike_parameters
-from fxtsym.codegen import compiler_available, jit
+from fxtsym.codegen import GENERATED_CFLAGS, compiler_available, jit
 from fxtsym.config import ConfigError, Scenario
 from fxtsym.laws.controllers import (RUNTIME_GAINS, RUNTIME_NN_GAINS, Controller, runtime_law,
                                 runtime_values)
 from fxtsym.sim._common import CHUNK, CONTROL_MODES, INTEGRATORS, LOGGED
+
+
+#: compiler flags of the simulator's loop: -O1 compiles in half the time of -O2 and runs as fast (measured
+#: side by side on the paper's loops: fxt build 0.59 vs 1.38 s, run 0.065 s both); neither reassociates
+#: floating point, so the numbers are the same to the bit
+JIT_FLAGS = ("-O1", *GENERATED_CFLAGS)
 
 
 def sensor_noise(scenario: Scenario, N: int) -> np.ndarray | None:
@@ -56,8 +62,9 @@ def _run_chunks(fun: ca.Function, x0, n_steps: int, chunk: int, mapped: list, *,
 
     ``mapped``: per further input an array of shape ``(n_pad, rows)`` (sliced per chunk), or
     ``("const", array (chunk, rows))`` (the same for every chunk). Output ``i`` of step ``k`` goes to row
-    ``k + offsets[i]`` of an array of ``n_steps + 1`` rows (the caller fills the others); rows past a
-    stop (non-finite state) are NaN.
+    ``k + offsets[i]`` of an array of ``n_steps + 1`` rows (the caller fills the others); with
+    ``stop_nonfinite``, a run whose state turned non-finite ends with the chunk where it did (its last
+    rows NaN).
     """
     n_chunks = -(-n_steps // chunk)
     n_pad = n_chunks * chunk
@@ -84,9 +91,12 @@ def _run_chunks(fun: ca.Function, x0, n_steps: int, chunk: int, mapped: list, *,
         if stop_nonfinite and not np.isfinite(x).all():
             done = a + chunk
             break
+    # a run that stopped ends at its stop chunk: the rows after it are never written, so never resident (a
+    # 10-kHz run that stops at 14 s holds 14 s, not 60)
+    end = min(done, n_steps) + 1
     for i, o in enumerate(outs):
-        o[done + offsets[i]:] = np.nan
-    return [o[:n_steps + 1] for o in outs]
+        o[done + offsets[i]:end] = np.nan
+    return [o[:end] for o in outs]
 
 
 # ----------------------------------------------------------------------------- feasibility
@@ -110,8 +120,8 @@ class Simulator:
     log: ca.Function
     """``log(X, t[, P][, nz])``: the :data:`LOGGED` controller outputs."""
     run: object
-    """The ``mapaccum`` over :attr:`rk_chunk` samples (compiled where a compiler exists), or a cache of them
-    for CVODES."""
+    """The ``mapaccum`` over :attr:`rk_chunk` samples (compiled where a compiler exists); for CVODES a cache of
+    per-sample ``mapaccum``s, or (continuous control without noise) one solve across the samples."""
     compiled: bool
     """Whether :attr:`run` is compiled C."""
     build_s: float
@@ -134,6 +144,8 @@ class Simulator:
     """Whether the loop takes the sensor noise input ``nz`` (``2 n`` per sample)."""
     library: str | None = None
     """The compiled library of :attr:`run`, if any."""
+    dae_compiled: bool = False
+    """CVODES: whether the right-hand side and its Jacobian are compiled C."""
 
     def simulate(self, X0: np.ndarray | None = None, P=None, noise=None) -> tuple:
         """Run the loop from ``X0``.
@@ -174,10 +186,15 @@ class Simulator:
                 extras_last.append(noise[self.N])
             Xs, Ls = _run_chunks(self.run, X0, self.N, ch, mapped, stop_nonfinite=True, offsets=[1, 0])
             Xs[0] = X0
-            k_last = self.N
+            k_last = Xs.shape[0] - 1  # N, or the end of the chunk where the run stopped
             Ls[k_last] = np.asarray(self.log(Xs[k_last], grid[k_last], *extras_last)).ravel() \
                 if np.all(np.isfinite(Xs[k_last])) else np.nan
             return Xs, Ls, time.perf_counter() - t0, None
+        elif isinstance(self.run, _CvodesGrid):
+            Pv = np.asarray(P, dtype=float).ravel() if self.n_par else np.zeros(0)
+            Xs, failure = self.run.run(X0, self.N, Pv)
+            Ls = self.run.logs(Xs, grid, Pv)
+            return Xs.T, Ls, time.perf_counter() - t0, failure
         else:
             extra = []
             if self.n_par:
@@ -199,10 +216,7 @@ class Simulator:
                         try:
                             Xj, Lj = self.run[1](X, grid[j], *[e[:, j] for e in extra])
                         except RuntimeError as exc:
-                            msg = next((ln for ln in str(exc).splitlines() if "mxstep" in ln or "CV_" in ln),
-                                       str(exc).splitlines()[0])
-                            failure = (j, f"{self.integrator} failed on [{grid[j]:g}, {grid[j + 1]:g}] s "
-                                          f"({msg.strip()[:160]})")
+                            failure = (j, _failure_message(exc, grid[j], self.dt))
                             break
                         X = np.asarray(Xj).ravel()
                         Xc.append(X)
@@ -381,7 +395,8 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str | 
         RK4 steps per sample (``"rk"``); default 1 for ZOH (tau is held: the plant alone is smooth)
         and 4 for continuous control (the fixed-time loop is stiff, ``|lambda| ~ 1e3 /s``).
     compile : bool or "auto"
-        Code-generate and compile the ``mapaccum`` loop (``"rk"`` only); ``"auto"``: if a compiler exists.
+        Code-generate and compile the ``mapaccum`` loop (``"rk"``), or the right-hand side with its Jacobian
+        and the logged outputs (``"cvodes"``); ``"auto"``: if a compiler exists.
     abstol, reltol : float
         CVODES tolerances.
     chunk : int, optional
@@ -444,14 +459,33 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str | 
         ode = ca.vertcat(Y[n:2 * n], lp.plant(Y[:n], Y[n:2 * n], o["tau"], fe, Pp), o["dxa"], o["dW"])
         dae = {"x": Y, "p": p, "t": s, "ode": ode}
 
+    dae_compiled = False
+    # continuous control: the law is in each of the 4 n_sub RK4 stages. Expanded, the loop's C repeats it that
+    # often (0.45-0.65 MB, 6-12 s of gcc); the stages as calls of one compiled right-hand side give the same
+    # operations in the same order (the same numbers to the bit) for a tenth of the compile time
+    staged = integrator == "rk" and control == "continuous"
     if integrator == "rk":
-        F = ca.integrator("F", "rk", dae, 0.0, dt, {"number_of_finite_elements": n_sub, "simplify": True}).expand()
+        F = ca.integrator("F", "rk", dae, 0.0, dt, {"number_of_finite_elements": n_sub, "simplify": True})
+        if not staged:
+            F = F.expand()
     else:
-        F = ca.integrator("F", "cvodes", dae, 0.0, dt, {"abstol": abstol, "reltol": reltol,
-                                                          "max_num_steps": 100000})
+        dae, dae_compiled = _compiled_dae(dae, compile)
+        cv_opts = {"abstol": abstol, "reltol": reltol, "max_num_steps": CVODES_MAX_STEPS}
+        if control == "continuous" and not nnz:  # nothing changes at the samples: one solve across them
+            chunk_n = chunk or min(N, 200)
+            run = _CvodesGrid(dae, cv_opts, dt, chunk_n, _compiled_log(logf) if dae_compiled else logf)
+            build_s = time.perf_counter() - t_build
+            return Simulator(ctrl, integrator, control, dt, N, n_sub, logf, run, False, build_s, nx, sizes,
+                             chunk_n, abstol, reltol, 0, npar, False, None, dae_compiled)
+        F = ca.integrator("F", "cvodes", dae, 0.0, dt, cv_opts)
+    if staged:
+        sym = ca.MX
     X, tk = sym.sym("X", nx), sym.sym("t")
     P, nz = sym.sym("P", npar), sym.sym("nz", nnz)
-    out, logx, _ = lp.outputs(X, tk, P, nz if nnz else None)
+    if staged:  # the logged outputs at the sample from the same SX as the expanded step's
+        logx = logf(*([X, tk] + ([P] if npar else []) + ([nz] if nnz else [])))
+    else:
+        out, logx, _ = lp.outputs(X, tk, P, nz if nnz else None)
     if control == "zoh":
         Ynext = F(x0=X[:ny], p=ca.vertcat(out["tau"], tk, P))["xf"]
         Xnext = ca.vertcat(Ynext, X[ny:] + dt * out["dW"])
@@ -468,7 +502,7 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str | 
         rk_chunk = chunk or CHUNK  # the last chunk is padded: the loop does not depend on N
         run = step.mapaccum("fxtsym_sim" if mode == "fixed" else "fxtsym_psim", rk_chunk)
         if compile is True or (compile == "auto" and compiler_available()):
-            c, lib = jit(run, with_path=True)
+            c, lib = jit(run, JIT_FLAGS, with_path=True)
             if c is not None:
                 run, is_compiled, library = c, True, str(lib)
             elif compile is True:
@@ -478,7 +512,103 @@ def build_simulator(ctrl: Controller, *, integrator: str = "rk", control: str | 
         run = _Mapaccums(step)
     build_s = time.perf_counter() - t_build
     return Simulator(ctrl, integrator, control, dt, N, n_sub, logf, run, is_compiled, build_s, nx, sizes,
-                     chunk_n, abstol, reltol, rk_chunk, npar, bool(nnz), library)
+                     chunk_n, abstol, reltol, rk_chunk, npar, bool(nnz), library, dae_compiled)
+
+
+#: CVODES steps allowed per output interval (a sample) before it gives up (``CV_TOO_MUCH_WORK``): CasADi's
+#: default. Where the paper's runs stop, the step size has collapsed (~1e-17 s) and any limit gives up in the
+#: same sample: 1000, 10000 and 100000 gave the same runs to the bit, 10000 a tenth of the time of 100000
+CVODES_MAX_STEPS = 10000
+
+
+def _compiled_dae(dae: dict, compile) -> tuple:
+    """The DAE with its right-hand side and Jacobian compiled (``(dae, compiled?)``).
+
+    CVODES evaluates the right-hand side at every step and the Jacobian at every Newton setup: the
+    same expressions as C instead of CasADi's virtual machine (disk-cached by :func:`fxtsym.codegen.jit`).
+    """
+    if not (compile is True or (compile == "auto" and compiler_available())):
+        return dae, False
+    ins = [dae["t"], dae["x"], dae["p"]]
+    f = ca.Function("fxtsym_ode", ins, ca.cse([dae["ode"]]), ["t", "x", "p"], ["ode"])
+    c = jit(f, JIT_FLAGS, extra=(f.jacobian(),))  # jac_fxtsym_ode: the derivatives CVODES asks for
+    if c is None:
+        if compile is True:
+            raise RuntimeError("compilation of the simulator's right-hand side failed (set compile=False)")
+        return dae, False
+    t, x, p = (ca.MX.sym(n, v.size1()) for n, v in zip(("t", "x", "p"), ins))
+    return {"x": x, "p": p, "t": t, "ode": c(t, x, p)}, True
+
+
+def _compiled_log(logf: ca.Function) -> ca.Function:
+    """The logged outputs as C (evaluated at every sample after the solve; the interpreter takes ~20 us each).
+
+    Renamed: a C function named ``log`` would be libm's.
+    """
+    ins = logf.sx_in()
+    f = ca.Function("fxtsym_log", ins, logf.call(ins), logf.name_in(), logf.name_out())
+    return jit(f, JIT_FLAGS) or logf
+
+
+class _CvodesGrid:
+    """CVODES across the samples of a chunk (continuous control without noise: the right-hand side is smooth
+    across the sample times, so the solve need not restart at each; the states are output on the sample grid).
+
+    Called through its buffers: when CVODES gives up inside a chunk, the states of the samples it completed
+    are already written, so the failing sample is known without a second solve.
+    """
+
+    def __init__(self, dae: dict, opts: dict, dt: float, chunk: int, logf: ca.Function):
+        self.chunk, self.dt, self.logf = chunk, dt, logf
+        self.fun = ca.integrator("F", "cvodes", dae, 0.0, [dt * (k + 1) for k in range(chunk)], opts)
+
+    def run(self, X0, N: int, Pv) -> tuple:
+        """States on the samples ``0..k`` (``k <= N``, columns) and the failure ``(k, message)`` or ``None``."""
+        X = np.array(X0, dtype=float)
+        Xs, failure = [X[:, None].copy()], None  # X is the solver's input buffer
+        buf, evaluate = self.fun.buffer()
+        out = np.empty((self.chunk, X.size))  # column-major (nx, chunk)
+        p = np.empty(self.fun.size1_in(2))
+        buf.set_arg(0, memoryview(X))
+        buf.set_arg(2, memoryview(p))
+        buf.set_res(0, memoryview(out))
+        for a in range(0, N, self.chunk):
+            b = min(a + self.chunk, N)
+            p[0], p[1:] = a * self.dt, Pv
+            out[:] = np.nan
+            try:
+                evaluate()
+            except RuntimeError as exc:  # the last chunk runs past N: a failure there is outside the run
+                done = int(np.argmax(~np.isfinite(out).all(axis=1)))
+                if done < b - a:
+                    failure = (a + done, _failure_message(exc, (a + done) * self.dt, self.dt))
+                    b = a + done
+            Xs.append(out[:b - a].T.copy())
+            if failure is not None or b == a:
+                break
+            X[:] = out[b - a - 1]
+        return np.hstack(Xs), failure
+
+    def logs(self, Xs: np.ndarray, grid: np.ndarray, Pv) -> np.ndarray:
+        """The logged outputs on the states ``Xs`` (nx, K), shape (K, nlog) (NaN where a state is not finite)."""
+        K = Xs.shape[1]
+        fun = self.logf.map(K)
+        args = [np.ascontiguousarray(Xs.T), np.ascontiguousarray(grid[:K])]  # column-major (nx, K), (1, K)
+        if len(Pv):
+            args.append(np.ascontiguousarray(np.broadcast_to(np.asarray(Pv, dtype=float), (K, len(Pv)))))
+        L = np.empty((K, fun.size1_out(0)))
+        buf, evaluate = fun.buffer()
+        for i, a in enumerate(args):
+            buf.set_arg(i, memoryview(a))
+        buf.set_res(0, memoryview(L))
+        evaluate()
+        L[~np.isfinite(Xs).all(axis=0)] = np.nan
+        return L
+
+
+def _failure_message(exc: Exception, t: float, dt: float) -> str:
+    msg = next((ln for ln in str(exc).splitlines() if "mxstep" in ln or "CV_" in ln), str(exc).splitlines()[0])
+    return f"cvodes failed on [{t:g}, {t + dt:g}] s ({msg.strip()[:160]})"
 
 
 # ----------------------------------------------------------------------------- caches

@@ -58,14 +58,22 @@ def _live_gains(scenario: Scenario, controller: str) -> set:
     import casadi as ca
 
     from fxtsym.laws.controllers import build_controller, runtime_law
-    from fxtsym.sim._cache import plugin_key
+    from fxtsym.config._urdf import robot_key
+    from fxtsym.sim._cache import _key, load_small, plugin_key, save_small
 
-    key = (controller, _structure(scenario, tuple(_GAIN_INPUTS)), plugin_key(controller, scenario))
+    key = (controller, _structure(scenario, tuple(_GAIN_INPUTS)), plugin_key(controller, scenario),
+           scenario.barrier.spec, robot_key(scenario.plant))
     if key not in _LIVE:
-        law = runtime_law(build_controller(controller, scenario))
-        outs = ca.vertcat(*[ca.vec(o) for o in law.call(law.sx_in())])
-        ins = dict(zip(law.name_in(), law.sx_in()))
-        _LIVE[key] = {p for p, nm in _GAIN_INPUTS.items() if ins[nm].numel() and ca.depends_on(outs, ins[nm])}
+        # on disk too: a campaign asks before any run, and building the law symbolically takes a second
+        disk = _key("live-gains", *key)
+        got = load_small("live-gains", disk)
+        if not (isinstance(got, list) and set(got) <= set(_GAIN_INPUTS)):
+            law = runtime_law(build_controller(controller, scenario))
+            outs = ca.vertcat(*[ca.vec(o) for o in law.call(law.sx_in())])
+            ins = dict(zip(law.name_in(), law.sx_in()))
+            got = sorted(p for p, nm in _GAIN_INPUTS.items() if ins[nm].numel() and ca.depends_on(outs, ins[nm]))
+            save_small("live-gains", disk, got)
+        _LIVE[key] = set(got)
     return _LIVE[key]
 
 

@@ -79,15 +79,11 @@ def _run(args, scenario, options, dt, out, stem) -> int:
 
     try:
         with warning_lines():  # issue 18: a rate too low for the fast modes, one line before the run
-            if args.backend == "c":
+            if args.backend == "c":  # the export, library and loop cached (never in the working directory)
                 from fxtsym.sim import simulate_c
-                from fxtsym.sim import sampling_check
-                from fxtsym.sim._sampling import warn
 
-                warn(sampling_check(scenario, args.controller, dt=dt, control=args.control, n_sub=args.n_sub,
-                                    integrator=args.integrator, options=options))
                 res = simulate_c(scenario, args.controller, integrator=args.integrator, control=args.control,
-                                 options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub)
+                                 options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub, check_sampling=True)
             else:
                 res = simulate(scenario, args.controller, integrator=args.integrator, control=args.control,
                                options=options, t_final=args.t_final, dt=dt, n_sub=args.n_sub,
@@ -107,6 +103,7 @@ def _run(args, scenario, options, dt, out, stem) -> int:
         res.save_npz(out / f"{stem}.npz", compressed=args.compress)
         if args.csv:
             res.save_csv(out / f"{stem}.csv")
+    summary["backend"] = args.backend  # the symbolic casadi.Function or the generated C
     write_json(out / f"{stem}.json", summary)
     rm = ", ".join(f"{v:.3g}" for v in summary.get("rmse", []))
     joint = bool(scenario.plant.urdf)  # joint space: angles and torques

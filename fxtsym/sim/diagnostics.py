@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -29,7 +28,7 @@ import numpy as np
 from fxtsym.models.admittance import admittance_function
 from fxtsym.config import Scenario, paper_scenario
 
-__all__ = ["lyapunov", "vdot_function", "bound_constants", "V_READING"]
+__all__ = ["lyapunov", "vdot_function", "bound_constants", "bound_scenario", "V_READING"]
 
 #: the reading of V_3 used along a run (the ideal weights are unknown)
 V_READING = "V = V1 + V2 + V3 with V3 = 1/2 |W_hat|^2 ((s3_23) with the ideal weights W* = 0)"
@@ -63,14 +62,7 @@ def vdot_function(ctrl) -> ca.Function:
     return ca.Function("lyapunov_rate", [t, X, tau], [V, dV], ["t", "X", "tau"], ["V", "dV"])
 
 
-@lru_cache(maxsize=32)
-def _bounds(scenario: Scenario):
-    from fxtsym import bounds
-
-    return bounds.compute(scenario, envelope=False)
-
-
-def bound_constants(scenario: Scenario, controller: str) -> dict | None:
+def bound_constants(scenario: Scenario, controller: str, structure=None) -> dict | None:
     """The constants of (s3_37) for a fixed-time controller (``None`` for the others).
 
     Parameters
@@ -78,26 +70,39 @@ def bound_constants(scenario: Scenario, controller: str) -> dict | None:
     scenario : fxtsym.config.Scenario
     controller : str
         A registry name.
+    structure : fxtsym.bounds._rate_constants.StructureConstants, optional
+        The gain-free constants of the scenario's structure (``lambda_max(M_x)``, the barrier's ``c_up``), as a
+        campaign's parent ships them to its workers; computed (memory, disk cache, or SymPy) if omitted.
 
     Returns
     -------
     dict or None
         ``alpha, beta, p, q, sigma, residual_V, T_max`` and ``which`` (``"model_free_nn"`` or
-        ``"model_based"``).
+        ``"model_based"``), those of :func:`fxtsym.bounds.compute`.
     """
     from fxtsym.laws.registry import spec
 
     s = spec(controller)
     if not (s.fixed_time and s.bound):  # no theorem's bound for this law: none is printed beside its run
         return None
+    from fxtsym.bounds._rate_constants import rate_constants
+
     # the bounds depend on the model, not on the perturbations of the true arm: one computation per model
-    r = _bounds(dataclasses.replace(scenario, perturbation=type(scenario.perturbation)()))
-    if s.nn:
-        return {"which": "model_free_nn", "alpha": r.alpha, "beta": r.beta, "p": r.p, "q": r.q,
-                "sigma": r.sigma_total, "residual_V": r.residual_V, "T_max": r.T_max}
-    mb = r.model_based
-    return {"which": "model_based", "alpha": mb["v1"], "beta": mb["v2"], "p": r.p, "q": r.q, "sigma": 0.0,
-            "residual_V": 0.0, "T_max": mb["T_max"]}
+    return rate_constants(bound_scenario(scenario), bool(s.nn), structure)
+
+
+def bound_scenario(scenario: Scenario) -> Scenario:
+    """The scenario the bound of a run is computed on: the run's without its ``[perturbation]`` (the true arm's).
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+
+    Returns
+    -------
+    fxtsym.config.Scenario
+    """
+    return dataclasses.replace(scenario, perturbation=type(scenario.perturbation)())
 
 
 def _finite(x):
@@ -105,7 +110,7 @@ def _finite(x):
     return x if math.isfinite(x) else None
 
 
-def lyapunov(res, scenario: Scenario | None = None, *, ctrl=None, rate: bool = False) -> dict:
+def lyapunov(res, scenario: Scenario | None = None, *, ctrl=None, rate: bool = False, structure=None) -> dict:
     """Lyapunov diagnostics of one run (see the module docstring).
 
     Parameters
@@ -118,6 +123,8 @@ def lyapunov(res, scenario: Scenario | None = None, *, ctrl=None, rate: bool = F
         The controller of the run, needed for ``rate=True`` (built from ``scenario`` if omitted).
     rate : bool
         Also measure ``dV/dt`` by AD and compare it with (s3_37) (about a second per controller).
+    structure : fxtsym.bounds._rate_constants.StructureConstants, optional
+        The gain-free constants of the bound (see :func:`bound_constants`), computed if omitted.
 
     Returns
     -------
@@ -140,7 +147,9 @@ def lyapunov(res, scenario: Scenario | None = None, *, ctrl=None, rate: bool = F
     else:
         out["min_W"], out["W_nonnegative"] = None, None
     try:
-        const = bound_constants(scenario, res.controller)
+        # the two-argument call where nothing is shipped: a stand-in of the old signature keeps working
+        const = (bound_constants(scenario, res.controller) if structure is None
+                 else bound_constants(scenario, res.controller, structure))
     except ValueError:  # a scenario tmax refuses (e.g. an unbounded workspace): no constants, say so
         const = None
         out["bound_note"] = "fxtsym tmax refuses this scenario: no (s3_37) constants"
@@ -162,13 +171,20 @@ def lyapunov(res, scenario: Scenario | None = None, *, ctrl=None, rate: bool = F
     return out
 
 
+def _compiled(f: ca.Function) -> ca.Function:
+    """``f`` as C where a compiler exists (disk-cached): evaluated at every sample, 30-80x the interpreter's speed."""
+    from fxtsym.codegen import GENERATED_CFLAGS, compiler_available, jit
+
+    return (jit(f, ("-O1", *GENERATED_CFLAGS)) or f) if compiler_available() else f
+
+
 def _rate(res, scenario, ctrl, const, V) -> dict:
     from fxtsym.laws.controllers import build_controller
 
     ctrl = ctrl if ctrl is not None else build_controller(res.controller, scenario)
     k = np.flatnonzero(np.isfinite(V) & np.isfinite(res.tau).all(axis=1))
     X = np.hstack([res.q, res.dq, res.x_r, res.dx_r, res.W])[k]
-    fn = vdot_function(ctrl).map(k.size)
+    fn = _compiled(vdot_function(ctrl)).map(k.size)
     _, dV = fn(res.t[k].reshape(1, -1), X.T, np.asarray(res.tau)[k].T)
     dV = np.asarray(dV).ravel()
     out = {"rate_samples": int(k.size)}
