@@ -83,14 +83,17 @@ def disk_memo(kind: str, key: str, compute, *, valid=lambda v: True):
         except Exception:  # noqa: BLE001 -- a damaged copy: compute again
             pass
     out = compute()
+    part = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(4).hex()}.tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        part = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         with open(part, "wb") as f:
             pickle.dump(out, f)
         os.replace(part, path)
-    except (OSError, pickle.PicklingError):
-        pass
+    except (OSError, pickle.PicklingError):  # not kept (a full disk, an unusable cache): computed next time
+        try:
+            part.unlink()
+        except OSError:
+            pass
     return out
 
 
@@ -151,29 +154,50 @@ def captured_output():
     CasADi and SUNDIALS print from C (``Function F (0x...)``, ``Input 0 (x0): [...]``, ``mxstep steps taken
     before reaching tout``): a ``sys.stdout`` swap does not catch that, a ``dup2`` of the descriptors does.
     Python's own writes to ``sys.stdout``/``sys.stderr`` inside the block are caught too when those are the
-    process's descriptors 1 and 2. Not thread-safe: the descriptors are the process's.
+    process's descriptors 1 and 2; Python warnings (:mod:`warnings`) are not: they go to the terminal. When
+    the block raises an ``Exception``, what it caught is written to the terminal too (the report that would
+    have held it is not written); a ``KeyboardInterrupt`` drops it. Not thread-safe: the descriptors are the
+    process's.
 
     Yields
     ------
     Captured
         ``.text`` holds the caught output once the block has ended (also on an exception).
     """
+    import warnings
+
     box = Captured()
     _flush_all()
     saved = [os.dup(1), os.dup(2)]
+    shown = warnings.showwarning
+    # a Python warning is for the person at the terminal (it names what to change), not for the solver log
+    console = os.fdopen(os.dup(saved[1]), "w", buffering=1, errors="replace")
+
+    def to_console(message, category, filename, lineno, file=None, line=None):
+        console.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+    failed = False
     try:
         with tempfile.TemporaryFile() as f:
             os.dup2(f.fileno(), 1)
             os.dup2(f.fileno(), 2)
+            warnings.showwarning = to_console
             try:
                 yield box
+            except Exception:
+                failed = True
+                raise
             finally:
+                warnings.showwarning = shown
                 _flush_all()
                 os.dup2(saved[0], 1)
                 os.dup2(saved[1], 2)
                 f.seek(0)
                 box.text = f.read().decode("utf-8", errors="replace")
+                if failed and box.text:  # the block's own report is lost with it: what was printed is shown
+                    console.write(box.text if box.text.endswith("\n") else box.text + "\n")
     finally:
+        console.close()
         os.close(saved[0])
         os.close(saved[1])
 

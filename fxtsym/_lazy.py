@@ -6,6 +6,7 @@ access and then kept in the package's namespace, so later accesses are plain loo
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import sys
 
 __all__ = ["attach"]
@@ -45,7 +46,7 @@ def attach(package: str, table: dict, computed: dict | None = None) -> tuple:
         Raises
         ------
         AttributeError
-            ``name`` is not a public name of the package.
+            ``name`` is neither a public name nor a submodule of the package.
         """
         if name in computed:
             value = computed[name]()
@@ -53,6 +54,10 @@ def attach(package: str, table: dict, computed: dict | None = None) -> tuple:
             where = table[name]
             mod, attr = where if isinstance(where, tuple) else (where, name)
             value = getattr(importlib.import_module(mod), attr)
+        elif not name.startswith("__") and importlib.util.find_spec(f"{package}.{name}") is not None:
+            # a subpackage or module (``fxtsym.sim`` after ``import fxtsym``): an eager ``__init__`` made them
+            # attributes as a side effect, and scripts rely on it
+            value = importlib.import_module(f"{package}.{name}")
         else:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
         vars(sys.modules[package])[name] = value  # later accesses do not come here

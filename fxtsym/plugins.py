@@ -381,9 +381,9 @@ def _entry_point_index() -> list:
 
     ``importlib.metadata`` reads the metadata of every installed distribution to find them (80 ms in a
     venv with the robot extras, on every command), so the answer is kept in the user cache under the
-    modification times of the ``sys.path`` directories: installing or removing a distribution adds or
-    removes entries of its directory and so changes the stamp, and the next call scans again. Any cache
-    trouble falls back to the scan.
+    modification times of the ``sys.path`` directories and of their distributions' ``entry_points.txt``:
+    installing, removing or editing a distribution changes the stamp, and the next call scans again (a
+    ``stat`` per distribution, 1-2 ms, against the scan's 80). Any cache trouble falls back to the scan.
     """
     import json
 
@@ -395,7 +395,16 @@ def _entry_point_index() -> list:
             st = os.stat(p or ".")
         except OSError:
             continue
-        stamp.append([p, st.st_mtime_ns, st.st_ino])
+        # and each distribution's entry_points.txt: an in-place edit of one (``setup.py develop``, by hand)
+        # leaves its directory's time as it was
+        eps = []
+        if os.path.isdir(p or "."):
+            with contextlib.suppress(OSError), os.scandir(p or ".") as it:
+                for d in it:
+                    if d.name.endswith((".dist-info", ".egg-info")):
+                        with contextlib.suppress(OSError):
+                            eps.append([d.name, os.stat(os.path.join(d.path, "entry_points.txt")).st_mtime_ns])
+        stamp.append([p, st.st_mtime_ns, st.st_ino, sorted(eps)])
     # one file per interpreter and path list (not per stamp: a changing working directory on the path
     # rewrites its file instead of adding one)
     key = hashlib.sha256(json.dumps([ENTRY_POINT_GROUP, sys.executable, sys.version, [s[0] for s in stamp]])

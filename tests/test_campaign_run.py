@@ -223,9 +223,14 @@ def test_workers_load_the_simulator_the_parent_built_and_a_damaged_entry_is_rebu
     from fxtsym import sim
     from fxtsym.campaign import _runner
 
+    from multiprocessing import forkserver
+
     cache = tmp_path / "cache"
     monkeypatch.setenv("FXTSYM_CACHE_DIR", str(cache))
     sim.clear_cache(disk=False)
+    # a fork server started by an earlier test of this process keeps that test's environment and plugins (its
+    # workers then key their loops otherwise and build: a cost, never a wrong loop); start this one afresh
+    forkserver._forkserver._stop()
     spec = spec_from_dict(BUILD_SPEC)
     pool = run_campaign(spec, tmp_path / "pool", workers=2, quiet=True, figures=False)
     assert pool.counts["ok"] == 4

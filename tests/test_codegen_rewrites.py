@@ -15,6 +15,7 @@ import pytest
 
 from fxtsym import codegen, config
 from fxtsym.codegen import _core, _functions, _rewrite
+from fxtsym.laws.controllers import build_controller, effective_theta
 
 from test_codegen import valid_states
 
@@ -305,3 +306,64 @@ def test_libm_calls_lists_every_call_with_its_dependencies(pair):
     W = args[5]
     got = {round(float(v), 12) for v in vals[[c["arg"][0] for c in logs], 0]}
     assert {round(float(v), 12) for v in np.abs(W[:, 0])} <= got
+
+
+# ----------------------------------------------------------------------------- near the pole of the bound
+def _alpha_mp(eta1, xr, dxr, k, dk, G, mp):
+    """(s3_9) at high precision, from V of (s3_2) integrated by hand (independent of fxtsym.blf and of the export):
+    V = -(k^2/2) ln(D/Dr) - (x_r k/2) L, rho = g - V_xr/z1, omega = V_k/z1 + z1 k/D (consistent exponents,
+    eps-regularised sig^(2q-1), as the paper scenario's readings)."""
+    z1 = eta1 - xr
+    D, Dr = k * k - eta1 * eta1, k * k - xr * xr  # exact here: the working precision is 3x the doubles'
+    L = mp.log((k + eta1) * (k - xr) / ((k - eta1) * (k + xr)))
+    rho = k / (2 * z1) * L
+    Vk = -k * mp.log(D / Dr) - k ** 3 * (1 / D - 1 / Dr) - xr / 2 * L + xr * k * (eta1 / D - xr / Dr)
+    omega = Vk / z1 + z1 * k / D
+    k2, p, q, eps = k * k, G["p"], G["q"], G["eps"]
+    a = D * dxr * rho / k2 - D * dk * omega / k2 + z1 * dk / k - G["kappa"] * z1
+    a -= G["th1"] * z1 ** (2 * p - 1) * k2 ** (p - 1) / D ** (p - 1)
+    return a - G["th2"] * z1 * (z1 * z1 + eps * eps) ** (q - 1) * k2 ** (q - 1) / D ** (q - 1)
+
+
+def test_the_exports_alpha_and_dalpha_hold_near_the_pole_of_the_bound_against_mpmath():
+    """x_r within b = 1e-12 .. 1e-3 of k_c (the near branch, |z1| < tau b): the export's alpha and dalpha agree
+    with a 60-digit computation to 1e-13 / 1e-11 relative. The simulator's design, which forms D = k^2 - eta1^2
+    as a difference of squares (k/b ulps lost), is the planted error: it is off by more than 1e-9 in dalpha
+    at b/k <= 1e-8 (measured: up to 3e-3 at 1e-12), so the check can fail."""
+    import mpmath as mp
+
+    sc = config.paper_scenario()
+    ctl = build_controller("fxt", sc)
+    exp_d = _core.export_design(ctl)
+    g, (th1, th2) = sc.gains, effective_theta(sc)
+    rng = np.random.default_rng(3)
+    bks = np.array([1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-3])
+    n = bks.size
+    k = rng.uniform(0.38, 0.58, (2, n))
+    xr = rng.choice([-1.0, 1.0], (2, n)) * k * (1 - bks)
+    eta1 = xr + rng.choice([-1.0, 1.0], (2, n)) * rng.uniform(0.1, 0.9, (2, n)) * float(ctl.options.blf_tau) * bks * k
+    pts = dict(eta1=eta1, x_r=xr, k_c=k, **{nm: rng.normal(0, 0.3, (2, n))
+                                            for nm in ("eta2", "dx_r", "ddx_r", "dk_c", "ddk_c")})
+    got = {w: {o: np.asarray(v) for o, v in f.map(n)(**pts).items()} for w, f in (("export", exp_d), ("sim", ctl.design))}
+    worst = {w: {"alpha": 0.0, "dalpha": 0.0, "dalpha_far": 0.0} for w in got}
+    with mp.workdps(60):
+        for i in range(2):
+            G = {"kappa": mp.mpf(g.kappa1[i]), "p": mp.mpf(g.p_c), "q": mp.mpf(g.q_c),
+                 "eps": mp.mpf(float(ctl.options.eps)), "th1": mp.mpf(th1[i]), "th2": mp.mpf(th2[i])}
+            for j in range(n):
+                s = {nm: mp.mpf(float(v[i, j])) for nm, v in pts.items()}
+                with mp.workdps(180):  # dalpha: the exact time derivative by a complex step (h = 1e-30)
+                    h = mp.mpf(10) ** -30
+                    c = lambda x, r: mp.mpc(x, h * r)  # noqa: E731
+                    a = _alpha_mp(s["eta1"], s["x_r"], s["dx_r"], s["k_c"], s["dk_c"], G, mp)
+                    da = _alpha_mp(c(s["eta1"], s["eta2"]), c(s["x_r"], s["dx_r"]), c(s["dx_r"], s["ddx_r"]),
+                                   c(s["k_c"], s["dk_c"]), c(s["dk_c"], s["ddk_c"]), G, mp).imag / h
+                for w, o in got.items():
+                    ea = float(abs(mp.mpf(float(o["alpha"][i, j])) - a) / abs(a))
+                    ed = float(abs(mp.mpf(float(o["dalpha"][i, j])) - da) / abs(da))
+                    worst[w]["alpha"] = max(worst[w]["alpha"], ea)
+                    worst[w]["dalpha"] = max(worst[w]["dalpha"], ed)
+                    if bks[j] <= 1e-8:
+                        worst[w]["dalpha_far"] = max(worst[w]["dalpha_far"], ed)
+    assert worst["export"]["alpha"] <= 1e-13 and worst["export"]["dalpha"] <= 1e-11, worst
+    assert worst["sim"]["dalpha_far"] > 1e-9, worst  # the difference of squares is caught

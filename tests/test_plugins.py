@@ -144,6 +144,15 @@ def test_entry_point_index_sees_a_distribution_installed_or_removed_after_it_was
     _plugin(site / "labplug_late.py", "lab-late")
     r = _cli(["--help"], tmp_path, env)
     assert r.returncode == 0 and "lab-late" in r.stdout, r.stderr
+    # an in-place edit of entry_points.txt (setup.py develop, by hand) leaves site/'s own time as it was
+    _plugin(site / "labplug_edit.py", "lab-edited")
+    before = os.stat(site).st_mtime_ns
+    ep = site / "labplug-0.2.dist-info" / "entry_points.txt"
+    ep.write_text("[fxtsym.plugins]\nlate = labplug_edit\n")
+    os.utime(ep, ns=(ep.stat().st_atime_ns, ep.stat().st_mtime_ns + 10**9))
+    os.utime(site, ns=(before, before))
+    r = _cli(["--help"], tmp_path, env)
+    assert r.returncode == 0 and "lab-edited" in r.stdout and "lab-late " not in r.stdout, r.stdout
     import shutil
 
     shutil.rmtree(site / "labplug-0.2.dist-info")

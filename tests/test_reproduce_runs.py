@@ -108,6 +108,29 @@ def test_captured_output_catches_c_stdio_and_raw_descriptor_writes(capfd):
     assert "from printf" not in out and "fd 1" not in out and "fd 2" not in err and err == "after\n"
 
 
+
+def test_captured_output_sends_python_warnings_to_the_terminal_and_shows_what_it_caught_on_an_error(capfd):
+    """A warning names something a person can change: it is not buried in the solver log. A block that fails
+    writes no log, so what it caught is shown; a Ctrl-C drops it (one line is all an interrupt prints)."""
+    import warnings
+
+    with captured_output() as c, warnings.catch_warnings():
+        warnings.simplefilter("always")
+        os.write(2, b"solver dump\n")
+        warnings.warn("lower --t-final")
+    assert c.lines == ["solver dump"]
+    _, err = capfd.readouterr()
+    assert "lower --t-final" in err and "solver dump" not in err
+    with pytest.raises(RuntimeError), captured_output():
+        os.write(1, b"mxstep at t = 0.3\n")
+        raise RuntimeError("the run failed")
+    assert "mxstep at t = 0.3" in capfd.readouterr().err
+    with pytest.raises(KeyboardInterrupt), captured_output():
+        os.write(1, b"dump before ctrl-c\n")
+        raise KeyboardInterrupt
+    out, err = capfd.readouterr()
+    assert "dump before ctrl-c" not in out + err
+
 def test_the_cvodes_tolerance_verdict_follows_whether_the_eps_effect_moves_with_the_tolerance():
     """The verdict on the regularisation's effect: resolved iff it is the same at both tolerances."""
     from fxtsym.reproduction._report import EPS_ROWS, _cvodes_md

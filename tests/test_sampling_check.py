@@ -164,3 +164,35 @@ def test_command_prints_a_sampling_warning_as_one_line_and_reproduce_once_per_co
     with warning_lines(write=lines.append), pytest.warns(UserWarning, match="other"):
         warnings.warn("other", UserWarning)  # not a SamplingWarning: the previous handler shows it
     assert len(lines) == 2
+
+
+
+def test_a_warm_run_takes_the_sampling_verdict_from_the_cache_entry_without_loading_the_map():
+    """The verdict is kept beside the feasibility results of the disk entry: a second process (here: the
+    in-process cache emptied) warns the same, word for word, and leaves the 2 MB map on disk. The case:
+    the paper's fxt with the task origin at the base (``x0 = "from_q0"``), too fast for 1 kHz."""
+    import dataclasses
+
+    from fxtsym.sim import _cache
+
+    sc = config.paper_scenario()
+    sc = dataclasses.replace(sc, readings=dataclasses.replace(sc.readings, x0="from_q0"))
+
+    def warned():
+        with pytest.warns(SamplingWarning) as rec:
+            try:
+                simulate(sc, "fxt", t_final=0.01)
+            except SimulationError:
+                pass
+        return [str(w.message) for w in rec if w.category is SamplingWarning]
+
+    first = warned()
+    key = next(k for k, v in reversed(_cache._MEMORY.items()) if v.info.name == "fxt")
+    if not (_cache.sim_cache_dir() / key / "meta.json").is_file():
+        pytest.skip("no compiler: the loop is not on disk")
+    _cache.clear_cache(disk=False)
+    second = warned()
+    assert second == first == [sampling_check(sc, "fxt").message]
+    e = _cache._MEMORY[key]
+    assert isinstance(e.samp_source, tuple)  # the map was not loaded
+    assert e.samp.n_out() == 3 and not isinstance(e.samp_source, tuple)  # and loads when asked for

@@ -153,8 +153,25 @@ def test_time_symbol_is_one_symbol_for_every_formula():
 
     from fxtsym import config
 
-    assert config.T is sp.Symbol("t", real=True) and "T" in dir(config)
+    assert config.T == sp.Symbol("t", real=True) and "T" in dir(config)  # == : SymPy's cache may be cleared
     assert config.parse_time_expression("0.3 + 0.1*cos(t)").free_symbols == {config.T}
     from fxtsym.config._signals import parse_signal
 
     assert parse_signal("Heaviside(t - 1)").free_symbols == {config.T}
+
+
+def test_the_subpackages_are_attributes_after_import_fxtsym_as_the_readme_uses_them():
+    """``import fxtsym; fxtsym.sim.clear_cache()`` (README): a lazy package still reaches its subpackages, and an
+    unknown name is still an AttributeError."""
+    got = _modules_after("""
+        import fxtsym
+        assert callable(fxtsym.sim.clear_cache) and callable(fxtsym.config.get_path)
+        assert callable(fxtsym.blf.register_barrier) and callable(fxtsym.sim.sampling_check)
+        try:
+            fxtsym.no_such_thing
+        except AttributeError:
+            pass
+        else:
+            raise SystemExit("an unknown name resolved")
+    """)
+    assert "fxtsym.sim" in got["fxtsym"] and "fxtsym.blf" in got["fxtsym"]

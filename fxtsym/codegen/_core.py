@@ -253,7 +253,9 @@ def _design(m: int, theta1: tuple, theta2: tuple, kappa1: tuple, p_c: float, q_c
     val = {nm: ca.vertcat(*[c[j] for c in cols]) for j, nm in enumerate(CORE_OUTPUTS)}
     R, O = ca.SX.sym("rho", m), ca.SX.sym("omega", m)
     om = sk * O
-    D = k * k - eta1 * eta1
+    # D = k^2 - eta1^2 as a product: near the pole (k - |eta1| = b << k) the difference of squares loses
+    # k/b ulps (alpha off by 9e-5, dalpha by 3e-3 at b/k = 1e-12 against 120-digit mpmath), each factor is exact
+    D = (k - eta1) * (k + eta1)
     k2 = k * k
     alpha = D * dxr * R / k2 - D * dk * om / k2 + z1 * dk / k - ca.DM(list(kappa1)) * z1
     if fixed_time:

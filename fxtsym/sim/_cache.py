@@ -1,6 +1,7 @@
 """Built loops cached in the process and on disk, keyed by everything that changes them."""
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -62,8 +63,25 @@ class _Entry:
     bound: ca.Function
     ctrl: Controller | None = None
     feas: dict = field(default_factory=dict)
-    samp: ca.Function | None = None
-    """The loop's one-sample map and Jacobians (:func:`fxtsym.sim._sampling.sampling_function`; issue 18)."""
+    samp_source: object = None
+    """The loop's one-sample map and Jacobians (:func:`fxtsym.sim._sampling.sampling_function`; issue 18), or
+    ``(file, sha256)`` of it in a disk entry: loaded on the first use of :attr:`samp` (a warm run whose
+    sampling verdict is in :attr:`feas` never loads the 2 MB map)."""
+
+    @property
+    def samp(self) -> ca.Function | None:
+        """The sampling map (loaded from the disk entry on first use; ``None`` for a law without one).
+
+        Returns
+        -------
+        casadi.Function or None
+        """
+        if isinstance(self.samp_source, tuple):
+            path, digest = self.samp_source
+            if _sha256(path) != digest:
+                raise ValueError(f"{path}: damaged")
+            self.samp_source = ca.Function.load(str(path))
+        return self.samp_source
 
 
 class _LRU(OrderedDict):
@@ -344,8 +362,9 @@ def save_small(kind: str, key: str, value) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         part.write_text(json.dumps({"value": value}))
         os.replace(part, path)
-    except OSError:
-        part.unlink(missing_ok=True)
+    except OSError:  # an unusable cache (a file where its directory should be, read-only): the value is not kept
+        with contextlib.suppress(OSError):
+            part.unlink()
 
 
 def _load_entry(key: str, scenario: Scenario) -> _Entry | None:
@@ -360,14 +379,14 @@ def _load_entry(key: str, scenario: Scenario) -> _Entry | None:
         if meta.get("format") != _ENTRY_FORMAT or "run.so" not in files or "log.casadi" not in files:
             raise ValueError("an entry of another format")
         for f, digest in files.items():  # a truncated or altered file is a rebuild, never a crash in dlopen
-            if f not in _ENTRY_FILES or _sha256(d / f) != digest:
+            if f not in _ENTRY_FILES or (f != "samp.casadi" and _sha256(d / f) != digest):  # samp: when loaded
                 raise ValueError(f"{f}: damaged")
         library = str(d / "run.so")
         run = ca.external(meta["run_name"], library)
         log = ca.Function.load(str(d / "log.casadi"))
         kin = ca.Function.load(str(d / "kin.casadi"))
         bound = ca.Function.load(str(d / "bound.casadi"))
-        samp = ca.Function.load(str(d / "samp.casadi")) if "samp.casadi" in files else None
+        samp = (d / "samp.casadi", files["samp.casadi"]) if "samp.casadi" in files else None
         i = meta["info"]
         kd = i["k_c_design"]
         if kd is not None:
@@ -417,7 +436,7 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
         info = _info(ctrl)
         # keep what a run needs, not the controller's symbolic graphs
         e = _Entry(replace(sim, ctrl=info), info, _kin_function(ctrl), ctrl.bound,
-                   samp=sampling_function(ctrl, control=sim.control, n_sub=sim.n_sub, integrator=integrator,
+                   samp_source=sampling_function(ctrl, control=sim.control, n_sub=sim.n_sub, integrator=integrator,
                                           strict=False))
         BUILDS["count"] += 1
         BUILDS["seconds"] += time.perf_counter() - t_build
@@ -426,7 +445,7 @@ def _entry(scenario: Scenario, controller_name: str, options, *, mode: str, inte
     tf = float(scenario.sim.t_final if t_final is None else t_final)
     N = int(round(tf / e.sim.dt))
     if N != e.sim.N:
-        e = _Entry(replace(e.sim, N=N), e.info, e.kin, e.bound, e.ctrl, e.feas, e.samp)
+        e = _Entry(replace(e.sim, N=N), e.info, e.kin, e.bound, e.ctrl, e.feas, e.samp_source)
     return key, e
 
 
@@ -442,6 +461,29 @@ def _feasibility_problems(key: str, e: _Entry, scenario: Scenario, allow_infeasi
         e.feas[fk] = f.problems(scenario.sim.q0, task_origin(scenario), p.spikes, q_true)
         _save_feas(key, e)
     return e.feas[fk]
+
+
+def _sampling_verdict(key: str, e: _Entry, X0, *, controller: str, control: str, integrator: str):
+    """:func:`fxtsym.sim._sampling.evaluate` of entry ``e`` at ``X0``, kept with the feasibility results (the
+    verdict depends on the loop, ``X0`` and the rate only; a warm run then loads no sampling map)."""
+    from dataclasses import asdict
+
+    from fxtsym.sim._sampling import SamplingCheck, evaluate
+
+    X0 = np.asarray(X0, dtype=float).ravel()
+    sk = ("sampling", X0.tobytes().hex(), e.sim.dt, control, e.sim.n_sub, integrator, controller)
+    if sk in e.feas:
+        try:
+            d = dict(e.feas[sk])
+            d["excluded"] = tuple(d["excluded"])
+            return SamplingCheck(**d)
+        except (TypeError, KeyError):  # a verdict of another format: checked again
+            pass
+    check = evaluate(e.samp, X0, (e.info.n, e.info.m, e.info.n_W), controller=controller, dt=e.sim.dt,
+                     control=control, n_sub=e.sim.n_sub, integrator=integrator)
+    e.feas[sk] = asdict(check)
+    _save_feas(key, e)
+    return check
 
 
 # ----------------------------------------------------------------------------- results

@@ -8,7 +8,7 @@ import numpy as np
 from fxtsym.config import TABLES, ConfigError, Scenario, paper_scenario
 from fxtsym.laws.controllers import (validate)
 from fxtsym.sim.results import SimResult
-from fxtsym.sim._cache import _SIMULATORS, _entry, _structure
+from fxtsym.sim._cache import _SIMULATORS, _entry, _sampling_verdict, _structure
 from fxtsym.sim._common import RUNTIME_PATHS, _PERT_FIELDS
 from fxtsym.sim._feasibility import _Feasibility
 from fxtsym.sim._loop import _initial_state, _param_layout, _param_vector, sensor_noise
@@ -152,12 +152,11 @@ class ParametricSimulator:
                                   self.allow_infeasible)
         # issue 18: the rate checked once per built loop, at the base scenario (a campaign warns once per
         # structure, i.e. per controller, not per run)
-        from fxtsym.sim._sampling import evaluate, warn
+        from fxtsym.sim._sampling import warn
 
-        #: the :class:`fxtsym.sim.SamplingCheck` of the base scenario's initial state
-        self.sampling = evaluate(e.samp, _initial_state(scenario, e.info.xa0, e.info.n_W),
-                                 (e.info.n, e.info.m, e.info.n_W), controller=controller, dt=e.sim.dt,
-                                 control=self.control, n_sub=e.sim.n_sub, integrator="rk")
+        #: the :class:`fxtsym.sim.SamplingCheck` of the base scenario's initial state (kept in the disk entry)
+        self.sampling = _sampling_verdict(self.key, e, _initial_state(scenario, e.info.xa0, e.info.n_W),
+                                          controller=controller, control=self.control, integrator="rk")
         if sim_kw.get("check_sampling", True):
             warn(self.sampling, stacklevel=3)
 

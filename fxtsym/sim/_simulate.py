@@ -9,8 +9,8 @@ from fxtsym.models.admittance import human_force, spike_force
 from fxtsym.config import ConfigError, ControllerSettings, Scenario, paper_scenario
 from fxtsym.laws.controllers import (Controller, validate)
 from fxtsym.sim.results import SimResult, SimulationError
-from fxtsym.sim._cache import _entry, _feasibility_problems, _structure
-from fxtsym.sim._sampling import evaluate as _sampling_check, warn as _sampling_warn
+from fxtsym.sim._cache import _entry, _feasibility_problems, _sampling_verdict, _structure
+from fxtsym.sim._sampling import warn as _sampling_warn
 from fxtsym.sim._common import LOGGED
 from fxtsym.sim._loop import Simulator, _initial_state, _validate_build, sensor_noise
 
@@ -179,8 +179,8 @@ def simulate(scenario: Scenario | None, controller_name: str, *, integrator: str
     X0v = _initial_state(scenario, e.info.xa0, e.info.n_W, X0)
     noise = sensor_noise(scenario, sim.N) if sim.noisy else None
     if check_sampling:  # issue 18: a rate too low for the fast modes, said before the run
-        _sampling_warn(_sampling_check(e.samp, X0v, (e.info.n, e.info.m, e.info.n_W), controller=controller_name,
-                                       dt=sim.dt, control=control, n_sub=sim.n_sub, integrator=integrator))
+        _sampling_warn(_sampling_verdict(key, e, X0v, controller=controller_name, control=control,
+                                         integrator=integrator))
     Xs, Ls, wall, failure = sim.simulate(X0v, noise=noise)
     return _finish(e.info, scenario, options, sim, Xs, Ls, wall, failure, integrator=integrator, control=control,
                    abstol=abstol, reltol=reltol, allow_infeasible=allow_infeasible)
