@@ -305,8 +305,10 @@ def main(argv=None) -> int:
               f"{r['cold_builds'].get('worker_built')} and computed {r['cold_builds'].get('worker_bound_computed')}.", "",
               f"Load average (1, 5, 15 min) at the start {', '.join(f'{v:.1f}' for v in r['load_average_start'])}, "
               f"at the end {', '.join(f'{v:.1f}' for v in r['load_average_end'])}, 1-min during the steady-state "
-              f"rounds {', '.join(f'{v:.1f}' for v in r['steady_load_average_1min'])} on {os.cpu_count()} cores: "
-              "above the core count, other processes take the cores the second worker would use."]
+              f"rounds {', '.join(f'{v:.1f}' for v in r['steady_load_average_1min'])} on {os.cpu_count()} cores"
+              + (" (the bench's own processes count in it)" if max(r["load_average_start"][0], r["load_average_end"][0],
+                                                                 *r["steady_load_average_1min"]) <= os.cpu_count()
+                 else ": above the core count, other processes took part of the cores") + "."]
     write_text(Path(args.md), "\n".join(lines) + "\n")
     print("\n".join(lines))
     print(json.dumps({k: r[k] for k in r if k != "targets"}, indent=1))

@@ -217,40 +217,44 @@ BUILD_SPEC = {"campaign": {"name": "once", "controllers": ["tviblf"]},
 def test_workers_load_the_simulator_the_parent_built_and_a_damaged_entry_is_rebuilt(tmp_path, monkeypatch):
     """Issue 20: the parent builds each structure once before the workers start; the two pool workers load it
     from the disk cache (they build nothing); a damaged library in the entry is found (SHA-256) and rebuilt;
-    without the parent's build the same counter sees the workers build (the check can fail)."""
+    without the parent's build the same counter sees the workers build (the check can fail). The pool runs as
+    a user runs it, in a fresh ``fxtsym campaign`` process: this one has run other test files (their plugins and
+    settings would key its loops otherwise than the fresh workers do)."""
     import shutil
+    import subprocess
+    import sys
 
     from fxtsym import sim
     from fxtsym.campaign import _runner
 
-    from multiprocessing import forkserver
-
     cache = tmp_path / "cache"
     monkeypatch.setenv("FXTSYM_CACHE_DIR", str(cache))
     sim.clear_cache(disk=False)
-    # a fork server started by an earlier test of this process keeps that test's environment and plugins (its
-    # workers then key their loops otherwise and build: a cost, never a wrong loop); start this one afresh
-    forkserver._forkserver._stop()
     spec = spec_from_dict(BUILD_SPEC)
-    pool = run_campaign(spec, tmp_path / "pool", workers=2, quiet=True, figures=False)
-    assert pool.counts["ok"] == 4
-    assert pool.builds["structures"] == 1 and pool.builds["built"] == 1 and pool.builds["build_s"] > 0
-    assert pool.builds["worker_built"] == 0 and pool.builds["worker_build_s"] == 0.0
-    meta = json.loads((tmp_path / "pool" / "campaign.json").read_text())
-    assert meta["builds"] == pool.builds
+    (tmp_path / "once.toml").write_text('[campaign]\nname = "once"\ncontrollers = ["tviblf"]\n[run]\nt_final = 0.2\n'
+                                        'rmse_t0 = 0.1\nlyapunov = false\n[axes]\n"gains.k1[0]" = [5.0, 6.0, 7.0, 8.0]\n')
+    r = subprocess.run([sys.executable, "-m", "fxtsym.cli", "campaign", str(tmp_path / "once.toml"), "--workers", "2",
+                        "--quiet", "--no-figures", "--out", str(tmp_path / "pool")], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    builds = json.loads((tmp_path / "pool" / "campaign.json").read_text())["builds"]
+    pool_records = [json.loads(ln) for ln in (tmp_path / "pool" / "runs.jsonl").read_text().splitlines()]
+    assert len(pool_records) == 4 and all(rec["status"] == "ok" for rec in pool_records)
+    assert builds["structures"] == 1 and builds["built"] == 1 and builds["build_s"] > 0
+    assert builds["worker_built"] == 0 and builds["worker_build_s"] == 0.0
     (entry,) = [p for p in (cache / "sim").iterdir() if not p.name.startswith(".")]
     (entry / "run.so").unlink()  # a new file, not the mapped one rewritten in place
     (entry / "run.so").write_bytes(b"not a library")  # damaged: rebuilt, never loaded
     sim.clear_cache(disk=False)
     again = run_campaign(spec, tmp_path / "again", workers=0, quiet=True, figures=False)
-    assert again.builds["built"] == 1 and _strip(again.records) == _strip(pool.records)
+    assert again.builds["built"] == 1 and _strip(again.records) == _strip(pool_records)
     # the planted failure: no build in the parent, no entry on disk -> the worker (here in-process) builds
     shutil.rmtree(cache / "sim")
     sim.clear_cache(disk=False)
     monkeypatch.setattr(_runner, "prebuild", lambda tasks, progress=None: {"structures": 1, "built": 0})
     alone = run_campaign(spec, tmp_path / "alone", workers=0, quiet=True, figures=False)
     assert alone.builds["worker_built"] == 1 and alone.builds["worker_build_s"] > 0
-    assert _strip(alone.records) == _strip(pool.records)
+    assert _strip(alone.records) == _strip(pool_records)
 
 
 def test_two_writers_of_one_cache_entry_leave_one_complete_entry(tmp_path):
