@@ -88,12 +88,13 @@ def _disk_key(key: tuple) -> str:
 
 def _compute(scenario: Scenario) -> StructureConstants:
     from fxtsym.bounds._barrier import barrier_constants
-    from fxtsym.bounds._result import _mx_bounds
+    from fxtsym.bounds._result import _mx_bounds, mx_workspace
 
     problems = tuple(workspace_problems(scenario))
     if problems:  # fxtsym.bounds.compute stops here too
         return StructureConstants(problems)
-    lm = _mx_bounds(scenario, scenario.bounds)[0]
+    # two links: the cheap whole set, with its check against the closed form; more: the workspace search alone
+    lm = _mx_bounds(scenario, scenario.bounds)[0] if scenario.n == 2 else mx_workspace(scenario, scenario.bounds)
     return StructureConstants((), float(lm.estimate), barrier_constants(scenario).c_up)
 
 

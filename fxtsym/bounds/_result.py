@@ -174,10 +174,7 @@ def _mx_bounds(scenario: Scenario, settings: BoundsSettings) -> tuple:
 
     Memoised per arm, constraint set and settings (not the gains): a campaign's Lyapunov diagnostics ask for
     every gain point, and the certified search takes half a second."""
-    from fxtsym.config._urdf import robot_key
-
-    key = (scenario.plant, scenario.constraints, scenario.sim, scenario.readings, scenario.bounds,
-           robot_key(scenario.plant), settings)
+    key = _mx_key(scenario, settings)
     if key not in _MX_MEMO:
         if len(_MX_MEMO) >= 16:
             _MX_MEMO.pop(next(iter(_MX_MEMO)))
@@ -189,14 +186,49 @@ def _mx_bounds(scenario: Scenario, settings: BoundsSettings) -> tuple:
 _MX_MEMO: dict = {}
 
 
-def _mx_bounds_uncached(scenario: Scenario, settings: BoundsSettings) -> tuple:
+def _workspace_search(scenario: Scenario, settings: BoundsSettings) -> tuple:
+    """The settings of the searches of :func:`_mx_bounds`: ``(box, workspace)``, ``workspace`` None where it is the
+    box's (one search)."""
     small = dataclasses.replace(settings, max_cells=max(10, settings.max_cells // 4))
     if scenario.plant.urdf:  # joint space: the workspace is the box of q, one search with the whole budget
-        lm = lm_box = lambda_max_cartesian(scenario, dataclasses.replace(settings, workspace="box"))
-    else:
-        box = dataclasses.replace(settings if scenario.n == 2 else small, workspace="box")
-        lm_box = lambda_max_cartesian(scenario, box)
-        lm = lm_box if settings.workspace == "box" else lambda_max_cartesian(scenario, settings)
+        return dataclasses.replace(settings, workspace="box"), None
+    box = dataclasses.replace(settings if scenario.n == 2 else small, workspace="box")
+    return box, (None if settings.workspace == "box" else settings)
+
+
+def mx_workspace(scenario: Scenario, settings: BoundsSettings):
+    """``lambda_max(M_x)`` on the workspace alone (the first entry of :func:`_mx_bounds`, the same search): what the
+    Lyapunov diagnostics need, without the box's and the joint-space searches ``fxtsym tmax`` reports beside it
+    (for ``n >= 3`` two thirds of the certification's cost).
+
+    Parameters
+    ----------
+    scenario : fxtsym.config.Scenario
+    settings : fxtsym.config.BoundsSettings
+
+    Returns
+    -------
+    MatrixBound
+    """
+    key = _mx_key(scenario, settings)
+    if key in _MX_MEMO:
+        return _MX_MEMO[key][0]
+    box, ws = _workspace_search(scenario, settings)
+    return lambda_max_cartesian(scenario, ws if ws is not None else box)
+
+
+def _mx_key(scenario: Scenario, settings: BoundsSettings) -> tuple:
+    from fxtsym.config._urdf import robot_key
+
+    return (scenario.plant, scenario.constraints, scenario.sim, scenario.readings, scenario.bounds,
+            robot_key(scenario.plant), settings)
+
+
+def _mx_bounds_uncached(scenario: Scenario, settings: BoundsSettings) -> tuple:
+    small = dataclasses.replace(settings, max_cells=max(10, settings.max_cells // 4))
+    box, ws = _workspace_search(scenario, settings)
+    lm_box = lambda_max_cartesian(scenario, box)
+    lm = lm_box if ws is None else lambda_max_cartesian(scenario, ws)
     lm_joint = lambda_max_joint(scenario) if scenario.n == 2 else lambda_max_joint(
         dataclasses.replace(scenario, bounds=small))
     closed = None
