@@ -422,19 +422,10 @@ def _entry_point_index() -> list:
 
     rows = sorted(((ep.name, ep.value, getattr(getattr(ep, "dist", None), "name", "?"))
                    for ep in entry_points(group=ENTRY_POINT_GROUP)), key=lambda r: r[0])
-    import tempfile
+    from fxtsym._io import write_text
 
-    tmp = None
-    try:  # one rename: a reader sees a whole index or none
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".ep.", dir=path.parent)
-        with os.fdopen(fd, "w") as f:
-            json.dump({"stamp": stamp, "rows": [list(r) for r in rows]}, f)
-        os.replace(tmp, path)
-    except OSError:
-        if tmp is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
+    with contextlib.suppress(OSError):  # atomic (a reader sees a whole index or none); an unusable cache keeps none
+        write_text(path, json.dumps({"stamp": stamp, "rows": [list(r) for r in rows]}))
     return rows
 
 
